@@ -1,0 +1,54 @@
+#include "sdf/transform.h"
+
+#include <cmath>
+
+#include "core/error.h"
+#include "sdf/primitive.h"
+
+namespace surfsup::sdf {
+
+Transform::Transform(SdfPtr child, const Eigen::Vector3d& translate, const Eigen::Vector3d& axis, double angle,
+                     double scale) {
+  if (!child) fail("transform: null child");
+  if (!(axis.norm() > 1e-12)) fail("transform: rotation axis must not be zero");
+  axis_given_ = axis;
+  axis_ = axis.normalized();
+  children_.push_back(std::move(child));
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  add_param("translate_x", translate.x(), -kMaxLength, kMaxLength);
+  add_param("translate_y", translate.y(), -kMaxLength, kMaxLength);
+  add_param("translate_z", translate.z(), -kMaxLength, kMaxLength);
+  add_param("angle", angle, -kInf, kInf);
+  add_param("scale", scale, 1e-6, 1e6);
+  check_own({translate.x(), translate.y(), translate.z(), angle, scale});
+}
+
+toml::table Transform::to_toml() const {
+  toml::table t = children_[0]->to_toml();
+  if (!name().empty()) t.insert_or_assign("name", name());
+  toml::table tr;
+  tr.insert("translate", toml::array{params_[0].value, params_[1].value, params_[2].value});
+  tr.insert("rotate_axis_angle", toml::array{axis_given_.x(), axis_given_.y(), axis_given_.z(), params_[3].value});
+  tr.insert("scale", params_[4].value);
+  t.insert_or_assign("transform", std::move(tr));
+  return t;
+}
+
+template <class T>
+T Transform::f(const Vec3<T>& p, int seed) const {
+  using std::cos;
+  using std::sin;
+  const T angle = param<T>(3, seed), s = param<T>(4, seed);
+  // d = p - t, then rotate by -angle (R^T d, Rodrigues) and divide by s.
+  T d[3] = {p(0) - param<T>(0, seed), p(1) - param<T>(1, seed), p(2) - param<T>(2, seed)};
+  const T c = cos(angle), sn = sin(angle);
+  const T a[3] = {cst<T>(axis_.x()), cst<T>(axis_.y()), cst<T>(axis_.z())};
+  const T a_dot_d = a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
+  const T cross[3] = {a[1] * d[2] - a[2] * d[1], a[2] * d[0] - a[0] * d[2], a[0] * d[1] - a[1] * d[0]};
+  Vec3<T> q;
+  for (int k = 0; k < 3; ++k) q(k) = (d[k] * c - cross[k] * sn + a[k] * a_dot_d * (cst<T>(1.0) - c)) / s;
+  return s * children_[0]->eval(q, child_seed(0, seed));
+}
+SURFSUP_SDF_INSTANTIATE(Transform);
+
+}  // namespace surfsup::sdf
