@@ -1,3 +1,6 @@
 surfsup_add_module(sdf
-  SOURCES sdf.cpp primitives.cpp csg.cpp transform.cpp surface_toml.cpp
-  PUBLIC_DEPS surfsup::core Eigen3::Eigen Ceres::ceres tomlplusplus::tomlplusplus)
+  SOURCES
+    sdf.cpp primitives.cpp csg.cpp transform.cpp surface_toml.cpp
+    scalar_grid.cpp marching_cubes.cpp surface_sampling.cpp mesh_distance.cpp
+    render.cpp
+  PUBLIC_DEPS surfsup::core surfsup::io Eigen3::Eigen Ceres::ceres tomlplusplus::tomlplusplus)

@@ -1,0 +1,10 @@
+#pragma once
+// Subcommands of the surfsup CLI. Each add_* registers its options and a callback on `app`;
+// callbacks throw surfsup::Error for bad input (main prints "error: ..." and exits 1).
+#include <CLI/CLI.hpp>
+
+namespace surfsup::apps {
+
+void add_mesh_command(CLI::App& app);
+
+}  // namespace surfsup::apps
