@@ -1,0 +1,5 @@
+add_library(surfsup_bench_support STATIC markdown_reporter.cpp)
+target_link_libraries(surfsup_bench_support PUBLIC surfsup_options benchmark::benchmark fmt::fmt)
+
+add_executable(sdf_bench sdf_bench.cpp)
+target_link_libraries(sdf_bench PRIVATE surfsup_options surfsup_bench_support surfsup::sdf)

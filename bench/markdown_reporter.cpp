@@ -1,0 +1,32 @@
+#include "bench/markdown_reporter.h"
+
+#include <ctime>
+#include <fstream>
+#include <thread>
+
+#include <fmt/format.h>
+
+namespace surfsup::bench {
+
+std::string command_line(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) s += (i ? " " : "") + std::string(argv[i]);
+  return s;
+}
+
+std::string machine_summary() {
+  std::string cpu = "unknown CPU";
+  std::ifstream info("/proc/cpuinfo");
+  for (std::string line; std::getline(info, line);)
+    if (line.rfind("model name", 0) == 0) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  char date[32];
+  std::time_t t = std::time(nullptr);
+  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&t));
+  return fmt::format("{}, {} hardware threads, GCC {}.{}, {}", cpu, std::thread::hardware_concurrency(), __GNUC__,
+                     __GNUC_MINOR__, date);
+}
+
+}  // namespace surfsup::bench
