@@ -40,6 +40,25 @@ toml::table Csg::to_toml() const {
   return t;
 }
 
+Aabb Csg::bounds() const {
+  Aabb b = children_[0]->bounds();
+  for (std::size_t c = 1; c < children_.size() && op_ != CsgOp::difference; ++c) {
+    const Aabb o = children_[c]->bounds();
+    if (op_ == CsgOp::union_) {
+      b.lo = b.lo.cwiseMin(o.lo);
+      b.hi = b.hi.cwiseMax(o.hi);
+    } else {
+      b.lo = b.lo.cwiseMax(o.lo);
+      b.hi = b.hi.cwiseMin(o.hi);
+    }
+  }
+  if (smooth_) {
+    b.lo.array() -= params_[0].value;
+    b.hi.array() += params_[0].value;
+  }
+  return b;
+}
+
 namespace {
 // Polynomial smooth minimum with blend radius k.
 template <class T>

@@ -28,6 +28,9 @@ class Csg final : public SdfNode<Csg> {
   std::string type() const override;  // "union", ..., "smooth_union", ...
   Exactness exactness() const override { return Exactness::bound; }
   toml::table to_toml() const override;
+  // union: the children's boxes joined; intersection: intersected; difference: the first child's;
+  // smooth variants grown by the blend radius k.
+  Aabb bounds() const override;
 
   template <class T>
   T f(const Vec3<T>& p, int seed) const;

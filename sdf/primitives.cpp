@@ -23,6 +23,7 @@ KeySpec vec3(std::string key, double lo, double hi, std::string doc) {
 
 // ---- Sphere ----------------------------------------------------------------------------------
 Sphere::Sphere(double radius) { init({radius}); }
+Aabb Sphere::bounds() const { return Aabb::centred(Eigen::Vector3d::Constant(params_[0].value)); }
 const ShapeSpec& Sphere::spec() {
   static const ShapeSpec s{"sphere", Exactness::exact, {length("radius", "radius (m)")}};
   return s;
@@ -35,6 +36,9 @@ SURFSUP_SDF_INSTANTIATE(Sphere);
 
 // ---- Box -------------------------------------------------------------------------------------
 Box::Box(const Eigen::Vector3d& size) { init({size.x(), size.y(), size.z()}); }
+Aabb Box::bounds() const {
+  return Aabb::centred(0.5 * Eigen::Vector3d(params_[0].value, params_[1].value, params_[2].value));
+}
 const ShapeSpec& Box::spec() {
   static const ShapeSpec s{"box", Exactness::exact, {vec3("size", kMinLength, kMaxLength, "full edge lengths [x, y, z] (m)")}};
   return s;
@@ -49,6 +53,10 @@ SURFSUP_SDF_INSTANTIATE(Box);
 
 // ---- Cylinder --------------------------------------------------------------------------------
 Cylinder::Cylinder(double radius, double height) { init({radius, height}); }
+Aabb Cylinder::bounds() const {
+  const double r = params_[0].value;
+  return Aabb::centred({r, r, 0.5 * params_[1].value});
+}
 const ShapeSpec& Cylinder::spec() {
   static const ShapeSpec s{"cylinder", Exactness::exact,
                            {length("radius", "radius (m)"), length("height", "height along z (m)")}};
@@ -62,6 +70,10 @@ SURFSUP_SDF_INSTANTIATE(Cylinder);
 
 // ---- Cone ------------------------------------------------------------------------------------
 Cone::Cone(double radius, double height) { init({radius, height}); }
+Aabb Cone::bounds() const {
+  const double r = params_[0].value;
+  return Aabb::centred({r, r, 0.5 * params_[1].value});
+}
 const ShapeSpec& Cone::spec() {
   static const ShapeSpec s{"cone", Exactness::exact,
                            {length("radius", "base radius at z = -height/2 (m)"),
@@ -76,6 +88,10 @@ SURFSUP_SDF_INSTANTIATE(Cone);
 
 // ---- CappedCone ------------------------------------------------------------------------------
 CappedCone::CappedCone(double height, double r_bottom, double r_top) { init({height, r_bottom, r_top}); }
+Aabb CappedCone::bounds() const {
+  const double r = std::max(params_[1].value, params_[2].value);
+  return Aabb::centred({r, r, 0.5 * params_[0].value});
+}
 const ShapeSpec& CappedCone::spec() {
   static const ShapeSpec s{"capped_cone", Exactness::exact,
                            {length("height", "height along z (m)"),
@@ -94,6 +110,10 @@ SURFSUP_SDF_INSTANTIATE(CappedCone);
 
 // ---- Torus -----------------------------------------------------------------------------------
 Torus::Torus(double major_radius, double minor_radius) { init({major_radius, minor_radius}); }
+Aabb Torus::bounds() const {
+  const double R = params_[0].value + params_[1].value;
+  return Aabb::centred({R, R, params_[1].value});
+}
 const ShapeSpec& Torus::spec() {
   static const ShapeSpec s{"torus", Exactness::exact,
                            {length("major_radius", "radius of the centre circle, in the xy plane (m)"),
@@ -129,6 +149,10 @@ SURFSUP_SDF_INSTANTIATE(Plane);
 
 // ---- Funnel ----------------------------------------------------------------------------------
 Funnel::Funnel(double R, double H, double r1, double r2) { init({R, H, r1, r2}); }
+Aabb Funnel::bounds() const {
+  const double R = params_[0].value;
+  return Aabb::centred({R, R, 0.5 * params_[1].value});
+}
 const ShapeSpec& Funnel::spec() {
   static const ShapeSpec s{"funnel", Exactness::bound,
                            {length("R", "outer radius of the cylinder (m)"), length("H", "height along z (m)"),
@@ -158,6 +182,10 @@ SURFSUP_SDF_INSTANTIATE(Funnel);
 
 // ---- Bowl ------------------------------------------------------------------------------------
 Bowl::Bowl(double radius, double cut, double thickness) { init({radius, cut, thickness}); }
+Aabb Bowl::bounds() const {
+  const double r = params_[0].value + params_[2].value;
+  return {{-r, -r, -r}, {r, r, params_[1].value + params_[2].value}};
+}
 const ShapeSpec& Bowl::spec() {
   static const ShapeSpec s{"bowl", Exactness::exact,
                            {length("radius", "radius of the shell's mid-surface (m)"),

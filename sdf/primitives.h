@@ -12,6 +12,7 @@ class Sphere final : public Primitive<Sphere> {
   explicit Sphere(double radius);
   explicit Sphere(const std::vector<double>& values) { init(values); }
   static const ShapeSpec& spec();
+  Aabb bounds() const override;
   template <class T>
   T f(const Vec3<T>& p, int seed) const;
 };
@@ -22,6 +23,7 @@ class Box final : public Primitive<Box> {
   explicit Box(const Eigen::Vector3d& size);
   explicit Box(const std::vector<double>& values) { init(values); }
   static const ShapeSpec& spec();
+  Aabb bounds() const override;
   template <class T>
   T f(const Vec3<T>& p, int seed) const;
 };
@@ -32,6 +34,7 @@ class Cylinder final : public Primitive<Cylinder> {
   Cylinder(double radius, double height);
   explicit Cylinder(const std::vector<double>& values) { init(values); }
   static const ShapeSpec& spec();
+  Aabb bounds() const override;
   template <class T>
   T f(const Vec3<T>& p, int seed) const;
 };
@@ -42,6 +45,7 @@ class Cone final : public Primitive<Cone> {
   Cone(double radius, double height);
   explicit Cone(const std::vector<double>& values) { init(values); }
   static const ShapeSpec& spec();
+  Aabb bounds() const override;
   template <class T>
   T f(const Vec3<T>& p, int seed) const;
 };
@@ -53,6 +57,7 @@ class CappedCone final : public Primitive<CappedCone> {
   CappedCone(double height, double r_bottom, double r_top);
   explicit CappedCone(const std::vector<double>& values) { init(values); }
   static const ShapeSpec& spec();
+  Aabb bounds() const override;
   template <class T>
   T f(const Vec3<T>& p, int seed) const;
 
@@ -67,6 +72,7 @@ class Torus final : public Primitive<Torus> {
   Torus(double major_radius, double minor_radius);
   explicit Torus(const std::vector<double>& values) { init(values); }
   static const ShapeSpec& spec();
+  Aabb bounds() const override;
   template <class T>
   T f(const Vec3<T>& p, int seed) const;
 
@@ -97,6 +103,7 @@ class Funnel final : public Primitive<Funnel> {
   Funnel(double R, double H, double r1, double r2);
   explicit Funnel(const std::vector<double>& values) { init(values); }
   static const ShapeSpec& spec();
+  Aabb bounds() const override;
   template <class T>
   T f(const Vec3<T>& p, int seed) const;
 
@@ -112,6 +119,7 @@ class Bowl final : public Primitive<Bowl> {
   Bowl(double radius, double cut, double thickness);
   explicit Bowl(const std::vector<double>& values) { init(values); }
   static const ShapeSpec& spec();
+  Aabb bounds() const override;
   template <class T>
   T f(const Vec3<T>& p, int seed) const;
 

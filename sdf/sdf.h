@@ -35,6 +35,14 @@ struct ParamInfo {
   double upper = std::numeric_limits<double>::infinity();
 };
 
+// Axis-aligned box; infinite components for unbounded solids (a half-space, the container walls).
+struct Aabb {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  bool bounded() const { return lo.allFinite() && hi.allFinite(); }
+  static Aabb centred(const Eigen::Vector3d& half) { return {-half, half}; }
+};
+
 // Whether F is the exact Euclidean distance (|grad F| = 1 away from the medial axis) or only a
 // bound (|F| <= distance, sign correct), as CSG and approximations give.
 enum class Exactness { exact, bound };
@@ -57,6 +65,8 @@ class Sdf {
   virtual Exactness exactness() const = 0;
   // The TOML tree form of this node (DESIGN.md), exact enough to rebuild the same SDF.
   virtual toml::table to_toml() const = 0;
+  // A box containing the solid {F < 0} at the current parameters (unbounded by default).
+  virtual Aabb bounds() const { return {}; }
   const std::string& name() const { return name_; }
   void set_name(std::string n) { name_ = std::move(n); }
 

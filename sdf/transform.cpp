@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "core/error.h"
 #include "sdf/primitive.h"
 
@@ -32,6 +34,24 @@ toml::table Transform::to_toml() const {
   tr.insert("scale", params_[4].value);
   t.insert_or_assign("transform", std::move(tr));
   return t;
+}
+
+Aabb Transform::bounds() const {
+  const Aabb c = children_[0]->bounds();
+  if (!c.bounded()) return {};
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(params_[3].value, axis_).toRotationMatrix();
+  const Eigen::Vector3d t(params_[0].value, params_[1].value, params_[2].value);
+  const double s = params_[4].value;
+  Aabb out{Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()),
+           Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity())};
+  for (int corner = 0; corner < 8; ++corner) {
+    Eigen::Vector3d x;
+    for (int k = 0; k < 3; ++k) x(k) = (corner >> k & 1) ? c.hi(k) : c.lo(k);
+    const Eigen::Vector3d y = R * (s * x) + t;
+    out.lo = out.lo.cwiseMin(y);
+    out.hi = out.hi.cwiseMax(y);
+  }
+  return out;
 }
 
 template <class T>

@@ -18,6 +18,7 @@ class Transform final : public SdfNode<Transform> {
   Exactness exactness() const override { return children_[0]->exactness(); }
   // The child's table with a `transform = { translate, rotate_axis_angle, scale }` key.
   toml::table to_toml() const override;
+  Aabb bounds() const override;  // the child's box, transformed, re-boxed
   const Eigen::Vector3d& axis() const { return axis_; }  // unit
 
   template <class T>

@@ -232,3 +232,40 @@ TEST(Primitives, AxisPointsHaveFiniteDerivatives) {
 
 }  // namespace
 }  // namespace surfsup::sdf
+
+namespace surfsup::sdf {
+namespace {
+
+TEST(Primitives, BoundsContainTheSolidAndAreTight) {
+  std::vector<SdfPtr> shapes = {std::make_shared<Sphere>(0.3),
+                                std::make_shared<Box>(Eigen::Vector3d(0.4, 0.3, 0.6)),
+                                std::make_shared<Cylinder>(0.25, 0.5),
+                                std::make_shared<Cone>(0.3, 0.5),
+                                std::make_shared<CappedCone>(0.6, 0.1, 0.35),
+                                std::make_shared<Torus>(0.35, 0.1),
+                                std::make_shared<Funnel>(0.3, 0.4, 0.25, 0.05),
+                                std::make_shared<Bowl>(0.4, 0.1, 0.03)};
+  Points p = testing::random_points(20000, Eigen::Vector3d::Constant(-0.6), Eigen::Vector3d::Constant(0.6), 61);
+  for (const auto& s : shapes) {
+    const Aabb b = s->bounds();
+    ASSERT_TRUE(b.bounded()) << s->type();
+    Eigen::VectorXd F;
+    s->values(p, F);
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+    for (int i = 0; i < p.rows(); ++i) {
+      if (F(i) >= 0) continue;
+      const Eigen::Vector3d x = p.row(i).transpose();
+      EXPECT_TRUE((x.array() >= b.lo.array()).all() && (x.array() <= b.hi.array()).all()) << s->type() << " " << x.transpose();
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
+    }
+    // Tight: the sampled solid reaches within 5 cm of every face of the box.
+    EXPECT_LT((lo - b.lo).maxCoeff(), 0.05) << s->type();
+    EXPECT_LT((b.hi - hi).maxCoeff(), 0.05) << s->type();
+  }
+  EXPECT_FALSE(Plane(Eigen::Vector3d::UnitZ(), 0.0).bounds().bounded());
+  EXPECT_FALSE(Container(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()).bounds().bounded());
+}
+
+}  // namespace
+}  // namespace surfsup::sdf

@@ -54,3 +54,26 @@ TEST(Transform, RejectsZeroAxisAndNonPositiveScale) {
 
 }  // namespace
 }  // namespace surfsup::sdf
+
+namespace surfsup::sdf {
+namespace {
+
+TEST(Transform, BoundsContainTheTransformedSolid) {
+  Transform tr(std::make_shared<Box>(Eigen::Vector3d(0.3, 0.2, 0.1)), Eigen::Vector3d(0.2, 0.1, -0.1),
+               Eigen::Vector3d(1, 1, 0), 0.8, 1.5);
+  const Aabb b = tr.bounds();
+  Points p = testing::random_points(20000, Eigen::Vector3d::Constant(-0.6), Eigen::Vector3d::Constant(0.6), 44);
+  Eigen::VectorXd F;
+  tr.values(p, F);
+  int inside = 0;
+  for (int i = 0; i < p.rows(); ++i)
+    if (F(i) < 0) {
+      ++inside;
+      const Eigen::Vector3d x = p.row(i).transpose();
+      EXPECT_TRUE((x.array() >= b.lo.array()).all() && (x.array() <= b.hi.array()).all()) << x.transpose();
+    }
+  EXPECT_GT(inside, 50);
+}
+
+}  // namespace
+}  // namespace surfsup::sdf
