@@ -7,9 +7,9 @@ namespace surfsup::sdf {
 
 const char* to_string(CsgOp op) {
   switch (op) {
-    case CsgOp::union_: return "union";
-    case CsgOp::intersection: return "intersection";
-    case CsgOp::difference: return "difference";
+    case CsgOp::kUnion: return "union";
+    case CsgOp::kIntersection: return "intersection";
+    case CsgOp::kDifference: return "difference";
   }
   return "?";
 }
@@ -42,9 +42,9 @@ toml::table Csg::to_toml() const {
 
 Aabb Csg::bounds() const {
   Aabb b = children_[0]->bounds();
-  for (std::size_t c = 1; c < children_.size() && op_ != CsgOp::difference; ++c) {
+  for (std::size_t c = 1; c < children_.size() && op_ != CsgOp::kDifference; ++c) {
     const Aabb o = children_[c]->bounds();
-    if (op_ == CsgOp::union_) {
+    if (op_ == CsgOp::kUnion) {
       b.lo = b.lo.cwiseMin(o.lo);
       b.hi = b.hi.cwiseMax(o.hi);
     } else {
@@ -72,9 +72,9 @@ template <class T>
 T Csg::f(const Vec3<T>& p, int seed) const {
   // Values in the "min" domain: union takes min(F_i); intersection min(-F_i) = -max; difference
   // min(-F_0, F_1, ...) = -max(F_0, -F_1, ...).
-  const double first_sign = op_ == CsgOp::union_ ? 1.0 : -1.0;
-  const double rest_sign = op_ == CsgOp::intersection ? -1.0 : 1.0;
-  const double out_sign = op_ == CsgOp::union_ ? 1.0 : -1.0;
+  const double first_sign = op_ == CsgOp::kUnion ? 1.0 : -1.0;
+  const double rest_sign = op_ == CsgOp::kIntersection ? -1.0 : 1.0;
+  const double out_sign = op_ == CsgOp::kUnion ? 1.0 : -1.0;
   const T k = smooth_ ? param<T>(0, seed) : cst<T>(0.0);
   T acc = children_[0]->eval(p, child_seed(0, seed));
   if (first_sign < 0) acc = -acc;

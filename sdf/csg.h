@@ -13,7 +13,7 @@
 
 namespace surfsup::sdf {
 
-enum class CsgOp { union_, intersection, difference };
+enum class CsgOp { kUnion, kIntersection, kDifference };
 const char* to_string(CsgOp op);
 
 class Csg final : public SdfNode<Csg> {
@@ -26,7 +26,7 @@ class Csg final : public SdfNode<Csg> {
   CsgOp op() const { return op_; }
   bool smooth() const { return smooth_; }
   std::string type() const override;  // "union", ..., "smooth_union", ...
-  Exactness exactness() const override { return Exactness::bound; }
+  Exactness exactness() const override { return Exactness::kBound; }
   toml::table to_toml() const override;
   // union: the children's boxes joined; intersection: intersected; difference: the first child's;
   // smooth variants grown by the blend radius k.

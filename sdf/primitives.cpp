@@ -25,7 +25,7 @@ KeySpec vec3(std::string key, double lo, double hi, std::string doc) {
 Sphere::Sphere(double radius) { init({radius}); }
 Aabb Sphere::bounds() const { return Aabb::centred(Eigen::Vector3d::Constant(params_[0].value)); }
 const ShapeSpec& Sphere::spec() {
-  static const ShapeSpec s{"sphere", Exactness::exact, {length("radius", "radius (m)")}};
+  static const ShapeSpec s{"sphere", Exactness::kExact, {length("radius", "radius (m)")}};
   return s;
 }
 template <class T>
@@ -40,7 +40,7 @@ Aabb Box::bounds() const {
   return Aabb::centred(0.5 * Eigen::Vector3d(params_[0].value, params_[1].value, params_[2].value));
 }
 const ShapeSpec& Box::spec() {
-  static const ShapeSpec s{"box", Exactness::exact, {vec3("size", kMinLength, kMaxLength, "full edge lengths [x, y, z] (m)")}};
+  static const ShapeSpec s{"box", Exactness::kExact, {vec3("size", kMinLength, kMaxLength, "full edge lengths [x, y, z] (m)")}};
   return s;
 }
 template <class T>
@@ -58,7 +58,7 @@ Aabb Cylinder::bounds() const {
   return Aabb::centred({r, r, 0.5 * params_[1].value});
 }
 const ShapeSpec& Cylinder::spec() {
-  static const ShapeSpec s{"cylinder", Exactness::exact,
+  static const ShapeSpec s{"cylinder", Exactness::kExact,
                            {length("radius", "radius (m)"), length("height", "height along z (m)")}};
   return s;
 }
@@ -75,7 +75,7 @@ Aabb Cone::bounds() const {
   return Aabb::centred({r, r, 0.5 * params_[1].value});
 }
 const ShapeSpec& Cone::spec() {
-  static const ShapeSpec s{"cone", Exactness::exact,
+  static const ShapeSpec s{"cone", Exactness::kExact,
                            {length("radius", "base radius at z = -height/2 (m)"),
                             length("height", "height along z, apex at +height/2 (m)")}};
   return s;
@@ -93,7 +93,7 @@ Aabb CappedCone::bounds() const {
   return Aabb::centred({r, r, 0.5 * params_[0].value});
 }
 const ShapeSpec& CappedCone::spec() {
-  static const ShapeSpec s{"capped_cone", Exactness::exact,
+  static const ShapeSpec s{"capped_cone", Exactness::kExact,
                            {length("height", "height along z (m)"),
                             {"r_bottom", {"r_bottom"}, 0.0, kMaxLength, "radius at z = -height/2 (m)"},
                             {"r_top", {"r_top"}, 0.0, kMaxLength, "radius at z = +height/2 (m)"}}};
@@ -115,7 +115,7 @@ Aabb Torus::bounds() const {
   return Aabb::centred({R, R, params_[1].value});
 }
 const ShapeSpec& Torus::spec() {
-  static const ShapeSpec s{"torus", Exactness::exact,
+  static const ShapeSpec s{"torus", Exactness::kExact,
                            {length("major_radius", "radius of the centre circle, in the xy plane (m)"),
                             length("minor_radius", "radius of the tube, < major_radius (m)")}};
   return s;
@@ -132,7 +132,7 @@ SURFSUP_SDF_INSTANTIATE(Torus);
 // ---- Plane -----------------------------------------------------------------------------------
 Plane::Plane(const Eigen::Vector3d& normal, double offset) { init({normal.x(), normal.y(), normal.z(), offset}); }
 const ShapeSpec& Plane::spec() {
-  static const ShapeSpec s{"plane", Exactness::exact,
+  static const ShapeSpec s{"plane", Exactness::kExact,
                            {vec3("normal", -kMaxLength, kMaxLength, "outward normal [x, y, z] (any length > 0)"),
                             {"offset", {"offset"}, -kMaxLength, kMaxLength, "signed distance of the plane from the origin (m)"}}};
   return s;
@@ -154,7 +154,7 @@ Aabb Funnel::bounds() const {
   return Aabb::centred({R, R, 0.5 * params_[1].value});
 }
 const ShapeSpec& Funnel::spec() {
-  static const ShapeSpec s{"funnel", Exactness::bound,
+  static const ShapeSpec s{"funnel", Exactness::kBound,
                            {length("R", "outer radius of the cylinder (m)"), length("H", "height along z (m)"),
                             length("r1", "opening radius at the top, r2 < r1 < R (m)"),
                             {"r2", {"r2"}, 0.0, kMaxLength, "opening radius at the bottom, 0 <= r2 < r1 (m)"}}};
@@ -187,7 +187,7 @@ Aabb Bowl::bounds() const {
   return {{-r, -r, -r}, {r, r, params_[1].value + params_[2].value}};
 }
 const ShapeSpec& Bowl::spec() {
-  static const ShapeSpec s{"bowl", Exactness::exact,
+  static const ShapeSpec s{"bowl", Exactness::kExact,
                            {length("radius", "radius of the shell's mid-surface (m)"),
                             {"cut", {"cut"}, -kMaxLength, kMaxLength, "height of the rim plane above the centre, |cut| < radius (m)"},
                             length("thickness", "half-thickness of the wall, < radius (m)")}};
@@ -208,7 +208,7 @@ Container::Container(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   init({lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z()});
 }
 const ShapeSpec& Container::spec() {
-  static const ShapeSpec s{"container", Exactness::exact,
+  static const ShapeSpec s{"container", Exactness::kExact,
                            {vec3("min", -kMaxLength, kMaxLength, "lower corner of the box [x, y, z] (m)"),
                             vec3("max", -kMaxLength, kMaxLength, "upper corner of the box [x, y, z] (m)")}};
   return s;

@@ -6,7 +6,7 @@
 
 namespace surfsup::sdf {
 
-const char* to_string(Exactness e) { return e == Exactness::exact ? "exact" : "bound"; }
+const char* to_string(Exactness e) { return e == Exactness::kExact ? "exact" : "bound"; }
 
 // ---- parameters ------------------------------------------------------------------------------
 

@@ -45,7 +45,7 @@ struct Aabb {
 
 // Whether F is the exact Euclidean distance (|grad F| = 1 away from the medial axis) or only a
 // bound (|F| <= distance, sign correct), as CSG and approximations give.
-enum class Exactness { exact, bound };
+enum class Exactness { kExact, kBound };
 const char* to_string(Exactness e);
 
 class Sdf;

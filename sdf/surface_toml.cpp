@@ -34,12 +34,12 @@ const std::vector<PrimitiveEntry>& primitives() {
 
 const std::map<std::string, std::pair<CsgOp, bool>>& csg_types() {
   static const std::map<std::string, std::pair<CsgOp, bool>> m = {
-      {"union", {CsgOp::union_, false}},
-      {"intersection", {CsgOp::intersection, false}},
-      {"difference", {CsgOp::difference, false}},
-      {"smooth_union", {CsgOp::union_, true}},
-      {"smooth_intersection", {CsgOp::intersection, true}},
-      {"smooth_difference", {CsgOp::difference, true}},
+      {"union", {CsgOp::kUnion, false}},
+      {"intersection", {CsgOp::kIntersection, false}},
+      {"difference", {CsgOp::kDifference, false}},
+      {"smooth_union", {CsgOp::kUnion, true}},
+      {"smooth_intersection", {CsgOp::kIntersection, true}},
+      {"smooth_difference", {CsgOp::kDifference, true}},
   };
   return m;
 }
