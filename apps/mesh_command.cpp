@@ -36,7 +36,7 @@ struct MeshArgs {
 sdf::SdfPtr cut_to(sdf::SdfPtr f, const sdf::Aabb& box) {
   auto b = std::make_shared<sdf::Box>(Eigen::Vector3d(box.hi - box.lo));
   auto placed = std::make_shared<sdf::Transform>(b, 0.5 * (box.lo + box.hi), Eigen::Vector3d::UnitZ(), 0.0, 1.0);
-  return std::make_shared<sdf::Csg>(sdf::CsgOp::intersection, std::vector<sdf::SdfPtr>{std::move(f), placed});
+  return std::make_shared<sdf::Csg>(sdf::CsgOp::kIntersection, std::vector<sdf::SdfPtr>{std::move(f), placed});
 }
 
 void run_mesh(const MeshArgs& a) {

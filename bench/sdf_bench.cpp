@@ -48,7 +48,7 @@ const std::vector<std::pair<std::string, std::function<SdfPtr()>>>& shapes() {
                                             Eigen::Vector3d(1, 0, 0), 0.2, 1.0);
        }},
       {"union(sphere,box)", [] {
-         return std::make_shared<Csg>(CsgOp::union_,
+         return std::make_shared<Csg>(CsgOp::kUnion,
                                       std::vector<SdfPtr>{std::make_shared<Sphere>(0.2),
                                                           std::make_shared<Box>(Eigen::Vector3d(0.5, 0.2, 0.1))});
        }},

@@ -32,9 +32,9 @@ struct Pair {
 TEST(Csg, HardOperationsAreMinMaxAndDifference) {
   Pair s;
   Eigen::VectorXd u, in, d;
-  Csg(CsgOp::union_, {s.a, s.b}).values(s.p, u);
-  Csg(CsgOp::intersection, {s.a, s.b}).values(s.p, in);
-  Csg(CsgOp::difference, {s.a, s.b}).values(s.p, d);
+  Csg(CsgOp::kUnion, {s.a, s.b}).values(s.p, u);
+  Csg(CsgOp::kIntersection, {s.a, s.b}).values(s.p, in);
+  Csg(CsgOp::kDifference, {s.a, s.b}).values(s.p, d);
   for (int i = 0; i < s.p.rows(); ++i) {
     EXPECT_EQ(u(i), std::min(s.fa(i), s.fb(i)));
     EXPECT_EQ(in(i), std::max(s.fa(i), s.fb(i)));
@@ -47,8 +47,8 @@ TEST(Csg, NaryUnionAndDifferenceFoldAllChildren) {
   SdfPtr c = std::make_shared<Sphere>(0.1);
   Eigen::VectorXd fc, u, d;
   c->values(s.p, fc);
-  Csg(CsgOp::union_, {s.a, s.b, c}).values(s.p, u);
-  Csg(CsgOp::difference, {s.a, s.b, c}).values(s.p, d);
+  Csg(CsgOp::kUnion, {s.a, s.b, c}).values(s.p, u);
+  Csg(CsgOp::kDifference, {s.a, s.b, c}).values(s.p, d);
   for (int i = 0; i < s.p.rows(); ++i) {
     EXPECT_EQ(u(i), std::min({s.fa(i), s.fb(i), fc(i)}));
     EXPECT_EQ(d(i), std::max({s.fa(i), -s.fb(i), -fc(i)}));
@@ -59,7 +59,7 @@ TEST(Csg, SmoothUnionIsWithinBlendOfHardUnionAndMatchesFarFromSeam) {
   Pair s;
   const double k = 0.05;
   Eigen::VectorXd su;
-  Csg(CsgOp::union_, {s.a, s.b}, k).values(s.p, su);
+  Csg(CsgOp::kUnion, {s.a, s.b}, k).values(s.p, su);
   for (int i = 0; i < s.p.rows(); ++i) {
     const double hard = std::min(s.fa(i), s.fb(i));
     EXPECT_LE(su(i), hard + 1e-15);
@@ -74,8 +74,8 @@ TEST(Csg, SmoothIntersectionAndDifferenceMirrorUnion) {
   Pair s;
   const double k = 0.04;
   Eigen::VectorXd si, sd;
-  Csg(CsgOp::intersection, {s.a, s.b}, k).values(s.p, si);
-  Csg(CsgOp::difference, {s.a, s.b}, k).values(s.p, sd);
+  Csg(CsgOp::kIntersection, {s.a, s.b}, k).values(s.p, si);
+  Csg(CsgOp::kDifference, {s.a, s.b}, k).values(s.p, sd);
   for (int i = 0; i < s.p.rows(); ++i) {
     const double hi = std::max(s.fa(i), s.fb(i)), hd = std::max(s.fa(i), -s.fb(i));
     EXPECT_GE(si(i), hi - 1e-15);
@@ -87,7 +87,7 @@ TEST(Csg, SmoothIntersectionAndDifferenceMirrorUnion) {
 
 TEST(Csg, ParametersOfChildrenAreNamedAndSeeded) {
   Pair s;
-  Csg u(CsgOp::union_, {s.a, s.b}, 0.05);
+  Csg u(CsgOp::kUnion, {s.a, s.b}, 0.05);
   auto names = u.params();
   ASSERT_EQ(u.num_params(), 1 + (1 + 5) + (3 + 5));
   EXPECT_EQ(names[0].name, "k");
@@ -101,13 +101,13 @@ TEST(Csg, ParametersOfChildrenAreNamedAndSeeded) {
 TEST(Csg, DerivativesMatchFiniteDifferences) {
   Pair s;
   const Eigen::Vector3d lo = Eigen::Vector3d::Constant(-0.6), hi = Eigen::Vector3d::Constant(0.6);
-  testing::expect_derivatives_match_fd(Csg(CsgOp::difference, {s.a, s.b}), random_points(50, lo, hi, 32));
-  testing::expect_derivatives_match_fd(Csg(CsgOp::union_, {s.a, s.b}, 0.08), random_points(50, lo, hi, 33));
-  testing::expect_derivatives_match_fd(Csg(CsgOp::intersection, {s.a, s.b}, 0.08), random_points(50, lo, hi, 34));
+  testing::expect_derivatives_match_fd(Csg(CsgOp::kDifference, {s.a, s.b}), random_points(50, lo, hi, 32));
+  testing::expect_derivatives_match_fd(Csg(CsgOp::kUnion, {s.a, s.b}, 0.08), random_points(50, lo, hi, 33));
+  testing::expect_derivatives_match_fd(Csg(CsgOp::kIntersection, {s.a, s.b}, 0.08), random_points(50, lo, hi, 34));
 }
 
 TEST(Csg, NeedsTwoChildren) {
-  EXPECT_THROW(Csg(CsgOp::union_, {std::make_shared<Sphere>(0.1)}), Error);
+  EXPECT_THROW(Csg(CsgOp::kUnion, {std::make_shared<Sphere>(0.1)}), Error);
 }
 
 }  // namespace

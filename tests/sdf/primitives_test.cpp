@@ -209,9 +209,9 @@ TEST(Primitives, ConstraintViolationsThrowNamingTheParameter) {
 }
 
 TEST(Primitives, ExactnessIsDeclared) {
-  EXPECT_EQ(Sphere(0.1).exactness(), Exactness::exact);
-  EXPECT_EQ(Funnel(0.3, 0.4, 0.25, 0.05).exactness(), Exactness::bound);
-  EXPECT_EQ(Bowl(0.3, 0.1, 0.01).exactness(), Exactness::exact);
+  EXPECT_EQ(Sphere(0.1).exactness(), Exactness::kExact);
+  EXPECT_EQ(Funnel(0.3, 0.4, 0.25, 0.05).exactness(), Exactness::kBound);
+  EXPECT_EQ(Bowl(0.3, 0.1, 0.01).exactness(), Exactness::kExact);
 }
 
 TEST(Primitives, AxisPointsHaveFiniteDerivatives) {

@@ -33,7 +33,7 @@ TEST(Transform, TransformedSdfOfTransformedPoint) {
 
 TEST(Transform, PreservesExactnessAndUnitGradient) {
   Transform tr(std::make_shared<Torus>(0.3, 0.1), Eigen::Vector3d(0.1, 0.2, 0.3), Eigen::Vector3d(0, 1, 1), 1.1, 0.7);
-  EXPECT_EQ(tr.exactness(), Exactness::exact);
+  EXPECT_EQ(tr.exactness(), Exactness::kExact);
   testing::expect_unit_gradient(tr, random_points(300, Eigen::Vector3d::Constant(-0.5), Eigen::Vector3d::Constant(0.8), 42));
 }
 
