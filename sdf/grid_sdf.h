@@ -8,7 +8,7 @@
 // F(p) = F(clamp(p, B)) + |p - clamp(p, B)|, so F stays continuous, positive and growing away
 // from the box (when the boundary nodes are positive). Templated on the scalar, so Jets give the
 // exact gradient and Hessian-vector product of this interpolant (piecewise: within a cell the
-// Hessian has only mixed terms). No parameters. Exactness::bound: a trilinear interpolant of
+// Hessian has only mixed terms). No parameters. Exactness::kBound: a trilinear interpolant of
 // distances is not itself a distance (|grad F| ~ 1 away from the surface's medial axis).
 //
 // Files (HDF5, schema "surfsup.grid_sdf" version 1): datasets dims (int32 [3]), origin
@@ -53,10 +53,14 @@ class GridSdf : public SdfNode<GridSdf> {
   T f(const Vec3<T>& p, int seed) const;
 
   std::string type() const override { return "grid"; }
-  Exactness exactness() const override { return Exactness::bound; }
+  Exactness exactness() const override { return Exactness::kBound; }
   // { type = "grid", file = "<path>" } (+ name if set). Throws Error if the grid was never saved
   // or loaded (it has no file to refer to).
   toml::table to_toml() const override;
+  // Contains {F < 0}: the cells with a negative corner (the interpolant in a cell is at least its
+  // smallest corner value), grown beyond the grid box by -min(boundary node values) where those
+  // are negative. An empty box at the origin if no node is negative.
+  Aabb bounds() const override { return bounds_; }
 
   const ScalarGrid& grid() const { return grid_; }
   const std::string& file() const { return file_; }
@@ -65,6 +69,7 @@ class GridSdf : public SdfNode<GridSdf> {
   ScalarGrid grid_;
   std::string file_;
   Eigen::Vector3d upper_;  // far corner of the grid box
+  Aabb bounds_;
 };
 
 template <class T>
@@ -80,7 +85,8 @@ T GridSdf::f(const Vec3<T>& p, int /*seed*/) const {
     const T d = p(k) - q;
     out2 += d * d;
     const T x = (q - cst<T>(g.origin(k))) * cst<T>(inv_h);  // grid coordinate in [0, dims - 1]
-    c[k] = std::clamp(static_cast<int>(std::floor(val(x))), 0, g.dims(k) - 2);
+    const double xv = val(x);  // NaN (from a NaN point) picks cell 0, and F comes out NaN
+    c[k] = xv > 0.0 ? static_cast<int>(std::min(xv, static_cast<double>(g.dims(k) - 2))) : 0;
     u[k] = x - cst<T>(static_cast<double>(c[k]));
   }
   const double* v = g.values.data();

@@ -20,8 +20,8 @@
 // cells around it), placed by linear interpolation with the parameter clamped to
 // [1e-6, 1 - 1e-6] so vertices never coincide with nodes or with each other. Faces are
 // counter-clockwise seen from outside (normal points towards values > iso). No triangle is
-// dropped (clamping keeps every triangle non-degenerate in position except for collinear cases,
-// which leave the mesh combinatorially manifold).
+// dropped: where nodes lie exactly on the iso-surface, triangles can be slivers (edges of 1e-6
+// cells), which keeps the mesh manifold; MeshDistance handles them.
 #include <Eigen/Core>
 
 #include "io/mesh.h"

@@ -35,6 +35,7 @@ class MeshDistance {
     double distance = 0.0;                            // |p - point| >= 0
     double signed_distance = 0.0;                     // negative inside the mesh
   };
+  // For a non-finite p: face -1 and NaN distances (a numerical outcome, not an Error).
   Closest closest(const Eigen::Vector3d& p) const;
   double signed_distance(const Eigen::Vector3d& p) const { return closest(p).signed_distance; }
   // out (resized to N) = signed distance of each row of p (N x 3). Parallel (OpenMP) over points.

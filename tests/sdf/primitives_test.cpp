@@ -259,9 +259,9 @@ TEST(Primitives, BoundsContainTheSolidAndAreTight) {
       lo = lo.cwiseMin(x);
       hi = hi.cwiseMax(x);
     }
-    // Tight: the sampled solid reaches within 5 cm of every face of the box.
-    EXPECT_LT((lo - b.lo).maxCoeff(), 0.05) << s->type();
-    EXPECT_LT((b.hi - hi).maxCoeff(), 0.05) << s->type();
+    // Tight: the sampled solid reaches within 8 cm of every face of the box (a cone's apex is thin).
+    EXPECT_LT((lo - b.lo).maxCoeff(), 0.08) << s->type();
+    EXPECT_LT((b.hi - hi).maxCoeff(), 0.08) << s->type();
   }
   EXPECT_FALSE(Plane(Eigen::Vector3d::UnitZ(), 0.0).bounds().bounded());
   EXPECT_FALSE(Container(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()).bounds().bounded());

@@ -1,0 +1,13 @@
+surfsup_add_module(ad
+  SOURCES
+    concat.cpp
+    gather.cpp
+    gradcheck.cpp
+    layer_norm.cpp
+    linear.cpp
+    mlp.cpp
+    params.cpp
+    relu.cpp
+    row_index.cpp
+    scatter_add.cpp
+  PUBLIC_DEPS surfsup::core Eigen3::Eigen)
