@@ -91,6 +91,11 @@ std::shared_ptr<GridSdf> GridSdf::load(const std::filesystem::path& path) {
 }
 
 toml::table GridSdf::to_toml() const {
+  if (!source_.empty()) {
+    toml::table t = source_;
+    if (!name().empty()) t.insert_or_assign("name", name());
+    return t;
+  }
   if (file_.empty())
     fail("grid SDF: save the grid to a file first (GridSdf::save); its TOML form refers to the file");
   toml::table t;

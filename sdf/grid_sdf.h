@@ -54,9 +54,12 @@ class GridSdf : public SdfNode<GridSdf> {
 
   std::string type() const override { return "grid"; }
   Exactness exactness() const override { return Exactness::kBound; }
-  // { type = "grid", file = "<path>" } (+ name if set). Throws Error if the grid was never saved
-  // or loaded (it has no file to refer to).
+  // The description it was built from if one was set (e.g. { type = "mesh", file, resolution,
+  // padding }), else { type = "grid", file = "<path>" } (+ name if set). Throws Error if neither
+  // exists (never saved or loaded: it has no file to refer to).
   toml::table to_toml() const override;
+  // Records the TOML node this grid was built from, returned by to_toml().
+  void set_source(toml::table source) { source_ = std::move(source); }
   // Contains {F < 0}: the cells with a negative corner (the interpolant in a cell is at least its
   // smallest corner value), grown beyond the grid box by -min(boundary node values) where those
   // are negative. An empty box at the origin if no node is negative.
@@ -68,6 +71,7 @@ class GridSdf : public SdfNode<GridSdf> {
  private:
   ScalarGrid grid_;
   std::string file_;
+  toml::table source_;
   Eigen::Vector3d upper_;  // far corner of the grid box
   Aabb bounds_;
 };

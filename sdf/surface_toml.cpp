@@ -7,7 +7,9 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "io/mesh_io.h"
 #include "sdf/csg.h"
+#include "sdf/grid_sdf.h"
 #include "sdf/primitives.h"
 #include "sdf/transform.h"
 
@@ -78,6 +80,34 @@ SdfPtr apply_transform(SdfPtr node, const TomlReader& r) {
   return std::make_shared<Transform>(std::move(node), translate, axis, angle, scale);
 }
 
+// A file named in a surface node: relative paths are relative to the folder of the TOML file.
+std::filesystem::path resolve(const TomlReader& r, const std::string& file) {
+  std::filesystem::path p(file);
+  if (p.is_relative()) p = std::filesystem::path(r.file()).parent_path() / p;
+  p = p.lexically_normal();
+  if (!std::filesystem::exists(p)) r.fail_at("file", fmt::format("no such file: {}", p.string()));
+  return p;
+}
+
+// { type = "mesh", file = "bunny.obj", resolution = 96, padding = 0.05 }: a grid SDF of a closed
+// triangle mesh. { type = "grid", file = "x.h5" }: a grid SDF saved by GridSdf::save.
+SdfPtr parse_grid_node(const TomlReader& r, const std::string& type) {
+  const std::filesystem::path file = resolve(r, r.string("file"));
+  if (type == "grid") return GridSdf::load(file);
+  const std::int64_t resolution = r.integer_or("resolution", 96);
+  r.check_range("resolution", static_cast<double>(resolution), 8, 1024);
+  const double padding = r.number_or("padding", 0.05);
+  r.check_range("padding", padding, 0.0, kMaxLength);
+  auto g = GridSdf::from_mesh_resolution(io::read_mesh(file), static_cast<int>(resolution), padding);
+  toml::table src;
+  src.insert("type", "mesh");
+  src.insert("file", file.string());
+  src.insert("resolution", resolution);
+  src.insert("padding", padding);
+  g->set_source(std::move(src));
+  return g;
+}
+
 std::string allowed_types() {
   std::string s;
   for (const auto& t : surface_types()) s += (s.empty() ? "" : ", ") + t;
@@ -90,7 +120,7 @@ std::vector<std::string> surface_types() {
   std::vector<std::string> out;
   for (const auto& e : primitives()) out.push_back(e.spec().type);
   for (const char* t : {"union", "intersection", "difference", "smooth_union", "smooth_intersection",
-                        "smooth_difference"})
+                        "smooth_difference", "mesh", "grid"})
     out.emplace_back(t);
   return out;
 }
@@ -114,6 +144,11 @@ SdfPtr parse_surface(const TomlReader& r) {
       } else {
         node = std::make_shared<Csg>(it->second.first, std::move(kids));
       }
+    } else if (type == "mesh" || type == "grid") {
+      for (const char* k : {"file", "resolution", "padding"})
+        if (type == "mesh" || std::string(k) == "file") allowed.emplace_back(k);
+      r.allow_only(allowed);
+      node = parse_grid_node(r, type);
     } else {
       const PrimitiveEntry* e = nullptr;
       for (const auto& p : primitives())

@@ -138,3 +138,47 @@ TEST(SurfaceToml, ShippedSurfaceFilesLoad) {
 
 }  // namespace
 }  // namespace surfsup::sdf
+
+#include "io/mesh_io.h"
+#include "sdf/grid_sdf.h"
+#include "sdf/marching_cubes.h"
+#include "sdf/primitives.h"
+
+namespace surfsup::sdf {
+namespace {
+
+TEST(SurfaceToml, MeshNodeBuildsAGridSdfAndRoundTrips) {
+  const auto dir = std::filesystem::temp_directory_path() / "surfsup_surface_toml_mesh";
+  std::filesystem::create_directories(dir);
+  Sphere s(0.2);
+  io::write_mesh(dir / "ball.stl", mesh_sdf(s, Eigen::Vector3d::Constant(-0.25), Eigen::Vector3d::Constant(0.25), 48));
+  const std::string text =
+      "[surface]\ntype = \"mesh\"\nfile = \"ball.stl\"\nresolution = 32\npadding = 0.05\n"
+      "transform = { translate = [0.5, 0.5, 0.3] }\n";
+  write_file_atomic(dir / "ball.toml", text);
+  SdfPtr g = load_surface_file(dir / "ball.toml");
+  Points p(2, 3);
+  p << 0.5, 0.5, 0.3, 0.5, 0.5, 0.6;
+  Eigen::VectorXd F;
+  g->values(p, F);
+  EXPECT_NEAR(F(0), -0.2, 0.02);  // within a cell (0.55 / 32) of the sphere's SDF
+  EXPECT_NEAR(F(1), 0.1, 0.02);
+  // The TOML form names the resolved mesh file and rebuilds the same values.
+  write_file_atomic(dir / "again.toml", surface_to_toml(*g));
+  Eigen::VectorXd F2;
+  load_surface_file(dir / "again.toml")->values(p, F2);
+  EXPECT_EQ(F, F2);
+  // A missing file is named.
+  write_file_atomic(dir / "bad.toml", "[surface]\ntype = \"mesh\"\nfile = \"nope.stl\"\n");
+  try {
+    load_surface_file(dir / "bad.toml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("nope.stl"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.toml:3:"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace surfsup::sdf
