@@ -43,15 +43,7 @@ std::shared_ptr<GridSdf> GridSdf::from_mesh(const io::TriangleMesh& mesh, double
   const Eigen::Vector3d hi = mesh.vertices.colwise().maxCoeff().transpose();
   const Eigen::Vector3d pad = Eigen::Vector3d::Constant(padding);
   ScalarGrid g = grid_layout(lo - pad, hi + pad, spacing);
-  constexpr Eigen::Index kBatch = 1 << 16;
-  Points p;
-  Eigen::VectorXd d;
-  for (Eigen::Index first = 0; first < g.num_nodes(); first += kBatch) {
-    const Eigen::Index count = std::min(kBatch, g.num_nodes() - first);
-    node_positions(g, first, count, p);
-    md.signed_distances(p, d);
-    g.values.segment(first, count) = d;
-  }
+  sample_values([&md](const Points& p, Eigen::VectorXd& d) { md.signed_distances(p, d); }, g);
   return std::make_shared<GridSdf>(std::move(g));
 }
 

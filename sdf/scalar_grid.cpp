@@ -61,7 +61,7 @@ ScalarGrid sample_grid(const Sdf& f, const Eigen::Vector3d& lo, const Eigen::Vec
   return g;
 }
 
-void sample_values(const Sdf& f, ScalarGrid& g) {
+void sample_values(const std::function<void(const Points&, Eigen::VectorXd&)>& field, ScalarGrid& g) {
   g.values.resize(g.num_nodes());
   constexpr Eigen::Index kBatch = 1 << 16;
   Points p;
@@ -69,9 +69,13 @@ void sample_values(const Sdf& f, ScalarGrid& g) {
   for (Eigen::Index first = 0; first < g.num_nodes(); first += kBatch) {
     const Eigen::Index count = std::min(kBatch, g.num_nodes() - first);
     node_positions(g, first, count, p);
-    f.values(p, v);
+    field(p, v);
     g.values.segment(first, count) = v;
   }
+}
+
+void sample_values(const Sdf& f, ScalarGrid& g) {
+  sample_values([&f](const Points& p, Eigen::VectorXd& v) { f.values(p, v); }, g);
 }
 
 }  // namespace surfsup::sdf

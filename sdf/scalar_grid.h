@@ -4,6 +4,8 @@
 //
 // Node (i, j, k), 0 <= i < dims.x() etc., sits at origin + spacing * (i, j, k) (metres).
 // values has dims.prod() entries, x fastest: index = i + nx * (j + ny * k).
+#include <functional>
+
 #include <Eigen/Core>
 
 #include "sdf/sdf.h"
@@ -41,6 +43,9 @@ ScalarGrid grid_layout(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, dou
 // Positions of nodes [first, first + count) in index order: count x 3, metres.
 void node_positions(const ScalarGrid& g, Eigen::Index first, Eigen::Index count, Points& out);
 
+// Fills g.values (resized to g.num_nodes()) with field(points, out) evaluated on batches of
+// nodes (points: count x 3; out: resized by field to count).
+void sample_values(const std::function<void(const Points&, Eigen::VectorXd&)>& field, ScalarGrid& g);
 // Fills g.values (resized to g.num_nodes()) with f at every node of g, in batches of nodes
 // (f.values runs each batch in parallel).
 void sample_values(const Sdf& f, ScalarGrid& g);
