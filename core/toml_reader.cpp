@@ -173,7 +173,10 @@ void TomlReader::allow_only(const std::vector<std::string>& allowed) const {
     if (!ok) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw Error(fmt::format("{}: {}: unknown key '{}' (allowed: {})", where(node, file_),
+      // Point at the key itself (its value may sit further right or on another line).
+      const auto& b = k.source().begin;
+      const std::string loc = b.line ? fmt::format("{}:{}:{}", file_, b.line, b.column) : where(node, file_);
+      throw Error(fmt::format("{}: {}: unknown key '{}' (allowed: {})", loc,
                               path_.empty() ? std::string("(top level)") : path_, k.str(), list));
     }
   }

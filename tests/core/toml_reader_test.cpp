@@ -39,7 +39,7 @@ TEST(TomlReader, ErrorsNameLocationAndKey) {
   EXPECT_NE(error_of([&] { r.number("zzz"); }).find("missing key 'zzz'"), std::string::npos);
   EXPECT_NE(error_of([&] { r.sub("s").check_range("b", 1.5, 0, 1); }).find("t.toml:3:5: s.b: value 1.5 is outside"),
             std::string::npos);
-  EXPECT_EQ(error_of([&] { r.sub("s").allow_only({"b"}); }), "t.toml:4:5: s: unknown key 'c' (allowed: b)");
+  EXPECT_EQ(error_of([&] { r.sub("s").allow_only({"b"}); }), "t.toml:4:1: s: unknown key 'c' (allowed: b)");
 }
 
 TEST(TomlReader, SyntaxErrorsCarryLineAndColumn) {

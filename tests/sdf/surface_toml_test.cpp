@@ -53,7 +53,7 @@ TEST(SurfaceToml, SyntaxErrorGivesFileLineColumn) {
 
 TEST(SurfaceToml, UnknownKeyIsNamedWithLocation) {
   std::string m = error_of("[surface]\ntype = \"sphere\"\nradius = 0.3\nradiuss = 0.2\n");
-  EXPECT_NE(m.find("test.toml:4:"), std::string::npos) << m;
+  EXPECT_NE(m.find("test.toml:4:1:"), std::string::npos) << m;
   EXPECT_NE(m.find("unknown key 'radiuss'"), std::string::npos) << m;
 }
 
