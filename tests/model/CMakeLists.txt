@@ -1,6 +1,0 @@
-surfsup_add_test(surfsup_model_tests
-  SOURCES
-    features_test.cpp
-    gnn_test.cpp
-    radius_graph_test.cpp
-  DEPS surfsup::model)

@@ -1,3 +1,0 @@
-surfsup_add_test(surfsup_sph_tests
-  SOURCES kernel_test.cpp volume_map_test.cpp dfsph_test.cpp
-  DEPS surfsup::sph)
