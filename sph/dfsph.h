@@ -1,0 +1,138 @@
+#pragma once
+// DFSPH (Bender & Koschier 2015/2017, constants as in SPlisHSPlasH) with volume-map boundaries.
+//
+// Per time step (SPlisHSPlasH's order): neighbour search; densities rho_i / rho0 =
+// V sum_j W_ij (self included) + sum_b V_b W_ib and the DFSPH factors; divergence-free solve
+// (dDensity/dt -> 0, warm-started); CFL time step dt = cfl 2r / v_max, capped so that steps land
+// exactly on the frame times (a frame is split into equal steps); gravity and XSPH viscosity
+// v_i += xsph sum_j (V / rho_j) (v_j - v_i) W_ij (per step, so its effect grows with the step
+// count; boundaries are free-slip); constant-density solve (predicted rho / rho0 -> 1,
+// warm-started, only compression counts); x += dt v; push-out safety net.
+// Particle volume V = 0.8 (2r)^3 (SPlisHSPlasH; the lattice of spacing 2r starts at 0.8 rho0 and
+// settles), support h = 4r, tolerances: mean density error 0.01 %, mean divergence error per step
+// 0.1 %. In both solvers a stiffness c_i (m^2/s) changes velocities by
+//   dv_i = -sum_j V (c_i + c_j) grad W_ij - c_i sum_b V_b grad W_ib,
+// and the warm start applies last step's accumulated c (scaled by dt / dt_previous) first.
+//
+// Push-out: after each step, a particle whose exact F is negative for some boundary is moved
+// along grad F to F = 0.01 r and loses its velocity into the solid (counted per frame).
+// Determinism: every parallel loop writes per-particle values only; all reductions are serial in
+// particle order, so results are bitwise identical for any OpenMP thread count. Particle i keeps
+// index i for the whole run (stable ids).
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "sdf/sdf.h"
+#include "sph/kernel.h"
+#include "sph/neighbor_search.h"
+#include "sph/volume_map.h"
+
+namespace surfsup::sph {
+
+struct SolverSettings {
+  double particle_radius = 0.025;              // r (m)
+  double rest_density = 1000.0;                // rho0 (kg/m^3)
+  double frame_dt = 0.005;                     // output frame spacing (s); also the largest step
+  double cfl = 0.4;                            // dt <= cfl * 2r / v_max
+  double min_dt = 1e-6;                        // below this the run stops (status)
+  double max_density_error = 1e-4;             // mean relative compression (0.01 %)
+  double max_divergence_error = 1e-3;          // mean relative density change per step (0.1 %)
+  int min_iterations = 2;
+  int max_iterations = 100;
+  int min_divergence_iterations = 1;
+  int max_divergence_iterations = 100;
+  bool divergence_solver = true;
+  bool warm_start = true;
+  double xsph = 0.01;                          // XSPH viscosity coefficient (dimensionless)
+  Eigen::Vector3d gravity{0.0, 0.0, -9.81};
+  double map_spacing = 0.0;                    // volume-map node spacing (m); 0 = r
+  double boundary_offset = 0.5;                // solids grown by this many r for densities (VolumeMap)
+
+  double support() const { return 4.0 * particle_radius; }
+  double particle_volume() const { return 0.8 * 8.0 * particle_radius * particle_radius * particle_radius; }
+  // Throws Error naming the first invalid setting.
+  void validate() const;
+};
+
+// Particle centres filling the box [lo, hi] on a cubic lattice of spacing 2r:
+// n = round(extent / 2r) - 1 per axis (at least 1), centred in the box (as SPlisHSPlasH's regular
+// fluid blocks). Error if the box is inverted or smaller than 2r.
+Positions block_particles(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double r);
+
+enum class RunStatus { kOk, kNonFinite, kTimeStepTooSmall };
+const char* to_string(RunStatus s);
+
+struct FrameDiagnostics {
+  int frame = 0;                        // index of the frame reached (time = frame * frame_dt)
+  double time = 0.0;
+  int steps = 0;                        // time steps in this frame
+  int pressure_iterations = 0;          // summed over the frame's steps
+  int divergence_iterations = 0;
+  double avg_density_error = 0.0;       // mean of max(rho / rho0 - 1, 0) at the frame's positions
+  double max_density_error = 0.0;       // max of the same
+  double max_speed = 0.0;               // m/s
+  int pushed_out = 0;                   // push-out corrections in this frame
+  RunStatus status = RunStatus::kOk;
+};
+
+class Solver {
+ public:
+  // `container`: the fluid box (walls on all sides). `surfaces`: rigid solids (may be empty).
+  // x0, v0: N x 3 initial positions and velocities. Error on invalid settings, sizes, or
+  // particles outside the container.
+  Solver(const SolverSettings& settings, const sdf::Aabb& container, std::vector<sdf::SdfPtr> surfaces,
+         Positions x0, Positions v0);
+
+  // Advances exactly one frame (to (frame + 1) * frame_dt). After a non-Ok status the state is
+  // frozen and further calls return that status without stepping.
+  FrameDiagnostics step_frame();
+
+  const Positions& positions() const { return x_; }
+  const Positions& velocities() const { return v_; }
+  // rho / rho0 per particle at the current positions.
+  const std::vector<double>& densities() const { return rho_; }
+  int num_particles() const { return static_cast<int>(x_.rows()); }
+  int frame() const { return frame_; }
+  double time() const { return frame_ * settings_.frame_dt; }
+  std::int64_t total_steps() const { return total_steps_; }
+  RunStatus status() const { return status_; }
+  const SolverSettings& settings() const { return settings_; }
+  // Volume maps: [0] the container walls, then the surfaces in order.
+  const std::vector<std::shared_ptr<const VolumeMap>>& boundaries() const { return maps_; }
+  // Smallest exact F over all particles for boundary b (for checks).
+  double min_sdf(std::size_t b) const;
+
+ private:
+  void prepare();  // neighbours, kernel pairs, boundary samples, densities, factors at x_
+  void compute_density_change(std::vector<double>& out) const;
+  void apply_stiffness(const std::vector<double>& c);
+  int divergence_solve(double dt);
+  int pressure_solve(double dt);
+  int push_out();
+  void step(double dt);
+  double cfl_dt() const;
+
+  SolverSettings settings_;
+  CubicKernel kernel_;
+  sdf::Aabb container_;
+  std::vector<std::shared_ptr<const VolumeMap>> maps_;
+  NeighborSearch search_;
+  Positions x_, v_;
+  bool prepared_ = false;
+  std::vector<double> pair_w_;     // per neighbour pair
+  std::vector<double> pair_grad_;  // 3 per neighbour pair (grad W_ij)
+  std::vector<double> bnd_w_;      // sum_b V_b W_ib per particle
+  std::vector<double> bnd_grad_;   // 3 per particle: sum_b V_b grad W_ib
+  std::vector<int> bnd_count_;     // boundaries within the support
+  std::vector<double> rho_, alpha_, adv_, c_, cv_acc_, cp_acc_, tmp_;
+  double last_dt_ = 0.0;
+  int frame_ = 0;
+  std::int64_t total_steps_ = 0;
+  RunStatus status_ = RunStatus::kOk;
+  int frame_pressure_iterations_ = 0, frame_divergence_iterations_ = 0, frame_pushed_ = 0;
+};
+
+}  // namespace surfsup::sph

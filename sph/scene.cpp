@@ -1,0 +1,122 @@
+#include "sph/scene.h"
+
+#include <cmath>
+
+#include "core/error.h"
+#include "core/toml_reader.h"
+#include "sdf/surface_toml.h"
+
+namespace surfsup::sph {
+namespace {
+
+Eigen::Vector3d vec3(const TomlReader& t, std::string_view key) {
+  const std::vector<double> v = t.numbers(key, 3);
+  const Eigen::Vector3d out(v[0], v[1], v[2]);
+  if (!out.allFinite()) t.fail_at(key, "values must be finite");
+  return out;
+}
+
+}  // namespace
+
+int Scene::num_frames() const { return static_cast<int>(std::lround(duration / settings.frame_dt)); }
+
+void Scene::initial_state(Positions& x, Positions& v) const {
+  std::vector<Positions> parts;
+  Eigen::Index n = 0;
+  for (const auto& b : fluid) {
+    parts.push_back(block_particles(b.lo, b.hi, settings.particle_radius));
+    n += parts.back().rows();
+  }
+  x.resize(n, 3);
+  v.resize(n, 3);
+  Eigen::Index at = 0;
+  for (std::size_t k = 0; k < fluid.size(); ++k) {
+    x.middleRows(at, parts[k].rows()) = parts[k];
+    v.middleRows(at, parts[k].rows()).rowwise() = fluid[k].velocity.transpose();
+    at += parts[k].rows();
+  }
+}
+
+Scene parse_scene(const toml::table& doc, const std::string& file) {
+  const TomlReader root(doc, file, "");
+  root.allow_only({"container", "fluid", "surface", "surfaces", "simulation", "output"});
+  Scene s;
+
+  const TomlReader c = root.sub("container");
+  c.allow_only({"min", "max"});
+  s.container.lo = vec3(c, "min");
+  s.container.hi = vec3(c, "max");
+  if (!((s.container.hi - s.container.lo).array() > 0.0).all()) c.fail_at("max", "must exceed min on every axis");
+
+  const TomlReader sim = root.sub("simulation");
+  sim.allow_only({"duration", "dt", "particle_radius", "viscosity", "cfl", "max_density_error", "max_divergence_error",
+                  "gravity", "seed"});
+  SolverSettings& st = s.settings;
+  s.duration = sim.number("duration");
+  sim.check_range("duration", s.duration, 0.0, 1e6);
+  st.frame_dt = sim.number_or("dt", st.frame_dt);
+  sim.check_range("dt", st.frame_dt, 1e-5, 1.0);
+  const double frames = s.duration / st.frame_dt;
+  if (std::abs(frames - std::round(frames)) > 1e-9 * std::max(1.0, frames) || std::round(frames) < 1)
+    sim.fail_at("duration", fmt::format("{} s is not a whole number (>= 1) of frames of dt = {} s", s.duration, st.frame_dt));
+  st.particle_radius = sim.number_or("particle_radius", st.particle_radius);
+  sim.check_range("particle_radius", st.particle_radius, 1e-4, 1.0);
+  st.xsph = sim.number_or("viscosity", st.xsph);
+  sim.check_range("viscosity", st.xsph, 0.0, 1.0);
+  st.cfl = sim.number_or("cfl", st.cfl);
+  sim.check_range("cfl", st.cfl, 0.01, 1.0);
+  st.max_density_error = sim.number_or("max_density_error", st.max_density_error);
+  sim.check_range("max_density_error", st.max_density_error, 1e-7, 0.1);
+  st.max_divergence_error = sim.number_or("max_divergence_error", st.max_divergence_error);
+  sim.check_range("max_divergence_error", st.max_divergence_error, 1e-7, 0.1);
+  if (sim.has("gravity")) st.gravity = vec3(sim, "gravity");
+  s.seed = sim.integer_or("seed", 0);
+  st.min_dt = std::min(st.min_dt, 0.5 * st.frame_dt);
+  const double span = 2.0 * st.support();
+  if (!((s.container.hi - s.container.lo).array() > span).all())
+    c.fail_at("max", fmt::format("the container must be wider than {} m (two kernel supports) on every axis", span));
+
+  if (!root.has("fluid")) root.fail_at("fluid", "missing key: at least one [[fluid]] block is required");
+  for (const TomlReader& b : root.subs("fluid")) {
+    b.allow_only({"min", "max", "velocity"});
+    FluidBlock fb;
+    fb.lo = vec3(b, "min");
+    fb.hi = vec3(b, "max");
+    if (!((fb.hi - fb.lo).array() >= 2.0 * st.particle_radius).all())
+      b.fail_at("max", fmt::format("the block must be at least one particle diameter ({} m) wide on every axis",
+                                   2.0 * st.particle_radius));
+    if ((fb.lo.array() < s.container.lo.array()).any() || (fb.hi.array() > s.container.hi.array()).any())
+      b.fail_at("min", "the block must lie inside the container");
+    if (b.has("velocity")) fb.velocity = vec3(b, "velocity");
+    s.fluid.push_back(fb);
+  }
+
+  if (root.has("surface") && root.has("surfaces")) root.fail_at("surfaces", "give either [surface] or [[surfaces]], not both");
+  if (root.has("surface")) s.surfaces.push_back(sdf::parse_surface(root.sub("surface")));
+  if (root.has("surfaces"))
+    for (const TomlReader& t : root.subs("surfaces")) s.surfaces.push_back(sdf::parse_surface(t));
+
+  if (root.has("output")) {
+    const TomlReader o = root.sub("output");
+    o.allow_only({"png_every", "vtk_every", "png_size"});
+    s.output.png_every = static_cast<int>(o.integer_or("png_every", s.output.png_every));
+    o.check_range("png_every", s.output.png_every, 1, 1e6);
+    s.output.vtk_every = static_cast<int>(o.integer_or("vtk_every", s.output.vtk_every));
+    o.check_range("vtk_every", s.output.vtk_every, 1, 1e6);
+    if (o.has("png_size")) {
+      const std::vector<double> sz = o.numbers("png_size", 2);
+      o.check_range("png_size", sz[0], 16, 8192);
+      o.check_range("png_size", sz[1], 16, 8192);
+      s.output.png_width = static_cast<int>(sz[0]);
+      s.output.png_height = static_cast<int>(sz[1]);
+    }
+  }
+  return s;
+}
+
+Scene load_scene(const std::filesystem::path& path) {
+  const toml::table doc = read_toml_file(path);
+  return parse_scene(doc, path.string());
+}
+
+}  // namespace surfsup::sph

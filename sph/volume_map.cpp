@@ -1,0 +1,209 @@
+#include "sph/volume_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "sdf/surface_toml.h"
+
+namespace surfsup::sph {
+namespace {
+constexpr int kTable = 4001;
+}
+
+PlaneIntegral::PlaneIntegral(const CubicKernel& kernel) : h_(kernel.support()), step_(2.0 * h_ / (kTable - 1)) {
+  // A(z) = 2 pi integral_{|z|}^{h} W(s) s ds by composite Simpson on a fine sub-grid.
+  auto area = [&](double z) {
+    const double a = std::abs(z);
+    if (a >= h_) return 0.0;
+    const int m = 200;
+    const double ds = (h_ - a) / m;
+    double sum = 0.0;
+    for (int k = 0; k <= m; ++k) {
+      const double s = a + k * ds;
+      const double wgt = (k == 0 || k == m) ? 1.0 : (k % 2 ? 4.0 : 2.0);
+      sum += wgt * kernel.w(s) * s;
+    }
+    return 2.0 * std::numbers::pi * sum * ds / 3.0;
+  };
+  area_.resize(kTable);
+  for (int k = 0; k < kTable; ++k) area_[k] = area(-h_ + k * step_);
+  // psi(d) = integral_d^h A; accumulate from d = h downwards with the trapezoid rule on the fine
+  // table, then normalise so that psi(-h) = 1 exactly (removes the quadrature's tiny scale error).
+  psi_.assign(kTable, 0.0);
+  for (int k = kTable - 2; k >= 0; --k) psi_[k] = psi_[k + 1] + 0.5 * step_ * (area_[k] + area_[k + 1]);
+  const double total = psi_[0];
+  for (double& p : psi_) p /= total;
+  for (double& a : area_) a /= total;
+}
+
+double PlaneIntegral::psi(double d) const {
+  if (d <= -h_) return 1.0;
+  if (d >= h_) return 0.0;
+  const double u = (d + h_) / step_;
+  const int k = std::min(static_cast<int>(u), kTable - 2);
+  const double t = u - k;
+  // Integrate the linear interpolant of A exactly, so that dpsi is the derivative of psi.
+  return psi_[k + 1] + step_ * (1.0 - t) * (0.5 * (1.0 - t) * area_[k] + 0.5 * (1.0 + t) * area_[k + 1]);
+}
+
+double PlaneIntegral::dpsi(double d) const {
+  if (d <= -h_ || d >= h_) return 0.0;
+  const double u = (d + h_) / step_;
+  const int k = std::min(static_cast<int>(u), kTable - 2);
+  const double t = u - k;
+  return -((1.0 - t) * area_[k] + t * area_[k + 1]);
+}
+
+VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKernel& kernel, double spacing,
+                     double offset)
+    : surface_(std::move(surface)), h_(kernel.support()), spacing_(spacing) {
+  if (!surface_) fail("volume map: null surface");
+  if (!domain.bounded()) fail("volume map: the domain must be bounded");
+  if (!(spacing > 0.0) || !std::isfinite(spacing)) fail("volume map: spacing {} must be positive", spacing);
+  if (!(offset >= 0.0 && offset < h_)) fail("volume map: offset {} must be in [0, h = {})", offset, h_);
+  // Grid over the domain grown by the support (+ 2 nodes for the spline stencil), cut to the
+  // solid's own bounds (grown likewise) if it has any.
+  const Eigen::Vector3d grow = Eigen::Vector3d::Constant(h_ + offset + 2 * spacing);
+  sdf::Aabb box{domain.lo - grow, domain.hi + grow};
+  const sdf::Aabb sb = surface_->bounds();
+  if (sb.bounded()) {
+    box.lo = box.lo.cwiseMax(sb.lo - grow);
+    box.hi = box.hi.cwiseMin(sb.hi + grow);
+  }
+  origin_ = box.lo;
+  for (int k = 0; k < 3; ++k)
+    dims_(k) = std::max(4, static_cast<int>(std::ceil((box.hi(k) - box.lo(k)) / spacing)) + 1);
+  const Eigen::Index n = static_cast<Eigen::Index>(dims_.x()) * dims_.y() * dims_.z();
+  if (n > (Eigen::Index(1) << 28)) fail("volume map: {} nodes is too many (spacing {} m)", n, spacing);
+  psi_.assign(static_cast<std::size_t>(n), 0.0);
+
+  // Ball lattice: offsets and normalised kernel weights.
+  const double delta = h_ / 8.0;
+  std::vector<Eigen::Vector3d> offs;
+  std::vector<double> wts;
+  double total = 0.0;
+  for (int i = -8; i <= 8; ++i)
+    for (int j = -8; j <= 8; ++j)
+      for (int k = -8; k <= 8; ++k) {
+        const Eigen::Vector3d s = delta * Eigen::Vector3d(i, j, k);
+        const double w = kernel.w(s.norm());
+        if (w <= 0.0) continue;
+        offs.push_back(s);
+        wts.push_back(w);
+        total += w;
+      }
+  for (double& w : wts) w /= total;
+  const double band = h_ + 2.0 * spacing;
+  const sdf::Sdf& f = *surface_;
+  const PlaneIntegral plane(kernel);
+  int integrated = 0;
+#pragma omp parallel for schedule(dynamic, 64) reduction(+ : integrated)
+  for (Eigen::Index idx = 0; idx < n; ++idx) {
+    const int i = static_cast<int>(idx % dims_.x());
+    const int j = static_cast<int>((idx / dims_.x()) % dims_.y());
+    const int k = static_cast<int>(idx / (static_cast<Eigen::Index>(dims_.x()) * dims_.y()));
+    const Eigen::Vector3d x = origin_ + spacing * Eigen::Vector3d(i, j, k);
+    sdf::Vec3<sdf::Jet3> q;
+    for (int a = 0; a < 3; ++a) q(a) = sdf::Jet3(x(a), a);
+    const sdf::Jet3 J = f.eval(q, -1);
+    const double phi = J.a - offset;
+    double& out = psi_[static_cast<std::size_t>(idx)];
+    if (phi >= band) continue;
+    if (phi <= -band) {
+      out = 1.0;
+      continue;
+    }
+    Eigen::Vector3d nrm(J.v[0], J.v[1], J.v[2]);
+    const double len = nrm.norm();
+    nrm = len > 0 ? Eigen::Vector3d(nrm / len) : Eigen::Vector3d::UnitZ();
+    // Exact tangent-plane value plus the quadrature's difference between the solid and that plane
+    // (the lattice error is the same in both terms and cancels for locally flat walls).
+    double sum = plane.psi(phi);
+    for (std::size_t s = 0; s < offs.size(); ++s) {
+      const Eigen::Vector3d y = x + offs[s];
+      const double fs = f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1) - offset;
+      sum += wts[s] * (std::clamp(0.5 - fs / delta, 0.0, 1.0) - std::clamp(0.5 - (phi + nrm.dot(offs[s])) / delta, 0.0, 1.0));
+    }
+    out = std::clamp(sum, 0.0, 1.0);
+    ++integrated;
+  }
+  integrated_ = integrated;
+}
+
+namespace {
+// Catmull-Rom weights (and their derivatives in t) of nodes c-1, c, c+1, c+2 at c + t.
+void catmull_rom(double t, double w[4], double dw[4]) {
+  const double t2 = t * t, t3 = t2 * t;
+  w[0] = 0.5 * (-t3 + 2 * t2 - t);
+  w[1] = 0.5 * (3 * t3 - 5 * t2 + 2);
+  w[2] = 0.5 * (-3 * t3 + 4 * t2 + t);
+  w[3] = 0.5 * (t3 - t2);
+  dw[0] = 0.5 * (-3 * t2 + 4 * t - 1);
+  dw[1] = 0.5 * (9 * t2 - 10 * t);
+  dw[2] = 0.5 * (-9 * t2 + 8 * t + 1);
+  dw[3] = 0.5 * (3 * t2 - 2 * t);
+}
+}  // namespace
+
+bool VolumeMap::sample(const Eigen::Vector3d& x, Sample& s) const {
+  const Eigen::Vector3d u = (x - origin_) / spacing_;
+  int c[3];
+  double w[3][4], dw[3][4];
+  for (int k = 0; k < 3; ++k) {
+    // The stencil c-1 .. c+2 must lie inside the grid.
+    if (!(u(k) >= 1.0 && u(k) < dims_(k) - 2)) return false;
+    c[k] = static_cast<int>(u(k));
+    catmull_rom(u(k) - c[k], w[k], dw[k]);
+  }
+  const Eigen::Index sy = dims_.x(), sz = static_cast<Eigen::Index>(dims_.x()) * dims_.y();
+  double val = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+  bool any = false;
+  for (int c2 = 0; c2 < 4; ++c2) {
+    for (int c1 = 0; c1 < 4; ++c1) {
+      const double* row = psi_.data() + (c[0] - 1) + (c[1] - 1 + c1) * sy + (c[2] - 1 + c2) * sz;
+      double rv = 0.0, rd = 0.0;
+      for (int c0 = 0; c0 < 4; ++c0) {
+        rv += w[0][c0] * row[c0];
+        rd += dw[0][c0] * row[c0];
+        any = any || row[c0] != 0.0;
+      }
+      val += w[1][c1] * w[2][c2] * rv;
+      gx += w[1][c1] * w[2][c2] * rd;
+      gy += dw[1][c1] * w[2][c2] * rv;
+      gz += w[1][c1] * dw[2][c2] * rv;
+    }
+  }
+  if (!any) return false;
+  s.psi = val;
+  s.grad_psi = Eigen::Vector3d(gx, gy, gz) / spacing_;
+  return true;
+}
+
+std::shared_ptr<const VolumeMap> cached_volume_map(const sdf::SdfPtr& surface, const sdf::Aabb& domain,
+                                                   const CubicKernel& kernel, double spacing, double offset) {
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const VolumeMap>> cache;
+  std::string key;
+  try {
+    key = fmt::format("{}|{} {} {}|{} {} {}|{}|{}|{}", sdf::surface_to_toml(*surface), domain.lo.x(), domain.lo.y(),
+                      domain.lo.z(), domain.hi.x(), domain.hi.y(), domain.hi.z(), kernel.support(), spacing, offset);
+  } catch (const Error&) {
+    return std::make_shared<VolumeMap>(surface, domain, kernel, spacing, offset);
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
+  }
+  auto map = std::make_shared<const VolumeMap>(surface, domain, kernel, spacing, offset);
+  std::lock_guard<std::mutex> lock(mutex);
+  if (cache.size() >= 16) cache.erase(cache.begin());
+  return cache.emplace(key, map).first->second;
+}
+
+}  // namespace surfsup::sph

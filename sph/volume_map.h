@@ -1,0 +1,85 @@
+#pragma once
+// Volume maps: the boundary's contribution to SPH densities, precomputed on a grid per solid
+// (after Bender, Kugelstadt, Weiler & Koschier 2019, "Volume maps: an implicit boundary
+// representation for SPH", and the density maps of Koschier & Bender 2017).
+//
+// A static solid S = {F < 0} (any Sdf: exact or a bound, meshes included) adds to the normalised
+// density of a particle at x the kernel-weighted volume of the solid around it,
+//   psi(x) = integral over S of W(x - y) dy          (in [0, 1]; 1/2 on a flat wall),
+// which is what the solid would contribute if it were filled with fluid at rest density; its
+// gradient gives the boundary's pressure force. psi is a convolution of the solid's indicator
+// with the C2 kernel, hence smooth even at concave corners and edges (container corners, the
+// axis of a funnel's opening) where F itself has kinks. It is integrated numerically at the nodes
+// of a grid and interpolated with tricubic Catmull-Rom splines (C1), whose exact gradient is
+// used, so that the density predicted by the solver and the force it applies agree.
+// (The paper's single boundary sample V(x) W(x - x_b) approximates the same integral; storing the
+// integral itself avoids its closest-point heuristics.)
+//
+// Node values: psi_plane(F(x)), the exact integral for the tangent plane at x (PlaneIntegral),
+// plus the difference between the solid and that plane by quadrature — points s on a lattice of
+// spacing d = h / 8 inside the kernel ball, weights W(s) normalised to sum to one, times the
+// smoothed indicators clamp(1/2 - F(x+s) / d, 0, 1) and clamp(1/2 - (F(x) + n . s) / d, 0, 1). The
+// lattice error cancels where the wall is locally flat, so nodes are exact for planes and the
+// spline's interpolation error is all that remains there. Nodes with F > h + 2 spacing get psi = 0
+// and nodes with F < -(h + 2 spacing) get psi = 1 without quadrature.
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "sdf/sdf.h"
+#include "sph/kernel.h"
+
+namespace surfsup::sph {
+
+// psi_plane(d) = integral of W over the half-space beyond a wall at signed distance d from x
+// (d < 0: x inside the solid), and its derivative; tabulated on [-h, h].
+class PlaneIntegral {
+ public:
+  explicit PlaneIntegral(const CubicKernel& kernel);
+  double psi(double d) const;
+  double dpsi(double d) const;  // = -A(|d|), A(z) the kernel integrated over a plane at distance z
+
+ private:
+  double h_, step_;
+  std::vector<double> psi_, area_;  // at d_k = -h + k step
+};
+
+class VolumeMap {
+ public:
+  // Map of `surface` for particles inside `domain` (bounded: the container box). `spacing`: node
+  // spacing of the grid (m). `offset` (m, >= 0): the solid is grown by it for the density (F is
+  // replaced by F - offset), which keeps particle centres off the true surface: a particle at the
+  // wall sees more than half a kernel of solid and is pushed back before it reaches F = 0.
+  // Throws Error for an unbounded domain or invalid sizes.
+  VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKernel& kernel, double spacing,
+            double offset = 0.0);
+
+  struct Sample {
+    double psi = 0.0;                                    // boundary density contribution
+    Eigen::Vector3d grad_psi = Eigen::Vector3d::Zero();  // its gradient (points into the solid)
+  };
+  // Fills `s` and returns true if the solid contributes at x (psi > 0 at some interpolation node);
+  // returns false (psi = 0) otherwise, also outside the grid (farther than h from the solid).
+  bool sample(const Eigen::Vector3d& x, Sample& s) const;
+
+  const sdf::Sdf& surface() const { return *surface_; }
+  double support() const { return h_; }
+  int integrated_nodes() const { return integrated_; }
+
+ private:
+  sdf::SdfPtr surface_;
+  double h_;
+  double spacing_;
+  Eigen::Vector3d origin_;
+  Eigen::Vector3i dims_;
+  std::vector<double> psi_;  // per node, x fastest
+  int integrated_ = 0;
+};
+
+// The map for (surface, domain, kernel support, spacing), built once and kept in an in-memory
+// cache keyed by the surface's TOML text and the numbers (thread-safe). Surfaces whose TOML form
+// cannot be written (an unsaved grid) are not cached.
+std::shared_ptr<const VolumeMap> cached_volume_map(const sdf::SdfPtr& surface, const sdf::Aabb& domain,
+                                                   const CubicKernel& kernel, double spacing, double offset);
+
+}  // namespace surfsup::sph

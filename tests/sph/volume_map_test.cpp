@@ -1,0 +1,137 @@
+// Volume maps: the boundary density psi of a plane equals the exact 1-D integral; psi and its
+// gradient agree (finite differences) near curved solids and container corners; the cache
+// returns one map per surface.
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <random>
+
+#include "sdf/primitives.h"
+#include "sdf/transform.h"
+#include "sph/volume_map.h"
+
+namespace surfsup::sph {
+namespace {
+
+const sdf::Aabb kDomain{Eigen::Vector3d(-0.5, -0.5, -0.5), Eigen::Vector3d(0.5, 0.5, 0.5)};
+
+// Exact integral of W over the half-space {z < -d} by direct quadrature in z (independent of the
+// PlaneIntegral table): int_{-h}^{-d} 2 pi int_{|z|}^h W(s) s ds dz.
+double plane_reference(const CubicKernel& k, double d) {
+  const double h = k.support();
+  const int m = 4000;
+  double sum = 0.0;
+  for (int a = 0; a < m; ++a) {
+    const double z = -h + (a + 0.5) * (h - d) / m;  // z from -h to -d
+    double area = 0.0;
+    const int q = 400;
+    for (int b = 0; b < q; ++b) {
+      const double s = std::abs(z) + (b + 0.5) * (h - std::abs(z)) / q;
+      area += k.w(s) * s * (h - std::abs(z)) / q;
+    }
+    sum += 2 * std::numbers::pi * area * (h - d) / m;
+  }
+  return sum;
+}
+
+TEST(PlaneIntegral, MatchesTheExactOneDimensionalIntegral) {
+  const CubicKernel k(0.1);
+  const PlaneIntegral p(k);
+  EXPECT_NEAR(p.psi(0.0), 0.5, 1e-9);
+  EXPECT_DOUBLE_EQ(p.psi(-0.1), 1.0);
+  EXPECT_DOUBLE_EQ(p.psi(0.1), 0.0);
+  for (double d : {-0.07, -0.02, 0.01, 0.025, 0.05, 0.08}) EXPECT_NEAR(p.psi(d), plane_reference(k, d), 2e-6) << d;
+  for (double d : {-0.06, 0.0, 0.03, 0.07}) {
+    const double e = 1e-6;
+    EXPECT_NEAR(p.dpsi(d), (p.psi(d + e) - p.psi(d - e)) / (2 * e), 1e-6) << d;
+  }
+}
+
+TEST(VolumeMap, TiltedPlaneMatchesTheExactIntegral) {
+  const CubicKernel k(0.1);
+  const Eigen::Vector3d n = Eigen::Vector3d(0.3, -0.2, 1.0).normalized();
+  auto plane = std::make_shared<sdf::Plane>(Eigen::Vector3d(0.3, -0.2, 1.0), -0.1);
+  VolumeMap map(plane, kDomain, k, 0.025);
+  const PlaneIntegral ref(k);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  int near = 0;
+  for (int t = 0; t < 500; ++t) {
+    const Eigen::Vector3d x(u(rng), u(rng), u(rng));
+    const double d = n.dot(x) + 0.1;
+    if (std::abs(d) > 0.1) continue;
+    VolumeMap::Sample s;
+    ASSERT_TRUE(map.sample(x, s)) << d;
+    ++near;
+    EXPECT_NEAR(s.psi, ref.psi(d), 6e-3) << d;  // spline interpolation at spacing h / 4
+    EXPECT_LT((s.grad_psi - ref.dpsi(d) * n).norm(), 0.1 * 15.0) << d;  // |dpsi| <= 15 / m; the spline is weakest at d = 0, where psi has a C2 kink
+  }
+  EXPECT_GT(near, 50);
+}
+
+// psi of a sphere vs brute-force quadrature, and grad psi vs finite differences of psi.
+TEST(VolumeMap, CurvedSolidAndItsGradientAreConsistent) {
+  const CubicKernel k(0.1);
+  auto sphere = std::make_shared<sdf::Sphere>(0.2);
+  VolumeMap map(sphere, kDomain, k, 0.0125);
+  EXPECT_GT(map.integrated_nodes(), 0);
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> nd;
+  for (int t = 0; t < 40; ++t) {
+    Eigen::Vector3d dir(nd(rng), nd(rng), nd(rng));
+    dir.normalize();
+    const double dist = 0.2 + 0.0 + 0.09 * (t % 10) / 10.0;  // 0 .. 0.09 outside the surface
+    const Eigen::Vector3d x = dist * dir;
+    VolumeMap::Sample s;
+    ASSERT_TRUE(map.sample(x, s));
+    // Reference: integral of W over the ball of radius 0.2 (fine lattice).
+    double ref = 0.0;
+    const double dl = 0.004;
+    for (double a = -0.1; a <= 0.1; a += dl)
+      for (double b = -0.1; b <= 0.1; b += dl)
+        for (double c = -0.1; c <= 0.1; c += dl) {
+          const Eigen::Vector3d y = x + Eigen::Vector3d(a, b, c);
+          if (y.norm() < 0.2) ref += k.w((y - x).norm()) * dl * dl * dl;
+        }
+    EXPECT_NEAR(s.psi, ref, 0.01) << "at distance " << dist - 0.2;
+    for (int a = 0; a < 3; ++a) {
+      const double e = 1e-5;
+      VolumeMap::Sample sp, sm;
+      Eigen::Vector3d xp = x, xm = x;
+      xp(a) += e;
+      xm(a) -= e;
+      map.sample(xp, sp);
+      map.sample(xm, sm);
+      EXPECT_NEAR(s.grad_psi(a), (sp.psi - sm.psi) / (2 * e), 1e-6 * (1 + s.grad_psi.norm()));
+    }
+  }
+}
+
+TEST(VolumeMap, ContainerCornerCountsBothWalls) {
+  const CubicKernel k(0.1);
+  auto box = std::make_shared<sdf::Container>(kDomain.lo, kDomain.hi);
+  VolumeMap map(box, kDomain, k, 0.025);
+  const PlaneIntegral ref(k);
+  VolumeMap::Sample edge, face;
+  // 3 cm from two walls at once (an edge) vs 3 cm from one wall.
+  ASSERT_TRUE(map.sample(Eigen::Vector3d(0.47, 0.47, 0.0), edge));
+  ASSERT_TRUE(map.sample(Eigen::Vector3d(0.47, 0.0, 0.0), face));
+  EXPECT_NEAR(face.psi, ref.psi(0.03), 6e-3);
+  // Two half-spaces minus their overlap: 2 psi(0.03) - (overlap > 0).
+  EXPECT_GT(edge.psi, 1.5 * face.psi);
+  EXPECT_LT(edge.psi, 2.0 * face.psi);
+}
+
+TEST(VolumeMap, CacheReturnsOneMapPerSurface) {
+  const CubicKernel k(0.1);
+  auto a = std::make_shared<sdf::Sphere>(0.2);
+  auto b = std::make_shared<sdf::Sphere>(0.2);
+  auto ma = cached_volume_map(a, kDomain, k, 0.025, 0.0);
+  auto mb = cached_volume_map(b, kDomain, k, 0.025, 0.0);
+  auto mc = cached_volume_map(std::make_shared<sdf::Sphere>(0.21), kDomain, k, 0.025, 0.0);
+  EXPECT_EQ(ma.get(), mb.get());
+  EXPECT_NE(ma.get(), mc.get());
+}
+
+}  // namespace
+}  // namespace surfsup::sph
