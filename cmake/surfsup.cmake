@@ -30,6 +30,8 @@ function(surfsup_add_test name)
   if(NOT ARG_LABELS)
     set(ARG_LABELS fast)
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}"
+  # One OpenMP thread per test process: ctest runs tests in parallel, and oversubscribed OpenMP
+  # barriers spin (tens of times slower). Tests of thread-count behaviour set threads themselves.
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" ENVIRONMENT "OMP_NUM_THREADS=1"
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 endfunction()

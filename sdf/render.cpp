@@ -13,8 +13,70 @@ namespace {
 
 using V3 = Eigen::Vector3d;
 
+// Spheres on a uniform grid of cell c = 4 radius. distance(p) is exact within one cell and a bound
+// (c - radius) beyond, since every sphere outside the 27 cells around p is at least c away.
+class SphereCloud {
+ public:
+  SphereCloud(const Points& centres, double radius) : x_(centres), r_(radius), c_(4.0 * radius) {
+    if (x_.rows() == 0) return;
+    lo_ = x_.colwise().minCoeff().transpose();
+    const Eigen::Vector3d hi = x_.colwise().maxCoeff().transpose();
+    for (int k = 0; k < 3; ++k) n_[k] = std::max(1, static_cast<int>((hi(k) - lo_(k)) / c_) + 1);
+    start_.assign(static_cast<std::size_t>(n_[0]) * n_[1] * n_[2] + 1, 0);
+    std::vector<long> cell(static_cast<std::size_t>(x_.rows()));
+    for (Eigen::Index i = 0; i < x_.rows(); ++i) {
+      cell[static_cast<std::size_t>(i)] = index(x_.row(i).transpose());
+      ++start_[static_cast<std::size_t>(cell[static_cast<std::size_t>(i)]) + 1];
+    }
+    for (std::size_t k = 1; k < start_.size(); ++k) start_[k] += start_[k - 1];
+    order_.resize(static_cast<std::size_t>(x_.rows()));
+    std::vector<long> fill(start_.begin(), start_.end() - 1);
+    for (Eigen::Index i = 0; i < x_.rows(); ++i) order_[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell[static_cast<std::size_t>(i)])]++)] = static_cast<int>(i);
+  }
+  bool empty() const { return x_.rows() == 0; }
+  // Distance bound to the spheres; `nearest` = index of the closest centre found (or -1).
+  double distance(const V3& p, int* nearest = nullptr) const {
+    double best = std::numeric_limits<double>::infinity();
+    int arg = -1;
+    int c[3];
+    for (int k = 0; k < 3; ++k) c[k] = static_cast<int>(std::floor((p(k) - lo_(k)) / c_));
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int a = c[0] + dx, b = c[1] + dy, e = c[2] + dz;
+          if (a < 0 || b < 0 || e < 0 || a >= n_[0] || b >= n_[1] || e >= n_[2]) continue;
+          const long cell = a + static_cast<long>(n_[0]) * (b + static_cast<long>(n_[1]) * e);
+          for (long q = start_[static_cast<std::size_t>(cell)]; q < start_[static_cast<std::size_t>(cell) + 1]; ++q) {
+            const int i = order_[static_cast<std::size_t>(q)];
+            const double d = (p - x_.row(i).transpose()).squaredNorm();
+            if (d < best) {
+              best = d;
+              arg = i;
+            }
+          }
+        }
+    if (nearest) *nearest = arg;
+    return std::min(std::sqrt(best), c_) - r_;
+  }
+  V3 centre(int i) const { return x_.row(i).transpose(); }
+
+ private:
+  long index(const V3& p) const {
+    int c[3];
+    for (int k = 0; k < 3; ++k) c[k] = std::clamp(static_cast<int>((p(k) - lo_(k)) / c_), 0, n_[k] - 1);
+    return c[0] + static_cast<long>(n_[0]) * (c[1] + static_cast<long>(n_[1]) * c[2]);
+  }
+  const Points& x_;
+  double r_, c_;
+  V3 lo_ = V3::Zero();
+  int n_[3] = {1, 1, 1};
+  std::vector<long> start_;
+  std::vector<int> order_;
+};
+
 struct Scene {
   const Sdf& sdf;
+  const SphereCloud& cloud;
   Aabb box;        // marching region (frame grown a little)
   double floor_z;  // ground height
   double scale;    // size of the framed region (m)
@@ -23,7 +85,10 @@ struct Scene {
   bool shadows;
 };
 
-double F(const Scene& s, const V3& p) { return s.sdf.eval(p, -1); }
+double F(const Scene& s, const V3& p) {
+  const double f = s.sdf.eval(p, -1);
+  return s.cloud.empty() ? f : std::min(f, s.cloud.distance(p));
+}
 
 V3 normal_at(const Scene& s, const V3& p) {
   Vec3<Jet3> q;
@@ -83,7 +148,7 @@ double ambient_occlusion(const Scene& s, const V3& p, const V3& n) {
   return std::clamp(1.0 - 4.0 * occ / s.scale, 0.0, 1.0);
 }
 
-V3 shade(const Scene& s, const V3& o, const V3& d, const V3& base) {
+V3 shade(const Scene& s, const V3& o, const V3& d, const V3& base, const V3& water) {
   const V3 light = V3(-0.45, -0.8, 1.0).normalized();
   const V3 sky(0.78, 0.84, 0.92);
   double t0 = 0, t1 = -1;
@@ -91,13 +156,16 @@ V3 shade(const Scene& s, const V3& o, const V3& d, const V3& base) {
   const double t_floor = (s.ground && d.z() < 0) ? (s.floor_z - o.z()) / d.z() : -1.0;
   if (t_hit > 0 && (t_floor < 0 || t_hit < t_floor)) {
     const V3 p = o + t_hit * d;
-    const V3 n = normal_at(s, p);
+    int near = -1;
+    const bool on_particle = !s.cloud.empty() && s.cloud.distance(p, &near) < s.sdf.eval(p, -1) && near >= 0;
+    const V3 n = on_particle ? V3((p - s.cloud.centre(near)).normalized()) : normal_at(s, p);
+    const V3& albedo = on_particle ? water : base;
     const double diff = std::max(0.0, n.dot(light));
     const double sh = s.shadows ? soft_shadow(s, p + 2 * s.eps * n, light) : 1.0;
     const double ao = s.shadows ? ambient_occlusion(s, p, n) : 1.0;
     const double spec = std::pow(std::max(0.0, (light - d).normalized().dot(n)), 40.0) * sh;
     const double sky_light = 0.5 + 0.5 * n.z();
-    V3 c = base.cwiseProduct(V3::Constant(1.1 * diff * sh) + 0.35 * sky_light * ao * sky) + V3::Constant(0.25 * spec);
+    V3 c = albedo.cwiseProduct(V3::Constant(1.1 * diff * sh) + 0.35 * sky_light * ao * sky) + V3::Constant(0.25 * spec);
     return c;
   }
   if (t_floor > 0) {
@@ -127,7 +195,9 @@ io::Image render(const Sdf& sdf, const RenderOptions& opt) {
   if (opt.width <= 0 || opt.height <= 0) fail("render: image size {}x{} must be positive", opt.width, opt.height);
   const V3 centre = 0.5 * (frame.lo + frame.hi);
   const double radius = std::max(0.5 * (frame.hi - frame.lo).norm(), 1e-6);
-  Scene s{sdf, frame, frame.lo.z(), 2 * radius, 1e-4 * radius, opt.ground, opt.shadows};
+  static const Points kNone(0, 3);
+  const SphereCloud cloud(opt.particles ? *opt.particles : kNone, opt.particle_radius);
+  Scene s{sdf, cloud, frame, frame.lo.z(), 2 * radius, 1e-4 * radius, opt.ground, opt.shadows};
   s.box.lo.array() -= 0.05 * radius;
   s.box.hi.array() += 0.05 * radius;
 
@@ -143,6 +213,8 @@ io::Image render(const Sdf& sdf, const RenderOptions& opt) {
   const double aspect = static_cast<double>(opt.width) / opt.height;
   const V3 base(opt.surface_color[0] / 255.0, opt.surface_color[1] / 255.0, opt.surface_color[2] / 255.0);
   const V3 base_linear = base.array().pow(2.2);
+  const V3 water_linear =
+      V3(opt.particle_color[0] / 255.0, opt.particle_color[1] / 255.0, opt.particle_color[2] / 255.0).array().pow(2.2);
 
   io::Image img(opt.width, opt.height);
 #pragma omp parallel for schedule(dynamic, 4)
@@ -154,7 +226,7 @@ io::Image render(const Sdf& sdf, const RenderOptions& opt) {
         for (int sx = 0; sx < 2; ++sx) {
           const double u = (2.0 * (x + 0.25 + 0.5 * sx) / opt.width - 1.0) * tan_half * aspect;
           const double v = (1.0 - 2.0 * (y + 0.25 + 0.5 * sy) / opt.height) * tan_half;
-          acc += shade(s, eye, (fwd + u * right + v * up).normalized(), base_linear);
+          acc += shade(s, eye, (fwd + u * right + v * up).normalized(), base_linear, water_linear);
         }
       acc *= 0.25;
       const std::size_t i = 3 * (static_cast<std::size_t>(y) * opt.width + x);

@@ -20,9 +20,15 @@ struct RenderOptions {
   bool ground = true;   // checkered plane at frame.lo.z
   bool shadows = true;  // soft shadows and ambient occlusion
   io::Rgb surface_color{205, 140, 75};
+  // Optional particles drawn as spheres of `particle_radius` (fluid): N x 3, may be null; must
+  // outlive the call.
+  const Points* particles = nullptr;
+  double particle_radius = 0.02;
+  io::Rgb particle_color{60, 120, 215};
 };
 
-// Renders `sdf` (thread-parallel over rows). Throws Error if nothing bounded can be framed.
+// Renders `sdf` (and the particles, if any; thread-parallel over rows). Throws Error if nothing
+// bounded can be framed.
 io::Image render(const Sdf& sdf, const RenderOptions& options = {});
 
 }  // namespace surfsup::sdf

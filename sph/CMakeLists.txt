@@ -1,3 +1,3 @@
 surfsup_add_module(sph
-  SOURCES neighbor_search.cpp volume_map.cpp dfsph.cpp scene.cpp trajectory.cpp
+  SOURCES neighbor_search.cpp volume_map.cpp dfsph.cpp scene.cpp trajectory.cpp simulate.cpp
   PUBLIC_DEPS surfsup::sdf surfsup::io surfsup::core)

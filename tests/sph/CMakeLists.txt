@@ -1,3 +1,3 @@
 surfsup_add_test(surfsup_sph_tests
-  SOURCES kernel_test.cpp volume_map_test.cpp dfsph_test.cpp
+  SOURCES kernel_test.cpp volume_map_test.cpp dfsph_test.cpp scene_test.cpp
   DEPS surfsup::sph)

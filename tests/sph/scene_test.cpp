@@ -1,0 +1,110 @@
+// Scene files: the shipped scenes load, errors name file:line:column and key; trajectories
+// round-trip through HDF5 with their surface description and diagnostics.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/atomic_path.h"
+#include "core/error.h"
+#include "core/toml_reader.h"
+#include "sdf/surface_toml.h"
+#include "sph/scene.h"
+#include "sph/trajectory.h"
+
+namespace surfsup::sph {
+namespace {
+namespace fs = std::filesystem;
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_scene(parse_toml(text, "scene.toml"), "scene.toml");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+const char* kScene = R"(
+[container]
+min = [0, 0, 0]
+max = [0.5, 0.5, 1.0]
+[[fluid]]
+min = [0.1, 0.1, 0.4]
+max = [0.4, 0.4, 0.7]
+velocity = [0.1, 0, 0]
+[surface]
+type = "sphere"
+radius = 0.1
+transform = { translate = [0.25, 0.25, 0.15] }
+[simulation]
+duration = 0.05
+)";
+
+TEST(Scene, ParsesBlocksSurfacesAndDefaults) {
+  const Scene s = parse_scene(parse_toml(kScene, "scene.toml"), "scene.toml");
+  EXPECT_EQ(s.num_frames(), 10);
+  ASSERT_EQ(s.surfaces.size(), 1u);
+  EXPECT_EQ(s.surfaces[0]->type(), "sphere");
+  Positions x, v;
+  s.initial_state(x, v);
+  EXPECT_EQ(x.rows(), 5 * 5 * 5);
+  EXPECT_DOUBLE_EQ(v(0, 0), 0.1);
+  EXPECT_DOUBLE_EQ(s.settings.particle_radius, 0.025);
+}
+
+TEST(Scene, ErrorsNameTheKey) {
+  std::string text = kScene;
+  EXPECT_NE(error_of(text + "bogus = 1\n").find("unknown key 'bogus'"), std::string::npos);
+  std::string bad = text;
+  bad.replace(bad.find("duration = 0.05"), 15, "duration = 0.0512");
+  EXPECT_NE(error_of(bad).find("simulation.duration"), std::string::npos) << error_of(bad);
+  bad = text;
+  bad.replace(bad.find("radius = 0.1"), 12, "radius = -1");
+  EXPECT_NE(error_of(bad).find("surface.radius"), std::string::npos) << error_of(bad);
+  EXPECT_EQ(error_of(bad).rfind("scene.toml:", 0), 0u);
+}
+
+TEST(Scene, ShippedScenesLoad) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator("problems/scenes")) {
+    if (e.path().extension() != ".toml") continue;
+    EXPECT_NO_THROW(load_scene(e.path())) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 2);
+}
+
+TEST(Trajectory, RoundTripsThroughHdf5) {
+  const Scene s = parse_scene(parse_toml(kScene, "scene.toml"), "scene.toml");
+  Positions x, v;
+  s.initial_state(x, v);
+  Solver solver(s.settings, s.container, s.surfaces, x, v);
+  Trajectory t;
+  t.surface_toml = sdf::surface_to_toml(*s.surfaces[0]);
+  t.num_surfaces = 1;
+  t.settings = s.settings;
+  t.container_min = s.container.lo;
+  t.container_max = s.container.hi;
+  t.seed = 42;
+  t.append(solver, FrameDiagnostics{});
+  for (int f = 0; f < 3; ++f) t.append(solver, solver.step_frame());
+  const fs::path path = fs::temp_directory_path() / "surfsup_trajectory_test.h5";
+  write_trajectory(path, t);
+  const Trajectory r = read_trajectory(path);
+  EXPECT_EQ(r.num_frames(), 4);
+  EXPECT_EQ(r.num_particles(), x.rows());
+  EXPECT_EQ(r.positions.data, t.positions.data);
+  EXPECT_EQ(r.times, t.times);
+  EXPECT_EQ(r.steps, t.steps);
+  EXPECT_EQ(r.seed, 42);
+  EXPECT_EQ(r.surface_toml, t.surface_toml);
+  EXPECT_DOUBLE_EQ(r.settings.particle_radius, 0.025);
+  // The stored surface rebuilds the same SDF.
+  toml::table doc = parse_toml(r.surface_toml, "stored");
+  sdf::SdfPtr rebuilt = sdf::parse_surface(TomlReader(doc, "stored", "").sub("surface"));
+  EXPECT_EQ(rebuilt->param_values(), s.surfaces[0]->param_values());
+  fs::remove(path);
+}
+
+}  // namespace
+}  // namespace surfsup::sph
