@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   surfsup::apps::add_mesh_command(app);
   surfsup::apps::add_simulate_command(app);
+  surfsup::apps::add_generate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

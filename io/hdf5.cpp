@@ -19,7 +19,7 @@ namespace {
 
 // Switches off HDF5's printing of its error stack (we report errors ourselves).
 void silence_hdf5() {
-  static const bool silenced = [] {
+  static thread_local const bool silenced = [] {  // the error-printing setting is per thread
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     return true;
   }();
@@ -207,7 +207,9 @@ H5Object& H5Object::operator=(H5Object&& other) noexcept {
 H5Object::~H5Object() { close(); }
 
 void H5Object::close() noexcept {
-  if (id_ >= 0) H5Idec_ref(id_);
+  // A handle may outlive its file's commit() (which closes every object of the file): skip ids
+  // HDF5 no longer knows.
+  if (id_ >= 0 && H5Iis_valid(id_) > 0) H5Idec_ref(id_);
   id_ = -1;
 }
 

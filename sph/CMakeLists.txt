@@ -1,3 +1,4 @@
 surfsup_add_module(sph
-  SOURCES neighbor_search.cpp volume_map.cpp dfsph.cpp scene.cpp trajectory.cpp simulate.cpp
-  PUBLIC_DEPS surfsup::sdf surfsup::io surfsup::core)
+  SOURCES neighbor_search.cpp volume_map.cpp dfsph.cpp scene.cpp trajectory.cpp simulate.cpp dataset.cpp
+  PUBLIC_DEPS surfsup::sdf surfsup::io surfsup::core
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)

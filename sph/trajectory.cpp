@@ -64,7 +64,7 @@ void write_trajectory(const std::filesystem::path& path, const Trajectory& t) {
   file.set_attr("status", t.status);
   file.set_attr("software_version", t.software_version.empty() ? std::string(kVersion) : t.software_version);
   file.set_attr("solver", std::string("DFSPH"));
-  file.set_attr("boundary", std::string("volume maps (Bender et al. 2019)"));
+  file.set_attr("boundary", std::string("volume maps: kernel-weighted solid volume from the SDF on a grid (sph/volume_map.h)"));
   file.set_attr("cfl", s.cfl);
   file.set_attr("viscosity_xsph", s.xsph);
   file.set_attr("max_density_error", s.max_density_error);

@@ -1,0 +1,313 @@
+#include "sph/dataset.h"
+
+#include <omp.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <random>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_path.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "core/toml_reader.h"
+#include "core/version.h"
+#include "sdf/csg.h"
+#include "sdf/surface_toml.h"
+#include "sdf/transform.h"
+#include "sph/trajectory.h"
+
+namespace surfsup::sph {
+namespace fs = std::filesystem;
+
+struct DatasetRecipe {
+  std::string file, name;
+  fs::path output;
+  std::uint64_t seed = 0;
+  int frames = 0;
+  double radius = 0.025;
+  std::vector<std::pair<std::string, int>> splits;
+  sdf::Aabb container;
+  Eigen::Vector3d size_min, size_max;
+  double bottom_lo = 0, bottom_hi = 0, offset = 0;
+  std::string kind;
+  std::vector<std::string> types;
+  Eigen::Vector3d pos_min, pos_max;
+  bool rotate = true;
+  // type -> (key -> [lo, hi])
+  std::map<std::string, std::vector<std::pair<std::string, std::array<double, 2>>>> ranges;
+};
+
+namespace {
+
+Eigen::Vector3d vec3(const TomlReader& r, std::string_view key) {
+  auto v = r.numbers(key, 3);
+  return {v[0], v[1], v[2]};
+}
+
+std::array<double, 2> range2(const TomlReader& r, std::string_view key) {
+  auto v = r.numbers(key, 2);
+  if (!(v[0] <= v[1])) r.fail_at(key, fmt::format("range [{}, {}] has lower > upper", v[0], v[1]));
+  return {v[0], v[1]};
+}
+
+DatasetRecipe parse_recipe(const fs::path& path) {
+  const toml::table doc = read_toml_file(path);
+  DatasetRecipe R;
+  R.file = path.string();
+  const TomlReader root(doc, R.file, "");
+  root.allow_only({"dataset", "fluid", "surface"});
+  const TomlReader d = root.sub("dataset");
+  d.allow_only({"name", "output", "seed", "frames", "particle_radius", "splits", "container"});
+  R.name = d.string("name");
+  R.output = d.string("output");
+  R.seed = static_cast<std::uint64_t>(d.integer("seed"));
+  R.frames = static_cast<int>(d.integer("frames"));
+  d.check_range("frames", R.frames, 1, 100000);
+  R.radius = d.number_or("particle_radius", 0.025);
+  d.check_range("particle_radius", R.radius, 1e-3, 0.1);
+  const TomlReader sp = d.sub("splits");
+  for (const char* s : {"train", "valid", "test"})
+    if (sp.has(s)) {
+      const int n = static_cast<int>(sp.integer(s));
+      sp.check_range(s, n, 0, 1000000);
+      R.splits.emplace_back(s, n);
+    }
+  sp.allow_only({"train", "valid", "test"});
+  const TomlReader c = d.sub("container");
+  c.allow_only({"min", "max"});
+  R.container = {vec3(c, "min"), vec3(c, "max")};
+
+  const TomlReader f = root.sub("fluid");
+  f.allow_only({"size_min", "size_max", "bottom", "offset"});
+  R.size_min = vec3(f, "size_min");
+  R.size_max = vec3(f, "size_max");
+  const auto b = range2(f, "bottom");
+  R.bottom_lo = b[0];
+  R.bottom_hi = b[1];
+  R.offset = f.number("offset");
+
+  const TomlReader s = root.sub("surface");
+  s.allow_only({"kind", "types", "position_min", "position_max", "rotate", "ranges"});
+  R.kind = s.string("kind");
+  if (R.kind != "primitive" && R.kind != "union" && R.kind != "funnel")
+    s.fail_at("kind", fmt::format("'{}' is not one of primitive, union, funnel", R.kind));
+  R.types = R.kind == "funnel" ? std::vector<std::string>{"funnel"} : s.strings("types");
+  if (R.types.empty()) s.fail_at("types", "needs at least one type");
+  R.pos_min = vec3(s, "position_min");
+  R.pos_max = vec3(s, "position_max");
+  R.rotate = s.boolean_or("rotate", true);
+  const TomlReader rg = s.sub("ranges");
+  for (const auto& t : R.types) {
+    const TomlReader tr = rg.sub(t);
+    for (const auto& [k, node] : tr.table()) R.ranges[t].emplace_back(std::string(k.str()), range2(tr, k.str()));
+  }
+  return R;
+}
+
+// A uniform double in [lo, hi] from the raw generator (portable, unlike std distributions).
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  return lo + (hi - lo) * u;
+}
+
+// One primitive of the recipe's type list, with parameters from its ranges (TOML text, parsed by
+// the surface parser so every check of the SDF library applies). Redraws if a constraint fails.
+sdf::SdfPtr draw_primitive(const DatasetRecipe& R, std::mt19937_64& rng) {
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const std::string& type = R.types[static_cast<std::size_t>(rng() % R.types.size())];
+    std::string text = fmt::format("[surface]\ntype = \"{}\"\n", type);
+    for (const auto& [key, r] : R.ranges.at(type)) {
+      if (type == "box" && key == "size")
+        text += fmt::format("size = [{}, {}, {}]\n", uniform(rng, r[0], r[1]), uniform(rng, r[0], r[1]), uniform(rng, r[0], r[1]));
+      else
+        text += fmt::format("{} = {}\n", key, uniform(rng, r[0], r[1]));
+    }
+    try {
+      const toml::table doc = parse_toml(text, R.file + " (drawn surface)");
+      return sdf::parse_surface(TomlReader(doc, R.file, "").sub("surface"));
+    } catch (const Error& e) {
+      if (attempt == 99) fail("{}: no valid '{}' drawn in 100 tries: {}", R.file, type, e.what());
+    }
+  }
+  return nullptr;
+}
+
+// A random rotation: axis uniform on the sphere, angle uniform in [0, 2 pi).
+sdf::SdfPtr place(const DatasetRecipe& R, sdf::SdfPtr s, const Eigen::Vector3d& at, std::mt19937_64& rng) {
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  double angle = 0.0;
+  if (R.rotate) {
+    const double z = uniform(rng, -1, 1), phi = uniform(rng, 0, 2 * std::numbers::pi);
+    axis = {std::sqrt(1 - z * z) * std::cos(phi), std::sqrt(1 - z * z) * std::sin(phi), z};
+    angle = uniform(rng, 0, 2 * std::numbers::pi);
+  }
+  return std::make_shared<sdf::Transform>(std::move(s), at, axis, angle, 1.0);
+}
+
+std::uint64_t stream_seed(std::uint64_t seed, const std::string& split, int index) {
+  std::uint64_t h = seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(index) + 1;
+  for (char c : split) h = (h ^ static_cast<std::uint64_t>(c)) * 0x100000001B3ULL;
+  return h;
+}
+
+Scene draw(const DatasetRecipe& R, const std::string& split, int index) {
+  std::mt19937_64 rng(stream_seed(R.seed, split, index));
+  Scene sc;
+  sc.container = R.container;
+  sc.settings.particle_radius = R.radius;
+  sc.seed = static_cast<std::int64_t>(stream_seed(R.seed, split, index) >> 1);
+  sc.duration = R.frames * sc.settings.frame_dt;
+  Eigen::Vector3d at;
+  for (int k = 0; k < 3; ++k) at(k) = uniform(rng, R.pos_min(k), R.pos_max(k));
+  sdf::SdfPtr surface;
+  if (R.kind == "union") {
+    Eigen::Vector3d d(uniform(rng, -0.1, 0.1), uniform(rng, -0.1, 0.1), uniform(rng, -0.05, 0.05));
+    sdf::SdfPtr a = place(R, draw_primitive(R, rng), at + d, rng);
+    sdf::SdfPtr b = place(R, draw_primitive(R, rng), at - d, rng);
+    surface = std::make_shared<sdf::Csg>(sdf::CsgOp::kUnion, std::vector<sdf::SdfPtr>{a, b});
+  } else if (R.kind == "funnel") {
+    // Funnels stay upright so that the water falls into them.
+    surface = std::make_shared<sdf::Transform>(draw_primitive(R, rng), at, Eigen::Vector3d::UnitZ(), 0.0, 1.0);
+  } else {
+    surface = place(R, draw_primitive(R, rng), at, rng);
+  }
+  sc.surfaces.push_back(surface);
+  FluidBlock fb;
+  Eigen::Vector3d size;
+  for (int k = 0; k < 3; ++k) size(k) = uniform(rng, R.size_min(k), R.size_max(k));
+  Eigen::Vector3d centre(at.x() + uniform(rng, -R.offset, R.offset), at.y() + uniform(rng, -R.offset, R.offset), 0.0);
+  fb.lo = Eigen::Vector3d(centre.x() - size.x() / 2, centre.y() - size.y() / 2, uniform(rng, R.bottom_lo, R.bottom_hi));
+  fb.hi = fb.lo + size;
+  const double margin = 2 * R.radius;
+  for (int k = 0; k < 3; ++k) {  // keep the block inside the container
+    const double shift = std::max(0.0, R.container.lo(k) + margin - fb.lo(k)) - std::max(0.0, fb.hi(k) - (R.container.hi(k) - margin));
+    fb.lo(k) += shift;
+    fb.hi(k) += shift;
+  }
+  sc.fluid.push_back(fb);
+  return sc;
+}
+
+struct Moments {  // per-dimension running sums (double, serial)
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum2 = Eigen::Vector3d::Zero();
+  double n = 0;
+  void add(const Eigen::Vector3d& v) {
+    sum += v;
+    sum2 += v.cwiseProduct(v);
+    n += 1;
+  }
+  nlohmann::json json() const {
+    const Eigen::Vector3d mean = sum / std::max(n, 1.0);
+    const Eigen::Vector3d var = (sum2 / std::max(n, 1.0) - mean.cwiseProduct(mean)).cwiseMax(0.0);
+    return {{"mean", {mean.x(), mean.y(), mean.z()}}, {"std", {std::sqrt(var.x()), std::sqrt(var.y()), std::sqrt(var.z())}},
+            {"count", n}};
+  }
+};
+
+}  // namespace
+
+Scene draw_scene(const fs::path& recipe, const std::string& split, int index) {
+  return draw(parse_recipe(recipe), split, index);
+}
+
+GenerateSummary generate_dataset(const fs::path& recipe, const GenerateOptions& opt) {
+  const DatasetRecipe R = parse_recipe(recipe);
+  struct Job {
+    std::string split;
+    int index;
+    fs::path file;
+  };
+  std::vector<Job> jobs, all;
+  for (const auto& [split, n] : R.splits)
+    for (int i = 0; i < n; ++i) {
+      Job j{split, i, R.output / split / fmt::format("{:05d}.h5", i)};
+      if (opt.only_first >= 0 && i >= opt.only_first) continue;
+      all.push_back(j);
+      if (!fs::exists(j.file)) jobs.push_back(j);
+    }
+  GenerateSummary sum;
+  sum.skipped = static_cast<int>(all.size() - jobs.size());
+  fmt::print(stderr, "{}: {} scenes ({} already done), {} frames each, {} at a time\n", R.name, all.size(), sum.skipped,
+             R.frames, opt.workers);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::mutex io_mutex;  // serial HDF5: one file written at a time
+  std::atomic<int> done{0}, failed{0};
+  Progress progress("generate " + R.name, static_cast<std::int64_t>(jobs.size()));
+  std::vector<std::string> errors;
+  const int saved_nested = omp_get_max_active_levels();
+  omp_set_max_active_levels(1);  // each solver single-threaded inside a worker
+#pragma omp parallel for num_threads(opt.workers) schedule(dynamic, 1)
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    try {
+      const Scene sc = draw(R, jobs[j].split, jobs[j].index);
+      Positions x, v;
+      sc.initial_state(x, v);
+      Solver solver(sc.settings, sc.container, sc.surfaces, x, v);
+      Trajectory t;
+      t.surface_toml = sdf::surface_to_toml(*sc.surfaces[0]);
+      t.num_surfaces = 1;
+      t.settings = sc.settings;
+      t.container_min = sc.container.lo;
+      t.container_max = sc.container.hi;
+      t.seed = sc.seed;
+      t.software_version = kVersion;
+      t.append(solver, FrameDiagnostics{});
+      for (int f = 0; f < R.frames; ++f) {
+        const FrameDiagnostics d = solver.step_frame();
+        if (d.status != RunStatus::kOk) fail("frame {}: {}", f + 1, to_string(d.status));
+        t.append(solver, d);
+      }
+      std::lock_guard<std::mutex> lock(io_mutex);
+      write_trajectory(jobs[j].file, t);
+      progress.update(++done);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(io_mutex);
+      ++failed;
+      errors.push_back(fmt::format("{} {}: {}", jobs[j].split, jobs[j].index, e.what()));
+    }
+  }
+  omp_set_max_active_levels(saved_nested);
+  progress.finish();
+  for (const auto& e : errors) fmt::print(stderr, "failed: {}\n", e);
+  sum.generated = done;
+  sum.failed = failed;
+
+  // The index: every scene present, and the training statistics.
+  nlohmann::json index = {{"name", R.name}, {"recipe", R.file}, {"frames", R.frames}, {"dt", 0.005},
+                          {"particle_radius", R.radius}, {"software_version", kVersion}};
+  Moments vel, acc;
+  for (const Job& j : all) {
+    if (!fs::exists(j.file)) continue;
+    const Trajectory t = read_trajectory(j.file);
+    index["scenes"][j.split].push_back({{"file", fs::relative(j.file, R.output).string()},
+                                        {"particles", t.num_particles()}, {"frames", t.num_frames()}});
+    if (j.split != "train") continue;
+    const std::size_t n = t.positions.dims[1];
+    auto at = [&](int f, std::size_t i) {
+      const float* p = t.positions.data.data() + (static_cast<std::size_t>(f) * n + i) * 3;
+      return Eigen::Vector3d(p[0], p[1], p[2]);
+    };
+    for (int f = 1; f < t.num_frames(); ++f)
+      for (std::size_t i = 0; i < n; ++i) {
+        const Eigen::Vector3d v1 = at(f, i) - at(f - 1, i);
+        vel.add(v1);
+        if (f >= 2) acc.add(v1 - (at(f - 1, i) - at(f - 2, i)));
+      }
+  }
+  index["velocity"] = vel.json();
+  index["acceleration"] = acc.json();
+  sum.index = R.output / "index.json";
+  write_file_atomic(sum.index, index.dump(2) + "\n");
+  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return sum;
+}
+
+}  // namespace surfsup::sph
