@@ -8,6 +8,19 @@
 
 namespace surfsup::bench {
 
+std::string take_md_option(int argc, char** argv, std::vector<char*>& rest) {
+  std::string md;
+  rest.clear();
+  for (int i = 0; i < argc; ++i) {
+    if (std::string(argv[i]) == "--md" && i + 1 < argc) {
+      md = argv[++i];
+      continue;
+    }
+    rest.push_back(argv[i]);
+  }
+  return md;
+}
+
 std::string command_line(int argc, char** argv) {
   std::string s;
   for (int i = 0; i < argc; ++i) {

@@ -81,15 +81,8 @@ void bm_values_and_gradients(benchmark::State& state, std::size_t shape, int thr
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string md;
   std::vector<char*> args;
-  for (int i = 0; i < argc; ++i) {
-    if (std::string(argv[i]) == "--md" && i + 1 < argc) {
-      md = argv[++i];
-      continue;
-    }
-    args.push_back(argv[i]);
-  }
+  const std::string md = surfsup::bench::take_md_option(argc, argv, args);
   for (std::size_t s = 0; s < shapes().size(); ++s)
     for (int t : {1, 2})
       benchmark::RegisterBenchmark(fmt::format("F+grad/{}/threads:{}", shapes()[s].first, t).c_str(),

@@ -70,15 +70,8 @@ void bm_drop_on_sphere(benchmark::State& state, int threads) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string md;
   std::vector<char*> args;
-  for (int i = 0; i < argc; ++i) {
-    if (std::string(argv[i]) == "--md" && i + 1 < argc) {
-      md = argv[++i];
-      continue;
-    }
-    args.push_back(argv[i]);
-  }
+  const std::string md = surfsup::bench::take_md_option(argc, argv, args);
   {
     const auto t0 = std::chrono::steady_clock::now();
     make_solver();  // builds and caches the volume maps of the container and the sphere

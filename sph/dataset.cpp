@@ -251,15 +251,7 @@ GenerateSummary generate_dataset(const fs::path& recipe, const GenerateOptions& 
       Positions x, v;
       sc.initial_state(x, v);
       Solver solver(sc.settings, sc.container, sc.surfaces, x, v);
-      Trajectory t;
-      t.surface_toml = sdf::surface_to_toml(*sc.surfaces[0]);
-      t.num_surfaces = 1;
-      t.settings = sc.settings;
-      t.container_min = sc.container.lo;
-      t.container_max = sc.container.hi;
-      t.seed = sc.seed;
-      t.software_version = kVersion;
-      t.append(solver, FrameDiagnostics{});
+      Trajectory t = start_trajectory(sc, solver);
       for (int f = 0; f < R.frames; ++f) {
         const FrameDiagnostics d = solver.step_frame();
         if (d.status != RunStatus::kOk) fail("frame {}: {}", f + 1, to_string(d.status));

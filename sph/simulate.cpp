@@ -5,7 +5,6 @@
 #include <fmt/format.h>
 
 #include "core/progress.h"
-#include "core/version.h"
 #include "io/png.h"
 #include "io/vtk.h"
 #include "sdf/csg.h"
@@ -36,17 +35,8 @@ SimulateResult run_simulate(const fs::path& scene_path, const fs::path& out_h5, 
              scene_path.string(), x0.rows(), scene.surfaces.size(), scene.num_frames(), scene.settings.frame_dt);
   Solver solver(scene.settings, scene.container, scene.surfaces, x0, v0);
 
-  Trajectory traj;
+  Trajectory traj = start_trajectory(scene, solver);
   const sdf::SdfPtr surface = combined(scene.surfaces);
-  if (surface) traj.surface_toml = sdf::surface_to_toml(*surface);
-  traj.num_surfaces = static_cast<int>(scene.surfaces.size());
-  traj.settings = scene.settings;
-  traj.container_min = scene.container.lo;
-  traj.container_max = scene.container.hi;
-  traj.seed = scene.seed;
-  traj.software_version = kVersion;
-  FrameDiagnostics d0;
-  traj.append(solver, d0);
 
   std::vector<std::pair<double, std::string>> vtk_frames;
   // The picture shows the surfaces (or, if none, the floor) with the particles.

@@ -1,5 +1,8 @@
 #include "sph/trajectory.h"
 
+#include "sdf/csg.h"
+#include "sdf/surface_toml.h"
+
 #include "core/error.h"
 #include "core/version.h"
 
@@ -31,6 +34,21 @@ void Trajectory::append(const Solver& solver, const FrameDiagnostics& d) {
   divergence_iterations.push_back(d.divergence_iterations);
   pushed_out.push_back(d.pushed_out);
   status = to_string(d.status);
+}
+
+Trajectory start_trajectory(const Scene& scene, const Solver& solver) {
+  Trajectory t;
+  if (scene.surfaces.size() == 1) t.surface_toml = sdf::surface_to_toml(*scene.surfaces[0]);
+  if (scene.surfaces.size() > 1)
+    t.surface_toml = sdf::surface_to_toml(sdf::Csg(sdf::CsgOp::kUnion, scene.surfaces));
+  t.num_surfaces = static_cast<int>(scene.surfaces.size());
+  t.settings = scene.settings;
+  t.container_min = scene.container.lo;
+  t.container_max = scene.container.hi;
+  t.seed = scene.seed;
+  t.software_version = kVersion;
+  t.append(solver, FrameDiagnostics{});
+  return t;
 }
 
 void write_trajectory(const std::filesystem::path& path, const Trajectory& t) {

@@ -20,6 +20,7 @@
 
 #include "io/hdf5.h"
 #include "sph/dfsph.h"
+#include "sph/scene.h"
 
 namespace surfsup::sph {
 
@@ -41,6 +42,10 @@ struct Trajectory {
   // Appends the solver's current positions, time and the frame's diagnostics.
   void append(const Solver& solver, const FrameDiagnostics& d);
 };
+
+// An empty trajectory carrying the scene's metadata (surfaces as TOML, settings, container, seed,
+// software version), with the solver's current state appended as frame 0.
+Trajectory start_trajectory(const Scene& scene, const Solver& solver);
 
 inline constexpr const char* kTrajectorySchema = "surfsup.trajectory";
 inline constexpr int kTrajectoryVersion = 1;

@@ -79,14 +79,9 @@ TEST(Trajectory, RoundTripsThroughHdf5) {
   Positions x, v;
   s.initial_state(x, v);
   Solver solver(s.settings, s.container, s.surfaces, x, v);
-  Trajectory t;
-  t.surface_toml = sdf::surface_to_toml(*s.surfaces[0]);
-  t.num_surfaces = 1;
-  t.settings = s.settings;
-  t.container_min = s.container.lo;
-  t.container_max = s.container.hi;
-  t.seed = 42;
-  t.append(solver, FrameDiagnostics{});
+  Scene seeded = s;
+  seeded.seed = 42;
+  Trajectory t = start_trajectory(seeded, solver);
   for (int f = 0; f < 3; ++f) t.append(solver, solver.step_frame());
   const fs::path path = fs::temp_directory_path() / "surfsup_trajectory_test.h5";
   write_trajectory(path, t);
