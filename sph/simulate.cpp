@@ -10,7 +10,6 @@
 #include "sdf/csg.h"
 #include "sdf/primitives.h"
 #include "sdf/render.h"
-#include "sdf/surface_toml.h"
 #include "sph/scene.h"
 #include "sph/trajectory.h"
 
