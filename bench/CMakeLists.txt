@@ -3,3 +3,9 @@ target_link_libraries(surfsup_bench_support PUBLIC surfsup_options benchmark::be
 
 add_executable(sdf_bench sdf_bench.cpp)
 target_link_libraries(sdf_bench PRIVATE surfsup_options surfsup_bench_support surfsup::sdf)
+
+add_executable(gnn_bench gnn_bench.cpp)
+target_link_libraries(gnn_bench PRIVATE surfsup_options surfsup_bench_support surfsup::model)
+
+add_executable(sph_bench sph_bench.cpp)
+target_link_libraries(sph_bench PRIVATE surfsup_options surfsup_bench_support surfsup::sph)

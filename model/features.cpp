@@ -1,0 +1,230 @@
+#include "model/features.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace surfsup::model {
+namespace {
+
+using Eigen::Index;
+
+// Node loops run on OpenMP threads only above this many nodes.
+constexpr Index kParallelMinNodes = 2048;
+
+double clip_unit(double x) { return std::clamp(x, -1.0, 1.0); }
+// d clip(x, -1, 1) / dx.
+double clip_unit_slope(double x) { return std::abs(x) <= 1 ? 1.0 : 0.0; }
+
+}  // namespace
+
+std::string_view to_string(FeatureMode mode) {
+  switch (mode) {
+    case FeatureMode::kSurfsup: return "surfsup";
+    case FeatureMode::kGnsBaseline: return "gns_baseline";
+  }
+  fail("to_string: FeatureMode value {} out of range", static_cast<int>(mode));
+}
+
+FeatureMode parse_feature_mode(std::string_view text) {
+  for (const FeatureMode m : {FeatureMode::kSurfsup, FeatureMode::kGnsBaseline}) {
+    if (text == to_string(m)) return m;
+  }
+  fail("feature mode '{}' is not one of: surfsup, gns_baseline", text);
+}
+
+void FeatureConfig::validate() const {
+  if (!(radius > 0) || !std::isfinite(radius)) fail("FeatureConfig: radius {} must be positive and finite", radius);
+  if (num_velocities < 1) fail("FeatureConfig: num_velocities {} must be at least 1", num_velocities);
+  if (!vel_mean.allFinite()) fail("FeatureConfig: vel_mean must be finite");
+  if (!vel_std.allFinite() || (vel_std.array() <= 0).any()) {
+    fail("FeatureConfig: vel_std ({}, {}, {}) must be positive and finite", vel_std[0], vel_std[1], vel_std[2]);
+  }
+  if (wall_features && (!container_lo.allFinite() || !container_hi.allFinite() ||
+                        (container_hi.array() <= container_lo.array()).any())) {
+    fail("FeatureConfig: container lo ({}, {}, {}) must lie below hi ({}, {}, {})", container_lo[0],
+         container_lo[1], container_lo[2], container_hi[0], container_hi[1], container_hi[2]);
+  }
+}
+
+FeatureBuilder::FeatureBuilder(const FeatureConfig& config) : config_(config) {
+  config_.validate();
+  Index col = 3 * config_.num_velocities;
+  if (config_.wall_features) {
+    layout_.walls = col;
+    col += 6;
+  }
+  if (config_.mode == FeatureMode::kSurfsup) {
+    layout_.sdf = col;
+    col += 4;
+  } else {
+    layout_.types = col;
+    col += kNumParticleTypes;
+  }
+  layout_.dim = col;
+}
+
+void FeatureBuilder::check_inputs(const FeatureInputs& in, const Graph& graph) const {
+  const auto frames = static_cast<std::size_t>(config_.num_velocities) + 1;
+  if (in.history.size() != frames) fail("features: history has {} frames, expected {}", in.history.size(), frames);
+  const Index n = in.history[0].rows();
+  for (std::size_t k = 1; k < frames; ++k) {
+    if (in.history[k].rows() != n) fail("features: history frame {} has {} rows, frame 0 has {}", k, in.history[k].rows(), n);
+  }
+  check_graph(graph, n, "features");
+  if (config_.mode == FeatureMode::kSurfsup) {
+    if (!in.sdf_values || !in.sdf_gradients) fail("features: SURFSUP mode needs F and grad F");
+    if (in.sdf_values->size() != n || in.sdf_gradients->rows() != n) {
+      fail("features: F has {} and grad F {} rows, expected {}", in.sdf_values->size(), in.sdf_gradients->rows(), n);
+    }
+  } else {
+    if (static_cast<Index>(in.types.size()) != n) fail("features: {} particle types for {} nodes", in.types.size(), n);
+    for (std::size_t i = 0; i < in.types.size(); ++i) {
+      const auto t = static_cast<Index>(in.types[i]);
+      if (t < 0 || t >= kNumParticleTypes) fail("features: node {} has particle type {}, not in [0, {})", i, t, kNumParticleTypes);
+    }
+  }
+}
+
+template <class T>
+void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::MatRef<T> node,
+                             ad::MatRef<T> edge) const {
+  check_inputs(in, graph);
+  const Index n = in.history[0].rows();
+  const Index num_edges = graph.num_edges();
+  if (node.rows() != n || node.cols() != layout_.dim) {
+    fail("features: node output is {}x{}, expected {}x{}", node.rows(), node.cols(), n, layout_.dim);
+  }
+  if (edge.rows() != num_edges || edge.cols() != kEdgeFeatureDim) {
+    fail("features: edge output is {}x{}, expected {}x{}", edge.rows(), edge.cols(), num_edges, kEdgeFeatureDim);
+  }
+  const Positions& p = in.history.back();
+  const double inv_r = 1 / config_.radius;
+  const Eigen::Array3d inv_std = config_.vel_std.array().inverse();
+  const Eigen::Array3d mean = config_.vel_mean.array();
+
+#pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
+  for (Index i = 0; i < n; ++i) {
+    auto row = node.row(i);
+    for (int k = 0; k < config_.num_velocities; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      const Eigen::Array3d v = (in.history[uk + 1].row(i) - in.history[uk].row(i)).transpose().array();
+      row.template segment<3>(3 * k) = ((v - mean) * inv_std).template cast<T>().transpose();
+    }
+    if (layout_.walls >= 0) {
+      for (int d = 0; d < 3; ++d) {
+        row(layout_.walls + d) = static_cast<T>(clip_unit((p(i, d) - config_.container_lo[d]) * inv_r));
+        row(layout_.walls + 3 + d) = static_cast<T>(clip_unit((config_.container_hi[d] - p(i, d)) * inv_r));
+      }
+    }
+    if (layout_.sdf >= 0) {
+      row(layout_.sdf) = static_cast<T>(clip_unit((*in.sdf_values)[i] * inv_r));
+      row.template segment<3>(layout_.sdf + 1) = in.sdf_gradients->row(i).template cast<T>();
+    }
+    if (layout_.types >= 0) {
+      row.segment(layout_.types, kNumParticleTypes).setZero();
+      row(layout_.types + static_cast<Index>(in.types[static_cast<std::size_t>(i)])) = T(1);
+    }
+  }
+
+#pragma omp parallel for schedule(static) if (num_edges >= kParallelMinNodes * 16)
+  for (Index e = 0; e < num_edges; ++e) {
+    const auto ue = static_cast<std::size_t>(e);
+    const Eigen::RowVector3d d = (p.row(graph.senders[ue]) - p.row(graph.receivers[ue])) * inv_r;
+    edge.row(e).template head<3>() = d.cast<T>();
+    edge(e, 3) = static_cast<T>(d.norm());
+  }
+}
+
+template <class T>
+void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstMatRef<T> dL_dnode,
+                         ad::ConstMatRef<T> dL_dedge, const FeatureGradients& out) const {
+  check_inputs(in, graph);
+  const Index n = in.history[0].rows();
+  const Index num_edges = graph.num_edges();
+  if (dL_dnode.rows() != n || dL_dnode.cols() != layout_.dim) {
+    fail("features vjp: dL_dnode is {}x{}, expected {}x{}", dL_dnode.rows(), dL_dnode.cols(), n, layout_.dim);
+  }
+  if (dL_dedge.rows() != num_edges || dL_dedge.cols() != kEdgeFeatureDim) {
+    fail("features vjp: dL_dedge is {}x{}, expected {}x{}", dL_dedge.rows(), dL_dedge.cols(), num_edges, kEdgeFeatureDim);
+  }
+  const bool want_history = !out.history.empty();
+  if (want_history) {
+    if (out.history.size() != in.history.size()) {
+      fail("features vjp: {} history gradients for {} frames", out.history.size(), in.history.size());
+    }
+    for (const Positions& g : out.history) {
+      if (g.rows() != n) fail("features vjp: a history gradient has {} rows, expected {}", g.rows(), n);
+    }
+  }
+  const bool want_sdf = layout_.sdf >= 0 && (out.sdf_values || out.sdf_gradients);
+  if (want_sdf) {
+    if (out.sdf_values && out.sdf_values->size() != n) fail("features vjp: dL_dF has {} rows, expected {}", out.sdf_values->size(), n);
+    if (out.sdf_gradients && out.sdf_gradients->rows() != n) {
+      fail("features vjp: dL_dgrad has {} rows, expected {}", out.sdf_gradients->rows(), n);
+    }
+  }
+  if (!want_history && !want_sdf) return;
+
+  const Positions& p = in.history.back();
+  const double inv_r = 1 / config_.radius;
+  const Eigen::RowVector3d inv_std = config_.vel_std.cwiseInverse().transpose();
+  const std::size_t last = in.history.size() - 1;
+
+#pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
+  for (Index i = 0; i < n; ++i) {
+    const auto g = dL_dnode.row(i).template cast<double>();
+    if (want_history) {
+      // v_k = history[k + 1] - history[k]
+      for (int k = 0; k < config_.num_velocities; ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        const Eigen::RowVector3d gv = g.template segment<3>(3 * k).cwiseProduct(inv_std);
+        out.history[uk + 1].row(i) += gv;
+        out.history[uk].row(i) -= gv;
+      }
+      if (layout_.walls >= 0) {
+        for (int d = 0; d < 3; ++d) {
+          const double lower = (p(i, d) - config_.container_lo[d]) * inv_r;
+          const double upper = (config_.container_hi[d] - p(i, d)) * inv_r;
+          out.history[last](i, d) += (g(layout_.walls + d) * clip_unit_slope(lower) -
+                                      g(layout_.walls + 3 + d) * clip_unit_slope(upper)) * inv_r;
+        }
+      }
+    }
+    if (want_sdf) {
+      if (out.sdf_values) {
+        const double f = (*in.sdf_values)[i] * inv_r;
+        (*out.sdf_values)[i] += g(layout_.sdf) * clip_unit_slope(f) * inv_r;
+      }
+      if (out.sdf_gradients) out.sdf_gradients->row(i) += g.template segment<3>(layout_.sdf + 1);
+    }
+  }
+
+  if (!want_history) return;
+  // Edges add into both end nodes: one serial pass keeps the sums' order fixed.
+  Positions& dL_dp = out.history[last];
+  for (Index e = 0; e < num_edges; ++e) {
+    const auto ue = static_cast<std::size_t>(e);
+    const std::int32_t s = graph.senders[ue];
+    const std::int32_t r = graph.receivers[ue];
+    const Eigen::RowVector3d d = (p.row(s) - p.row(r)) * inv_r;
+    const double norm = d.norm();
+    Eigen::RowVector3d gd = dL_dedge.row(e).template head<3>().template cast<double>();
+    if (norm > 0) gd += static_cast<double>(dL_dedge(e, 3)) / norm * d;
+    gd *= inv_r;
+    dL_dp.row(s) += gd;
+    dL_dp.row(r) -= gd;
+  }
+}
+
+#define SURFSUP_MODEL_INSTANTIATE(T)                                                                \
+  template void FeatureBuilder::forward<T>(const FeatureInputs&, const Graph&, ad::MatRef<T>,      \
+                                           ad::MatRef<T>) const;                                   \
+  template void FeatureBuilder::vjp<T>(const FeatureInputs&, const Graph&, ad::ConstMatRef<T>,     \
+                                       ad::ConstMatRef<T>, const FeatureGradients&) const;
+SURFSUP_MODEL_INSTANTIATE(float)
+SURFSUP_MODEL_INSTANTIATE(double)
+#undef SURFSUP_MODEL_INSTANTIATE
+
+}  // namespace surfsup::model

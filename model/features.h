@@ -1,0 +1,115 @@
+#pragma once
+// Node and edge features of the learned simulator (DESIGN.md, model/), and their VJP.
+//
+// Inputs of one step: the last num_velocities + 1 positions of every node (history[0] the oldest,
+// history.back() the current one; metres); in SURFSUP mode F and grad F of the surface at the
+// current positions; in GNS-baseline mode each node's particle type.
+//
+// Node features, one row per node, in this column order (NodeFeatureLayout has the offsets):
+//   velocities  3 num_velocities  v_k = history[k + 1] - history[k] (m per frame), oldest first,
+//                                 each stored as (v_k - vel_mean) / vel_std per dimension
+//   walls       6 (wall_features) clip((p - lo) / R, -1, 1) for x, y, z, then
+//                                 clip((hi - p) / R, -1, 1); p the current position, [lo, hi] the
+//                                 container
+//   SURFSUP:    sdf 4             clip(F / R, -1, 1), then grad F (3, as given)
+//   baseline:   types 2           one-hot particle type (fluid, surface)
+// Edge features, one row per edge in Graph order, 4 columns: d = (p_sender - p_receiver) / R at the
+// current positions (3), then |d|.
+//
+// GNS baseline: the node set is the fluid particles and the kinematic surface particles (their
+// history is given like the fluid's; a static surface has zero velocities). The particle type
+// enters as one-hot columns instead of a separate embedding table: the node encoder's first layer
+// maps a one-hot row to a learned vector per type (rows of node_encoder/linear_0/w), which is what
+// a learned embedding concatenated to the features and fed through that layer contributes.
+//
+// Derivatives: clip(x, -1, 1) has derivative 1 on [-1, 1] (ends included) and 0 outside; |d| has
+// derivative 0 at d = 0 (self-edges, where d is identically zero). Features are computed in double
+// and stored as T (float for the network, double for gradient checks); the VJP reads T adjoints and
+// adds double ones.
+#include <cstdint>
+#include <span>
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "ad/types.h"
+#include "model/radius_graph.h"
+
+namespace surfsup::model {
+
+enum class FeatureMode { kSurfsup, kGnsBaseline };
+std::string_view to_string(FeatureMode mode);  // "surfsup", "gns_baseline"
+// Throws Error listing the allowed names.
+FeatureMode parse_feature_mode(std::string_view text);
+
+// Node types of the GNS baseline (the one-hot column index).
+enum class ParticleType : std::int32_t { kFluid = 0, kSurface = 1 };
+inline constexpr Eigen::Index kNumParticleTypes = 2;
+
+struct FeatureConfig {
+  FeatureMode mode = FeatureMode::kSurfsup;
+  double radius = 0.045;    // R (m): graph radius and feature scale
+  int num_velocities = 5;   // history holds num_velocities + 1 positions
+  Eigen::Vector3d vel_mean = Eigen::Vector3d::Zero();  // m per frame
+  Eigen::Vector3d vel_std = Eigen::Vector3d::Ones();   // m per frame, > 0
+  bool wall_features = true;
+  Eigen::Vector3d container_lo = Eigen::Vector3d::Zero();  // m
+  Eigen::Vector3d container_hi = Eigen::Vector3d::Ones();  // m, > lo when wall_features
+
+  // Throws Error naming the offending field.
+  void validate() const;
+};
+
+// Column offsets of the node feature blocks; -1 for a block the mode or config leaves out.
+struct NodeFeatureLayout {
+  Eigen::Index velocities = 0;
+  Eigen::Index walls = -1;
+  Eigen::Index sdf = -1;    // SURFSUP: clip(F / R) here, grad F in the 3 columns after it
+  Eigen::Index types = -1;  // baseline
+  Eigen::Index dim = 0;     // total width
+};
+
+inline constexpr Eigen::Index kEdgeFeatureDim = 4;
+
+struct FeatureInputs {
+  std::span<const Positions> history;            // num_velocities + 1 frames, each N x 3
+  const Eigen::VectorXd* sdf_values = nullptr;   // SURFSUP: F(p), N
+  const Positions* sdf_gradients = nullptr;      // SURFSUP: grad F(p), N x 3
+  std::span<const ParticleType> types;           // baseline: N
+};
+
+// Where the VJP adds; an empty span or null pointer is skipped. Shapes as in FeatureInputs.
+struct FeatureGradients {
+  std::span<Positions> history;  // dL/d history[k], all num_velocities + 1 frames
+  Eigen::VectorXd* sdf_values = nullptr;
+  Positions* sdf_gradients = nullptr;
+};
+
+class FeatureBuilder {
+ public:
+  // Throws Error if the config is invalid.
+  explicit FeatureBuilder(const FeatureConfig& config);
+
+  const FeatureConfig& config() const { return config_; }
+  const NodeFeatureLayout& layout() const { return layout_; }
+  Eigen::Index node_dim() const { return layout_.dim; }
+
+  // Overwrites node (N x node_dim()) and edge (E x kEdgeFeatureDim). Throws Error on inputs of the
+  // wrong count or shape, a graph that does not fit them, or a type outside ParticleType.
+  template <class T>
+  void forward(const FeatureInputs& in, const Graph& graph, ad::MatRef<T> node, ad::MatRef<T> edge) const;
+
+  // Given the forward's inputs and the adjoints of its outputs, adds dL/d(inputs) into `out`.
+  // The graph is a constant (no derivative through the neighbour lists).
+  template <class T>
+  void vjp(const FeatureInputs& in, const Graph& graph, ad::ConstMatRef<T> dL_dnode,
+           ad::ConstMatRef<T> dL_dedge, const FeatureGradients& out) const;
+
+ private:
+  void check_inputs(const FeatureInputs& in, const Graph& graph) const;
+
+  FeatureConfig config_;
+  NodeFeatureLayout layout_;
+};
+
+}  // namespace surfsup::model

@@ -1,0 +1,561 @@
+#include "model/gnn.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <type_traits>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "ad/layer_norm.h"
+#include "ad/linear.h"
+#include "ad/scatter_add.h"
+#include "core/error.h"
+
+namespace surfsup::model {
+namespace {
+
+using ad::ConstMatRef;
+using ad::Index;
+using ad::Mat;
+using ad::MatRef;
+using ad::OptMatRef;
+
+// Row loops run on OpenMP threads only when they touch this many scalars.
+constexpr Index kParallelMinWork = Index{1} << 15;
+// Weight gradients of an edge MLP are summed per chunk of tiles, a fixed number of chunks for any
+// thread count (deterministic), then the chunks in order.
+constexpr std::size_t kGradChunks = 16;
+
+template <class F>
+void for_rows(Index n, Index cols, F&& f) {
+#pragma omp parallel for schedule(static) if (n * cols >= kParallelMinWork)
+  for (Index i = 0; i < n; ++i) f(i);
+}
+
+template <class T>
+void zero(Mat<T>& m, Index rows, Index cols) {
+  m.resize(rows, cols);
+  for_rows(rows, cols, [&](Index i) { m.row(i).setZero(); });
+}
+
+// out = a + b, row-parallel; out may be a (in place).
+template <class T>
+void add(ConstMatRef<T> a, ConstMatRef<T> b, MatRef<T> out) {
+  for_rows(out.rows(), out.cols(), [&](Index i) { out.row(i) = a.row(i) + b.row(i); });
+}
+
+// Grows v to at least n elements (never shrinks, so buffers survive a switch of ForwardMode).
+template <class V>
+void ensure_size(V& v, std::size_t n) {
+  if (v.size() < n) v.resize(n);
+}
+
+// Runs f with the VJP buffers of `scratch` lent to `ws`: the ad::Mlp calls of one row count share
+// one set of them instead of each holding its own.
+template <class T, class F>
+void with_scratch(ad::MlpWorkspace<T>& scratch, ad::MlpWorkspace<T>& ws, F&& f) {
+  const auto lend = [&] {
+    std::swap(scratch.d_hidden, ws.d_hidden);
+    std::swap(scratch.d_out_pre_norm, ws.d_out_pre_norm);
+  };
+  lend();
+  f();
+  lend();
+}
+
+// Rows [row0, row0 + rows) of a gradient slice, or null without a gradient buffer.
+template <class T>
+OptMatRef<T> grad_rows(ad::ParamBuffer<T>* dL_dparams, Index slice, Index row0, Index rows) {
+  if (!dL_dparams) return nullptr;
+  return dL_dparams->view(slice).middleRows(row0, rows);
+}
+
+template <class T>
+std::size_t mat_bytes(const Mat<T>& m) {
+  return static_cast<std::size_t>(m.size()) * sizeof(T);
+}
+
+template <class T>
+std::size_t mlp_bytes(const ad::MlpWorkspace<T>& ws) {
+  std::size_t b = mat_bytes(ws.out_pre_norm) + mat_bytes(ws.d_out_pre_norm) +
+                  static_cast<std::size_t>(ws.norm.mean.size() + ws.norm.rstd.size()) * sizeof(T);
+  for (const Mat<T>& m : ws.hidden) b += mat_bytes(m);
+  for (const Mat<T>& m : ws.d_hidden) b += mat_bytes(m);
+  return b;
+}
+
+std::size_t index_bytes(const ad::RowIndex& idx) {
+  return (idx.indices().size() + idx.offsets().size() + idx.order().size()) * sizeof(std::int32_t);
+}
+
+// Tiles of whole receivers, each with about target_rows edges (a receiver with more edges gets a
+// tile of its own), covering every node. Needs receiver-sorted edges.
+std::vector<detail::EdgeTile> make_tiles(const ad::RowIndex& receivers, Index target_rows) {
+  const std::span<const std::int32_t> offsets = receivers.offsets();
+  std::vector<detail::EdgeTile> tiles;
+  Index node = 0;
+  while (node < receivers.n_rows()) {
+    detail::EdgeTile t;
+    t.node_begin = node;
+    t.edge_begin = offsets[static_cast<std::size_t>(node)];
+    do {
+      ++node;
+    } while (node < receivers.n_rows() && offsets[static_cast<std::size_t>(node)] - t.edge_begin < target_rows);
+    t.node_end = node;
+    t.edge_end = offsets[static_cast<std::size_t>(node)];
+    tiles.push_back(t);
+  }
+  return tiles;
+}
+
+// The edges of tile t that land on receiver i, as rows of the tile's buffers: [first, last).
+std::pair<Index, Index> receiver_rows(const ad::RowIndex& receivers, const detail::EdgeTile& t, Index i) {
+  const std::span<const std::int32_t> offsets = receivers.offsets();
+  return {offsets[static_cast<std::size_t>(i)] - t.edge_begin, offsets[static_cast<std::size_t>(i) + 1] - t.edge_begin};
+}
+
+// y = broadcast b; y += x W (one tile, in cache).
+template <class X, class W, class B, class Y>
+void affine(const X& x, const W& w, const B& b, Y&& y) {
+  for (Index r = 0; r < y.rows(); ++r) y.row(r) = b.row(0);
+  y.noalias() += x * w;
+}
+
+template <class Y>
+void relu_in_place(Y&& y) {
+  using T = typename std::decay_t<Y>::Scalar;
+  for (Index r = 0; r < y.rows(); ++r) y.row(r) = y.row(r).cwiseMax(T(0));
+}
+
+// One set of tile buffers per OpenMP thread (the count may change between calls).
+template <class T>
+void prepare_tile_scratch(std::vector<detail::EdgeTileScratch<T>>& scratch, Index rows, Index L, std::size_t H) {
+  ensure_size(scratch, static_cast<std::size_t>(omp_get_max_threads()));
+  for (detail::EdgeTileScratch<T>& s : scratch) {
+    s.hidden.resize(H);
+    for (Mat<T>& h : s.hidden) h.resize(rows, L);
+    for (Mat<T>* b : {&s.pre_norm, &s.out, &s.d, &s.d_prev}) b->resize(rows, L);
+  }
+}
+
+const GnnConfig& validated(const GnnConfig& config) {
+  config.validate();
+  return config;
+}
+
+}  // namespace
+
+std::string_view to_string(ForwardMode mode) {
+  switch (mode) {
+    case ForwardMode::kInference: return "inference";
+    case ForwardMode::kTraining: return "training";
+  }
+  fail("to_string: ForwardMode value {} out of range", static_cast<int>(mode));
+}
+
+GnnConfig GnnConfig::small(Index node_in) { return GnnConfig{64, 5, 2, node_in, kEdgeFeatureDim, 3}; }
+GnnConfig GnnConfig::paper(Index node_in) { return GnnConfig{128, 10, 2, node_in, kEdgeFeatureDim, 3}; }
+
+void GnnConfig::validate() const {
+  if (latent <= 0) fail("GnnConfig: latent {} must be positive", latent);
+  if (message_passing < 1) fail("GnnConfig: message_passing {} must be at least 1", message_passing);
+  if (mlp_hidden_layers < 1) fail("GnnConfig: mlp_hidden_layers {} must be at least 1", mlp_hidden_layers);
+  if (node_in <= 0) fail("GnnConfig: node_in {} must be positive", node_in);
+  if (edge_in <= 0) fail("GnnConfig: edge_in {} must be positive", edge_in);
+  if (out_dim <= 0) fail("GnnConfig: out_dim {} must be positive", out_dim);
+}
+
+template <class T>
+std::size_t GnnWorkspace<T>::bytes() const {
+  std::size_t b = index_bytes(senders) + index_bytes(receivers) + tiles.size() * sizeof(detail::EdgeTile);
+  for (const auto* mats : {&node_latents, &edge_latents, &node_inputs}) {
+    for (const Mat<T>& m : *mats) b += mat_bytes(m);
+  }
+  for (const Mat<T>* m : {&from_receiver, &from_sender, &node_update, &d_node, &d_edge, &d_first_layer,
+                          &d_node_inputs, &d_from_receiver, &d_from_sender}) {
+    b += mat_bytes(*m);
+  }
+  for (const ad::MlpWorkspace<T>* w : {&node_encoder, &edge_encoder, &decoder, &edge_vjp_scratch, &node_vjp_scratch}) {
+    b += mlp_bytes(*w);
+  }
+  for (const ad::MlpWorkspace<T>& w : node_blocks) b += mlp_bytes(w);
+  for (const detail::EdgeBlockSaved<T>& s : edge_blocks) {
+    b += mat_bytes(s.pre_norm) + static_cast<std::size_t>(s.mean.size() + s.rstd.size()) * sizeof(T);
+    for (const Mat<T>& m : s.hidden) b += mat_bytes(m);
+  }
+  for (const detail::EdgeTileScratch<T>& s : tile_scratch) {
+    b += mat_bytes(s.pre_norm) + mat_bytes(s.out) + mat_bytes(s.d) + mat_bytes(s.d_prev);
+    for (const Mat<T>& m : s.hidden) b += mat_bytes(m);
+  }
+  for (const detail::EdgeBlockGrads<T>& g : grad_chunks) {
+    b += mat_bytes(g.gain) + mat_bytes(g.bias);
+    for (const auto* mats : {&g.w, &g.b}) {
+      for (const Mat<T>& m : *mats) b += mat_bytes(m);
+    }
+  }
+  return b;
+}
+
+template <class T>
+std::vector<typename Gnn<T>::Block> Gnn<T>::make_blocks(ad::ParamBuffer<T>& params, const GnnConfig& c) {
+  std::vector<Block> blocks;
+  blocks.reserve(static_cast<std::size_t>(c.message_passing));
+  for (int m = 0; m < c.message_passing; ++m) {
+    ad::Mlp<T> edge(params, fmt::format("processor/{}/edge", m),
+                    ad::MlpConfig::make(3 * c.latent, c.latent, c.latent, true, c.mlp_hidden_layers));
+    ad::Mlp<T> node(params, fmt::format("processor/{}/node", m),
+                    ad::MlpConfig::make(2 * c.latent, c.latent, c.latent, true, c.mlp_hidden_layers));
+    blocks.push_back(Block{std::move(edge), std::move(node)});
+  }
+  return blocks;
+}
+
+template <class T>
+Gnn<T>::Gnn(ad::ParamBuffer<T>& params, const GnnConfig& config)
+    : config_(validated(config)),
+      node_encoder_(params, "node_encoder",
+                    ad::MlpConfig::make(config.node_in, config.latent, config.latent, true, config.mlp_hidden_layers)),
+      edge_encoder_(params, "edge_encoder",
+                    ad::MlpConfig::make(config.edge_in, config.latent, config.latent, true, config.mlp_hidden_layers)),
+      blocks_(make_blocks(params, config)),
+      decoder_(params, "decoder",
+               ad::MlpConfig::make(config.latent, config.latent, config.out_dim, false, config.mlp_hidden_layers)) {}
+
+template <class T>
+void Gnn<T>::init(ad::ParamBuffer<T>& params, std::mt19937_64& rng) const {
+  node_encoder_.init(params, rng);
+  edge_encoder_.init(params, rng);
+  for (const Block& b : blocks_) {
+    b.edge.init(params, rng);
+    b.node.init(params, rng);
+  }
+  decoder_.init(params, rng);
+}
+
+template <class T>
+void Gnn<T>::edge_block_forward(const ad::ParamBuffer<T>& params, int m, const Mat<T>& e, Mat<T>& e_next,
+                                GnnWorkspace<T>& ws, Mat<T>& x, detail::EdgeBlockSaved<T>* saved) const {
+  const ad::Mlp<T>& mlp = blocks_[static_cast<std::size_t>(m)].edge;
+  const Index L = config_.latent;
+  const auto H = static_cast<std::size_t>(config_.mlp_hidden_layers);
+  const auto w0 = params.view(mlp.weight_slice(0));
+  const auto w_e = w0.topRows(L);
+  const auto b0 = params.view(mlp.bias_slice(0));
+  const auto gain = params.view(mlp.norm_gain_slice());
+  const auto beta = params.view(mlp.norm_bias_slice());
+  const T eps = T(ad::kLayerNormEps);
+  const T inv_l = T(1) / T(L);
+  const std::span<const std::int32_t> senders = ws.senders.indices();
+  const std::span<const std::int32_t> receivers = ws.receivers.indices();
+  const auto num_tiles = static_cast<std::ptrdiff_t>(ws.tiles.size());
+
+#pragma omp parallel for schedule(dynamic, 2) if (num_tiles > 1 && e.size() >= kParallelMinWork)
+  for (std::ptrdiff_t ti = 0; ti < num_tiles; ++ti) {
+    const detail::EdgeTile& t = ws.tiles[static_cast<std::size_t>(ti)];
+    detail::EdgeTileScratch<T>& s = ws.tile_scratch[static_cast<std::size_t>(omp_get_thread_num())];
+    const Index k0 = t.edge_begin;
+    const Index n = t.edge_end - t.edge_begin;
+    const auto layer = [&](std::size_t j) {
+      return saved ? MatRef<T>(saved->hidden[j].middleRows(k0, n)) : MatRef<T>(s.hidden[j].topRows(n));
+    };
+    // Split first layer: z_0 = b_0 + (v W_r)[receiver] + (v W_s)[sender] + e W_e.
+    {
+      MatRef<T> h0 = layer(0);
+      for (Index r = 0; r < n; ++r) {
+        const auto k = static_cast<std::size_t>(k0 + r);
+        h0.row(r) = b0.row(0) + ws.from_receiver.row(receivers[k]) + ws.from_sender.row(senders[k]);
+      }
+      h0.noalias() += e.middleRows(k0, n) * w_e;
+      relu_in_place(h0);
+    }
+    for (std::size_t j = 1; j < H; ++j) {
+      MatRef<T> next = layer(j);
+      affine(layer(j - 1), params.view(mlp.weight_slice(static_cast<Index>(j))),
+             params.view(mlp.bias_slice(static_cast<Index>(j))), next);
+      relu_in_place(next);
+    }
+    MatRef<T> z = saved ? MatRef<T>(saved->pre_norm.middleRows(k0, n)) : MatRef<T>(s.pre_norm.topRows(n));
+    affine(layer(H - 1), params.view(mlp.weight_slice(static_cast<Index>(H))),
+           params.view(mlp.bias_slice(static_cast<Index>(H))), z);
+    // LayerNorm (as ad::layer_norm_forward), then the residual.
+    auto msg = s.out.topRows(n);
+    for (Index r = 0; r < n; ++r) {
+      const auto zr = z.row(r).array();
+      const T mean = zr.sum() * inv_l;
+      const T rstd = T(1) / std::sqrt((zr - mean).square().sum() * inv_l + eps);
+      if (saved) {
+        saved->mean[k0 + r] = mean;
+        saved->rstd[k0 + r] = rstd;
+      }
+      msg.row(r).array() = (zr - mean) * rstd * gain.row(0).array() + beta.row(0).array();
+      e_next.row(k0 + r) = e.row(k0 + r) + msg.row(r);
+    }
+    // The tile's receivers: agg = sum of their messages, in edge order.
+    for (Index i = t.node_begin; i < t.node_end; ++i) {
+      const auto [r0, r1] = receiver_rows(ws.receivers, t, i);
+      auto agg = x.row(i).head(L);
+      agg.setZero();
+      for (Index r = r0; r < r1; ++r) agg += msg.row(r);
+    }
+  }
+}
+
+template <class T>
+void Gnn<T>::edge_block_backward(const ad::ParamBuffer<T>& params, int m, const Mat<T>& e, ConstMatRef<T> d_agg,
+                                 GnnWorkspace<T>& ws, ad::ParamBuffer<T>* dL_dparams) const {
+  const ad::Mlp<T>& mlp = blocks_[static_cast<std::size_t>(m)].edge;
+  const detail::EdgeBlockSaved<T>& saved = ws.edge_blocks[static_cast<std::size_t>(m)];
+  const Index L = config_.latent;
+  const auto H = static_cast<std::size_t>(config_.mlp_hidden_layers);
+  const auto w_e = params.view(mlp.weight_slice(0)).topRows(L);
+  const auto gain = params.view(mlp.norm_gain_slice());
+  const T inv_l = T(1) / T(L);
+  const std::span<const std::int32_t> receivers = ws.receivers.indices();
+  const bool want_params = dL_dparams != nullptr;
+  const std::size_t num_tiles = ws.tiles.size();
+  const std::size_t num_chunks = std::min(kGradChunks, num_tiles);
+  if (want_params) {
+    ensure_size(ws.grad_chunks, num_chunks);
+    for (std::size_t c = 0; c < num_chunks; ++c) {
+      detail::EdgeBlockGrads<T>& g = ws.grad_chunks[c];
+      g.w.resize(H + 1);
+      g.b.resize(H + 1);
+      for (std::size_t j = 0; j <= H; ++j) {
+        g.w[j].setZero(L, L);
+        g.b[j].setZero(1, L);
+      }
+      g.gain.setZero(1, L);
+      g.bias.setZero(1, L);
+    }
+  }
+
+#pragma omp parallel for schedule(dynamic, 1) if (num_chunks > 1 && e.size() >= kParallelMinWork)
+  for (std::size_t c = 0; c < num_chunks; ++c) {
+    detail::EdgeTileScratch<T>& s = ws.tile_scratch[static_cast<std::size_t>(omp_get_thread_num())];
+    for (std::size_t ti = c * num_tiles / num_chunks; ti < (c + 1) * num_tiles / num_chunks; ++ti) {
+      const detail::EdgeTile& t = ws.tiles[ti];
+      const Index k0 = t.edge_begin;
+      const Index n = t.edge_end - t.edge_begin;
+      // dL/d(msg) = dL/de_{m+1} + dL/d(agg)[receiver].
+      auto d_msg = s.out.topRows(n);
+      for (Index r = 0; r < n; ++r) {
+        d_msg.row(r) = ws.d_edge.row(k0 + r) + d_agg.row(receivers[static_cast<std::size_t>(k0 + r)]);
+      }
+      // Back through LayerNorm (as ad::layer_norm_vjp).
+      Mat<T>* cur = &s.d;
+      Mat<T>* prev = &s.d_prev;
+      {
+        auto d = cur->topRows(n);
+        for (Index r = 0; r < n; ++r) {
+          const T rstd = saved.rstd[k0 + r];
+          const auto xhat = (saved.pre_norm.row(k0 + r).array() - saved.mean[k0 + r]) * rstd;
+          const auto gx = d_msg.row(r).array() * gain.row(0).array();
+          const T g_mean = gx.sum() * inv_l;
+          const T gx_mean = (gx * xhat).sum() * inv_l;
+          d.row(r).array() = rstd * (gx - g_mean - xhat * gx_mean);
+          if (want_params) {
+            detail::EdgeBlockGrads<T>& g = ws.grad_chunks[c];
+            g.gain.row(0).array() += d_msg.row(r).array() * xhat;
+            g.bias.row(0) += d_msg.row(r);
+          }
+        }
+      }
+      // Layers H .. 1: z_j = h_{j-1} W_j + b_j, h_{j-1} = relu(z_{j-1}).
+      for (std::size_t j = H; j >= 1; --j) {
+        const auto dz = cur->topRows(n);
+        const auto in = saved.hidden[j - 1].middleRows(k0, n);
+        if (want_params) {
+          detail::EdgeBlockGrads<T>& g = ws.grad_chunks[c];
+          g.w[j].noalias() += in.transpose() * dz;
+          for (Index r = 0; r < n; ++r) g.b[j].row(0) += dz.row(r);
+        }
+        auto d_in = prev->topRows(n);
+        d_in.noalias() = dz * params.view(mlp.weight_slice(static_cast<Index>(j))).transpose();
+        for (Index r = 0; r < n; ++r) d_in.row(r) = (in.row(r).array() > T(0)).select(d_in.row(r), T(0));
+        std::swap(cur, prev);
+      }
+      // The split first layer: W_e and b_0 here, e's adjoint in place, the node products' by
+      // receiver here (the tile owns its receivers) and by sender after all tiles.
+      const auto dz0 = cur->topRows(n);
+      if (want_params) {
+        detail::EdgeBlockGrads<T>& g = ws.grad_chunks[c];
+        g.w[0].noalias() += e.middleRows(k0, n).transpose() * dz0;
+        for (Index r = 0; r < n; ++r) g.b[0].row(0) += dz0.row(r);
+      }
+      ws.d_edge.middleRows(k0, n).noalias() += dz0 * w_e.transpose();
+      ws.d_first_layer.middleRows(k0, n) = dz0;
+      for (Index i = t.node_begin; i < t.node_end; ++i) {
+        const auto [r0, r1] = receiver_rows(ws.receivers, t, i);
+        auto d_r = ws.d_from_receiver.row(i);
+        d_r.setZero();
+        for (Index r = r0; r < r1; ++r) d_r += dz0.row(r);
+      }
+    }
+  }
+
+  if (want_params) {
+    for (std::size_t c = 0; c < num_chunks; ++c) {
+      const detail::EdgeBlockGrads<T>& g = ws.grad_chunks[c];
+      dL_dparams->view(mlp.weight_slice(0)).topRows(L) += g.w[0];
+      for (std::size_t j = 0; j <= H; ++j) {
+        if (j > 0) dL_dparams->view(mlp.weight_slice(static_cast<Index>(j))) += g.w[j];
+        dL_dparams->view(mlp.bias_slice(static_cast<Index>(j))) += g.b[j];
+      }
+      dL_dparams->view(mlp.norm_gain_slice()) += g.gain;
+      dL_dparams->view(mlp.norm_bias_slice()) += g.bias;
+    }
+  }
+  ad::scatter_add_forward<T>(ws.d_first_layer, ws.senders, ws.d_from_sender);
+}
+
+template <class T>
+void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats, ConstMatRef<T> edge_feats,
+                     const Graph& graph, GnnWorkspace<T>& ws, MatRef<T> out, ForwardMode mode) const {
+  const Index n = node_feats.rows();
+  const Index num_edges = graph.num_edges();
+  const Index L = config_.latent;
+  const int M = config_.message_passing;
+  const auto H = static_cast<std::size_t>(config_.mlp_hidden_layers);
+  if (node_feats.cols() != config_.node_in) fail("Gnn: node features have {} columns, expected {}", node_feats.cols(), config_.node_in);
+  if (edge_feats.rows() != num_edges || edge_feats.cols() != config_.edge_in) {
+    fail("Gnn: edge features are {}x{}, expected {}x{}", edge_feats.rows(), edge_feats.cols(), num_edges, config_.edge_in);
+  }
+  if (out.rows() != n || out.cols() != config_.out_dim) {
+    fail("Gnn: output is {}x{}, expected {}x{}", out.rows(), out.cols(), n, config_.out_dim);
+  }
+  // The index (with its CSR inverse) and the tiles are rebuilt only for a new graph.
+  const Index tile_rows = std::max<Index>(1, ws.tile_scalars / L);
+  if (ws.senders.n_rows() != n || !std::ranges::equal(ws.senders.indices(), graph.senders) ||
+      !std::ranges::equal(ws.receivers.indices(), graph.receivers)) {
+    check_graph(graph, n, "Gnn");
+    if (!std::ranges::is_sorted(graph.receivers)) fail("Gnn: the graph's receivers are not sorted");
+    ws.senders = ad::RowIndex(graph.senders, n);
+    ws.receivers = ad::RowIndex(graph.receivers, n);
+    ws.tile_target_rows = 0;
+  }
+  if (ws.tile_target_rows != tile_rows) {
+    ws.tiles = make_tiles(ws.receivers, tile_rows);
+    ws.tile_target_rows = tile_rows;
+    ws.max_tile_rows = 0;
+    for (const detail::EdgeTile& t : ws.tiles) ws.max_tile_rows = std::max(ws.max_tile_rows, t.edge_end - t.edge_begin);
+  }
+  ws.num_nodes = -1;  // no valid forward until this one completes
+  ws.mode = mode;
+
+  const bool training = mode == ForwardMode::kTraining;
+  const auto blocks_stored = static_cast<std::size_t>(training ? M : 1);
+  ensure_size(ws.node_latents, blocks_stored + (training ? 1 : 0));
+  ensure_size(ws.edge_latents, blocks_stored + (training ? 1 : 0));
+  ensure_size(ws.node_inputs, blocks_stored);
+  ensure_size(ws.node_blocks, blocks_stored);
+  if (training) ensure_size(ws.edge_blocks, static_cast<std::size_t>(M));
+  prepare_tile_scratch(ws.tile_scratch, ws.max_tile_rows, L, H);
+
+  ws.node_latents[0].resize(n, L);
+  ws.edge_latents[0].resize(num_edges, L);
+  node_encoder_.forward(params, node_feats, ws.node_encoder, ws.node_latents[0]);
+  edge_encoder_.forward(params, edge_feats, ws.edge_encoder, ws.edge_latents[0]);
+
+  ws.node_update.resize(n, L);
+  for (int m = 0; m < M; ++m) {
+    const auto um = static_cast<std::size_t>(m);
+    const std::size_t in = training ? um : 0;
+    const std::size_t next = training ? um + 1 : 0;
+    const Mat<T>& v = ws.node_latents[in];
+    const Mat<T>& e = ws.edge_latents[in];
+    Mat<T>& v_next = ws.node_latents[next];
+    Mat<T>& e_next = ws.edge_latents[next];
+    v_next.resize(n, L);
+    e_next.resize(num_edges, L);
+    Mat<T>& x = ws.node_inputs[in];
+    x.resize(n, 2 * L);
+    detail::EdgeBlockSaved<T>* saved = training ? &ws.edge_blocks[um] : nullptr;
+    if (saved) {
+      saved->hidden.resize(H);
+      for (Mat<T>& h : saved->hidden) h.resize(num_edges, L);
+      saved->pre_norm.resize(num_edges, L);
+      saved->mean.resize(num_edges);
+      saved->rstd.resize(num_edges);
+    }
+
+    // The node halves of the split first edge layer, then the fused edge MLP, which also writes
+    // agg into x's first L columns (inference: e is updated in place).
+    const auto w0 = params.view(blocks_[um].edge.weight_slice(0));
+    ws.from_receiver.noalias() = v * w0.middleRows(L, L);
+    ws.from_sender.noalias() = v * w0.middleRows(2 * L, L);
+    edge_block_forward(params, m, e, e_next, ws, x, saved);
+
+    for_rows(n, L, [&](Index i) { x.row(i).tail(L) = v.row(i); });
+    blocks_[um].node.forward(params, x, ws.node_blocks[in], ws.node_update);
+    add<T>(v, ws.node_update, v_next);
+  }
+  decoder_.forward(params, ws.node_latents[training ? static_cast<std::size_t>(M) : 0], ws.decoder, out);
+  ws.num_nodes = n;
+}
+
+template <class T>
+void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats, ConstMatRef<T> edge_feats,
+                      GnnWorkspace<T>& ws, ConstMatRef<T> dL_dout, ad::ParamBuffer<T>* dL_dparams,
+                      OptMatRef<T> dL_dnode_feats, OptMatRef<T> dL_dedge_feats) const {
+  const Index n = node_feats.rows();
+  const Index num_edges = edge_feats.rows();
+  const Index L = config_.latent;
+  const int M = config_.message_passing;
+  if (ws.num_nodes < 0 || ws.mode != ForwardMode::kTraining) {
+    fail("Gnn::backward: the workspace holds no {} forward pass", to_string(ForwardMode::kTraining));
+  }
+  if (ws.num_nodes != n || ws.senders.size() != num_edges) {
+    fail("Gnn::backward: features are for {} nodes and {} edges, the forward had {} and {}", n, num_edges,
+         ws.num_nodes, ws.senders.size());
+  }
+  if (dL_dout.rows() != n || dL_dout.cols() != config_.out_dim) {
+    fail("Gnn::backward: dL_dout is {}x{}, expected {}x{}", dL_dout.rows(), dL_dout.cols(), n, config_.out_dim);
+  }
+  if (dL_dparams && !dL_dparams->same_layout(params)) fail("Gnn::backward: gradient buffer layout differs from the parameters'");
+
+  zero(ws.d_node, n, L);
+  with_scratch(ws.node_vjp_scratch, ws.decoder, [&] {
+    decoder_.vjp(params, ws.node_latents[static_cast<std::size_t>(M)], ws.decoder, dL_dout, ws.d_node, dL_dparams);
+  });
+  zero(ws.d_edge, num_edges, L);
+  ws.d_first_layer.resize(num_edges, L);
+  prepare_tile_scratch(ws.tile_scratch, ws.max_tile_rows, L, static_cast<std::size_t>(config_.mlp_hidden_layers));
+  ws.d_from_receiver.resize(n, L);
+  ws.d_from_sender.resize(n, L);
+  // Invariant at the top of iteration m: d_node = dL/dv_{m+1}, d_edge = dL/de_{m+1}.
+  for (int m = M - 1; m >= 0; --m) {
+    const auto um = static_cast<std::size_t>(m);
+    const Mat<T>& v = ws.node_latents[um];
+
+    // v_{m+1} = v_m + node_mlp([agg_m, v_m]).
+    zero(ws.d_node_inputs, n, 2 * L);
+    with_scratch(ws.node_vjp_scratch, ws.node_blocks[um], [&] {
+      blocks_[um].node.vjp(params, ws.node_inputs[um], ws.node_blocks[um], ws.d_node, ws.d_node_inputs, dL_dparams);
+    });
+    for_rows(n, L, [&](Index i) { ws.d_node.row(i) += ws.d_node_inputs.row(i).tail(L); });
+
+    // e_{m+1} = e_m + msg_m and agg_m = msg_m summed by receiver; then the node products.
+    edge_block_backward(params, m, ws.edge_latents[um], ws.d_node_inputs.leftCols(L), ws, dL_dparams);
+    const Index w0 = blocks_[um].edge.weight_slice(0);
+    const auto w = params.view(w0);
+    ad::linear_vjp<T>(v, w.middleRows(L, L), ws.d_from_receiver, ws.d_node, grad_rows(dL_dparams, w0, L, L), nullptr);
+    ad::linear_vjp<T>(v, w.middleRows(2 * L, L), ws.d_from_sender, ws.d_node, grad_rows(dL_dparams, w0, 2 * L, L),
+                      nullptr);
+  }
+  with_scratch(ws.node_vjp_scratch, ws.node_encoder, [&] {
+    node_encoder_.vjp(params, node_feats, ws.node_encoder, ws.d_node, dL_dnode_feats, dL_dparams);
+  });
+  with_scratch(ws.edge_vjp_scratch, ws.edge_encoder, [&] {
+    edge_encoder_.vjp(params, edge_feats, ws.edge_encoder, ws.d_edge, dL_dedge_feats, dL_dparams);
+  });
+}
+
+template struct GnnWorkspace<float>;
+template struct GnnWorkspace<double>;
+template class Gnn<float>;
+template class Gnn<double>;
+
+}  // namespace surfsup::model

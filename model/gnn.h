@@ -1,0 +1,194 @@
+#pragma once
+// The encode-process-decode graph network (DESIGN.md, model/), forward and backward.
+//
+//   v_0 = node_encoder(node features)                 N x L
+//   e_0 = edge_encoder(edge features)                 E x L
+//   for m = 0 .. M-1 (block m has its own weights):
+//     msg_m   = edge_mlp_m([e_m, v_m[receiver], v_m[sender]])       E x L
+//     e_{m+1} = e_m + msg_m
+//     agg_m   = sum of msg_m over each node's incoming edges        N x L
+//     v_{m+1} = v_m + node_mlp_m([agg_m, v_m])
+//   out = decoder(v_M)                                 N x out_dim (normalised acceleration)
+// Every MLP has mlp_hidden_layers hidden layers of width L with ReLU; all but the decoder end in
+// LayerNorm. The edge MLP's first layer is evaluated split, W_0 = [W_e; W_r; W_s] (rows 0..L,
+// L..2L, 2L..3L of "processor/<m>/edge/linear_0/w"):
+//   z_0 = e W_e + gather_receiver(v W_r) + gather_sender(v W_s) + b_0,
+// so the 3L-wide concatenation never exists and two of its three products cost N rows, not E.
+//
+// Processor edge MLPs run fused over tiles of whole receivers (GnnWorkspace::tile_scalars): a
+// tile's first layer, hidden layers, LayerNorm, residual and its receivers' sums are computed while
+// the tile is in cache, and tiles run in parallel on OpenMP threads (Eigen single-threaded inside).
+// Their backward likewise, with weight gradients summed per fixed chunk of tiles and the chunks
+// added in order, so the edge blocks' results do not depend on the thread count. This needs
+// receiver-sorted edges (the Graph contract). The other MLPs (N rows, and the edge encoder) are
+// ad::Mlp calls whose GEMMs Eigen parallelises.
+//
+// Parameters: slices of one ad::ParamBuffer named "node_encoder/...", "edge_encoder/...",
+// "processor/<m>/edge/...", "processor/<m>/node/...", "decoder/..." (ad::Mlp's layer names inside).
+// The small configuration and the paper's differ only in GnnConfig values.
+//
+// Workspace: forward keeps its activations in a caller-owned GnnWorkspace. ForwardMode::kInference
+// keeps one block's worth and updates latents in place (a rollout step); kTraining keeps every
+// block's activations for backward(). Buffers are resized only when N or E change, so repeated
+// steps on graphs of one size allocate nothing. Float and double are both instantiated.
+#include <random>
+#include <string_view>
+#include <vector>
+
+#include "ad/mlp.h"
+#include "ad/params.h"
+#include "ad/row_index.h"
+#include "ad/types.h"
+#include "model/features.h"
+#include "model/radius_graph.h"
+
+namespace surfsup::model {
+
+enum class ForwardMode { kInference, kTraining };
+std::string_view to_string(ForwardMode mode);  // "inference", "training"
+
+struct GnnConfig {
+  ad::Index latent = 128;        // L
+  int message_passing = 10;      // M
+  int mlp_hidden_layers = 2;
+  ad::Index node_in = 0;         // node feature width (FeatureBuilder::node_dim())
+  ad::Index edge_in = kEdgeFeatureDim;
+  ad::Index out_dim = 3;
+
+  // The shipped configuration (L = 64, M = 5) and the paper's (L = 128, M = 10).
+  static GnnConfig small(ad::Index node_in);
+  static GnnConfig paper(ad::Index node_in);
+  // Throws Error naming the offending field.
+  void validate() const;
+};
+
+namespace detail {
+
+// A run of whole receivers [node_begin, node_end) and their incoming edges [edge_begin, edge_end).
+struct EdgeTile {
+  ad::Index edge_begin = 0, edge_end = 0;
+  ad::Index node_begin = 0, node_end = 0;
+};
+
+// What a processor edge MLP keeps for backward (training): post-ReLU hidden layers, the output
+// before LayerNorm and its row statistics, E rows each.
+template <class T>
+struct EdgeBlockSaved {
+  std::vector<ad::Mat<T>> hidden;
+  ad::Mat<T> pre_norm;
+  ad::Vec<T> mean, rstd;
+};
+
+// One thread's tile buffers (max tile rows x L).
+template <class T>
+struct EdgeTileScratch {
+  std::vector<ad::Mat<T>> hidden;  // inference: the hidden layers
+  ad::Mat<T> pre_norm;             // inference: the output before LayerNorm
+  ad::Mat<T> out;                  // forward: the messages; backward: dL/d(messages)
+  ad::Mat<T> d, d_prev;            // backward: adjoints of consecutive pre-activations
+};
+
+// Weight gradients of one processor edge MLP summed over one chunk of tiles: w[0] and b[0] are
+// W_e and b_0 of the first layer, w[j] and b[j] layer j's.
+template <class T>
+struct EdgeBlockGrads {
+  std::vector<ad::Mat<T>> w, b;
+  ad::Mat<T> gain, bias;
+};
+
+}  // namespace detail
+
+// Everything forward() keeps and backward() reuses. Owned by the caller, one per concurrent
+// network evaluation; its members are Gnn's business.
+template <class T>
+struct GnnWorkspace {
+  // Latent scalars per edge tile (rows = tile_scalars / L, whole receivers): a performance knob,
+  // the default keeps a tile's float matrices at 128 KiB; any value gives the same results up to
+  // rounding (tests shrink it to get many tiles on small graphs).
+  ad::Index tile_scalars = ad::Index{1} << 15;
+
+  ForwardMode mode = ForwardMode::kInference;
+  ad::Index num_nodes = -1;  // of the last forward; -1 before any
+  ad::RowIndex senders, receivers;
+  std::vector<detail::EdgeTile> tiles;
+  ad::Index tile_target_rows = 0;  // edges per tile aimed at (0: tiles not built)
+  ad::Index max_tile_rows = 0;
+  // Latents: training v_0..v_M and e_0..e_M; inference one of each, updated in place.
+  std::vector<ad::Mat<T>> node_latents, edge_latents;
+  std::vector<ad::Mat<T>> node_inputs;  // [agg_m, v_m], N x 2L, per block (training) or one
+  ad::Mat<T> from_receiver, from_sender;  // v_m W_r and v_m W_s, N x L
+  ad::Mat<T> node_update;                 // node_mlp_m output, N x L
+  ad::MlpWorkspace<T> node_encoder, edge_encoder, decoder;
+  std::vector<ad::MlpWorkspace<T>> node_blocks;         // per block (training) or one
+  std::vector<detail::EdgeBlockSaved<T>> edge_blocks;   // per block (training only)
+  std::vector<detail::EdgeTileScratch<T>> tile_scratch;  // per OpenMP thread
+  std::vector<detail::EdgeBlockGrads<T>> grad_chunks;    // per chunk of tiles
+  // Backward scratch.
+  ad::Mat<T> d_node, d_edge, d_first_layer, d_node_inputs, d_from_receiver, d_from_sender;
+  ad::MlpWorkspace<T> edge_vjp_scratch, node_vjp_scratch;  // shared VJP buffers of the MLPs
+
+  // Bytes held by all of the above (matrix and index storage).
+  std::size_t bytes() const;
+};
+
+template <class T>
+class Gnn {
+ public:
+  // Adds the network's slices (all zero) to params; see init(). Throws Error on a bad config.
+  Gnn(ad::ParamBuffer<T>& params, const GnnConfig& config);
+
+  const GnnConfig& config() const { return config_; }
+  const ad::Mlp<T>& node_encoder() const { return node_encoder_; }
+  const ad::Mlp<T>& edge_encoder() const { return edge_encoder_; }
+  const ad::Mlp<T>& edge_mlp(int block) const { return blocks_.at(static_cast<std::size_t>(block)).edge; }
+  const ad::Mlp<T>& node_mlp(int block) const { return blocks_.at(static_cast<std::size_t>(block)).node; }
+  const ad::Mlp<T>& decoder() const { return decoder_; }
+
+  // Every MLP's ad::Mlp::init, in the order above.
+  void init(ad::ParamBuffer<T>& params, std::mt19937_64& rng) const;
+
+  // out (N x out_dim) = the network on node_feats (N x node_in) and edge_feats (E x edge_in, in
+  // graph's edge order). Overwrites out and ws. Throws Error on mismatched shapes, or a graph that
+  // does not fit N or whose receivers are not sorted.
+  void forward(const ad::ParamBuffer<T>& params, ad::ConstMatRef<T> node_feats, ad::ConstMatRef<T> edge_feats,
+               const Graph& graph, GnnWorkspace<T>& ws, ad::MatRef<T> out,
+               ForwardMode mode = ForwardMode::kInference) const;
+
+  // After a kTraining forward with these node_feats and edge_feats: given dL_dout (N x out_dim),
+  // adds dL/dparams into dL_dparams (params' layout) and dL/d(node_feats), dL/d(edge_feats) into
+  // the two matrices; any of the three may be null. Overwrites ws's backward scratch.
+  void backward(const ad::ParamBuffer<T>& params, ad::ConstMatRef<T> node_feats, ad::ConstMatRef<T> edge_feats,
+                GnnWorkspace<T>& ws, ad::ConstMatRef<T> dL_dout, ad::ParamBuffer<T>* dL_dparams,
+                ad::OptMatRef<T> dL_dnode_feats, ad::OptMatRef<T> dL_dedge_feats) const;
+
+ private:
+  struct Block {
+    ad::Mlp<T> edge;
+    ad::Mlp<T> node;
+  };
+  static std::vector<Block> make_blocks(ad::ParamBuffer<T>& params, const GnnConfig& config);
+  // Processor edge MLP of block m over all tiles: e_next = e + msg, agg (x's first L columns) =
+  // msg summed per receiver; saved (training) keeps the activations. e_next may be e.
+  void edge_block_forward(const ad::ParamBuffer<T>& params, int m, const ad::Mat<T>& e, ad::Mat<T>& e_next,
+                          GnnWorkspace<T>& ws, ad::Mat<T>& x, detail::EdgeBlockSaved<T>* saved) const;
+  // Its backward: ws.d_edge holds dL/de_{m+1} and becomes dL/de_m; d_agg is dL/d(agg).
+  // Overwrites ws.d_from_receiver and ws.d_from_sender with dL/d(v W_r) and dL/d(v W_s); adds the
+  // MLP's parameter gradients into dL_dparams if given, all but the W_r and W_s rows of its first
+  // weight (the caller's, through the node products).
+  void edge_block_backward(const ad::ParamBuffer<T>& params, int m, const ad::Mat<T>& e,
+                           ad::ConstMatRef<T> d_agg, GnnWorkspace<T>& ws, ad::ParamBuffer<T>* dL_dparams) const;
+
+  // Declaration order is construction order, and so the order of the parameter slices.
+  GnnConfig config_;
+  ad::Mlp<T> node_encoder_;
+  ad::Mlp<T> edge_encoder_;
+  std::vector<Block> blocks_;
+  ad::Mlp<T> decoder_;
+};
+
+extern template struct GnnWorkspace<float>;
+extern template struct GnnWorkspace<double>;
+extern template class Gnn<float>;
+extern template class Gnn<double>;
+
+}  // namespace surfsup::model

@@ -1,0 +1,11 @@
+surfsup_add_test(surfsup_model_tests
+  SOURCES
+    features_test.cpp
+    gnn_test.cpp
+    radius_graph_test.cpp
+  DEPS surfsup::model)
+
+surfsup_add_test(surfsup_model_slow_tests
+  SOURCES gnn_paper_test.cpp
+  DEPS surfsup::model
+  LABELS slow)

@@ -1,0 +1,251 @@
+#include "model/features.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "tests/ad/expect_vjp.h"
+#include "tests/model/scenes.h"
+
+namespace surfsup::model {
+namespace {
+
+using ad::Mat;
+using ad::ParamBuffer;
+
+FeatureConfig config(FeatureMode mode, bool walls) {
+  FeatureConfig c;
+  c.mode = mode;
+  c.radius = 0.1;
+  c.vel_mean = Eigen::Vector3d(1e-3, -2e-3, 0.5e-3);
+  c.vel_std = Eigen::Vector3d(4e-3, 5e-3, 6e-3);
+  c.wall_features = walls;
+  c.container_lo = Eigen::Vector3d(0.0, 0.0, 0.0);
+  c.container_hi = Eigen::Vector3d(0.5, 0.6, 0.7);
+  return c;
+}
+
+TEST(FeatureMode, RoundTripsThroughItsName) {
+  for (const FeatureMode m : {FeatureMode::kSurfsup, FeatureMode::kGnsBaseline}) {
+    EXPECT_EQ(parse_feature_mode(to_string(m)), m);
+  }
+  EXPECT_EQ(to_string(FeatureMode::kGnsBaseline), "gns_baseline");
+  EXPECT_THROW(parse_feature_mode("gns"), Error);
+}
+
+TEST(Features, LayoutFollowsModeAndWalls) {
+  const NodeFeatureLayout s = FeatureBuilder(config(FeatureMode::kSurfsup, true)).layout();
+  EXPECT_EQ(s.velocities, 0);
+  EXPECT_EQ(s.walls, 15);
+  EXPECT_EQ(s.sdf, 21);
+  EXPECT_EQ(s.types, -1);
+  EXPECT_EQ(s.dim, 25);
+  const NodeFeatureLayout s_nw = FeatureBuilder(config(FeatureMode::kSurfsup, false)).layout();
+  EXPECT_EQ(s_nw.walls, -1);
+  EXPECT_EQ(s_nw.sdf, 15);
+  EXPECT_EQ(s_nw.dim, 19);
+  const NodeFeatureLayout b = FeatureBuilder(config(FeatureMode::kGnsBaseline, true)).layout();
+  EXPECT_EQ(b.sdf, -1);
+  EXPECT_EQ(b.types, 21);
+  EXPECT_EQ(b.dim, 23);
+}
+
+TEST(Features, ConfigIsValidated) {
+  FeatureConfig c = config(FeatureMode::kSurfsup, true);
+  c.radius = 0;
+  EXPECT_THROW(FeatureBuilder{c}, Error);
+  c = config(FeatureMode::kSurfsup, true);
+  c.vel_std[1] = 0;
+  EXPECT_THROW(FeatureBuilder{c}, Error);
+  c = config(FeatureMode::kSurfsup, true);
+  c.num_velocities = 0;
+  EXPECT_THROW(FeatureBuilder{c}, Error);
+  c = config(FeatureMode::kSurfsup, true);
+  c.container_hi[2] = c.container_lo[2];
+  EXPECT_THROW(FeatureBuilder{c}, Error);
+  c.wall_features = false;  // the container is not used then
+  EXPECT_NO_THROW(FeatureBuilder{c});
+}
+
+// Two particles, values written out by hand.
+TEST(Features, ForwardValuesByHand) {
+  const FeatureConfig c = config(FeatureMode::kSurfsup, true);
+  const FeatureBuilder fb(c);
+  std::vector<Positions> history(6, Positions(2, 3));
+  for (int k = 0; k < 6; ++k) {
+    history[static_cast<std::size_t>(k)].row(0) << 0.05 + 0.01 * k, 0.3, 0.65;  // moves +x
+    history[static_cast<std::size_t>(k)].row(1) << 0.10 + 0.01 * k, 0.3, 0.25;
+  }
+  const Eigen::VectorXd F = (Eigen::VectorXd(2) << 0.03, -0.5).finished();
+  const Positions grad = (Positions(2, 3) << 0, 0, 1, 1, 0, 0).finished();
+  Graph g{2, {0, 1}, {1, 1}};
+  Mat<double> node(2, fb.node_dim()), edge(2, kEdgeFeatureDim);
+  fb.forward<double>({history, &F, &grad, {}}, g, node, edge);
+
+  const double r = c.radius;
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_NEAR(node(0, 3 * k + 0), (0.01 - 1e-3) / 4e-3, 1e-12);
+    EXPECT_NEAR(node(0, 3 * k + 1), (0.0 + 2e-3) / 5e-3, 1e-12);
+    EXPECT_NEAR(node(0, 3 * k + 2), (0.0 - 0.5e-3) / 6e-3, 1e-12);
+  }
+  // Particle 0 at (0.10, 0.3, 0.65): lower walls 1, 3 -> 1, 6.5 -> 1; upper (0.4, 0.3, 0.05) / R.
+  const double expect_walls[6] = {1.0, 1.0, 1.0, 1.0, 1.0, 0.05 / r};
+  for (int d = 0; d < 6; ++d) EXPECT_NEAR(node(0, 15 + d), expect_walls[d], 1e-12) << d;
+  EXPECT_NEAR(node(0, 21), 0.3, 1e-12);
+  EXPECT_NEAR(node(1, 21), -1.0, 0);  // clipped
+  EXPECT_EQ(node.row(0).tail(3), Eigen::RowVector3d(0, 0, 1));
+  EXPECT_EQ(node.row(1).tail(3), Eigen::RowVector3d(1, 0, 0));
+  // Edge 0: sender 0 -> receiver 1, d = (-0.05, 0, 0.4) / R; edge 1 is the self-edge.
+  EXPECT_NEAR(edge(0, 0), -0.5, 1e-12);
+  EXPECT_NEAR(edge(0, 2), 4.0, 1e-12);
+  EXPECT_NEAR(edge(0, 3), std::sqrt(0.25 + 16.0), 1e-12);
+  EXPECT_EQ(edge.row(1), Eigen::RowVector4d::Zero());
+}
+
+TEST(Features, BaselineWritesOneHotTypes) {
+  const FeatureBuilder fb(config(FeatureMode::kGnsBaseline, false));
+  const std::vector<Positions> history = test::random_history(3, 6, 0.1, 0.3, 1e-3, 1);
+  const std::vector<ParticleType> types = {ParticleType::kSurface, ParticleType::kFluid, ParticleType::kSurface};
+  const Graph g = radius_graph(history.back(), 0.1);
+  Mat<float> node(3, fb.node_dim()), edge(g.num_edges(), kEdgeFeatureDim);
+  fb.forward<float>({history, nullptr, nullptr, types}, g, node, edge);
+  EXPECT_EQ(node.row(0).tail(2), Eigen::RowVector2f(0, 1));
+  EXPECT_EQ(node.row(1).tail(2), Eigen::RowVector2f(1, 0));
+  EXPECT_EQ(node.row(2).tail(2), Eigen::RowVector2f(0, 1));
+  const std::vector<ParticleType> bad = {ParticleType::kFluid, ParticleType{7}, ParticleType::kFluid};
+  EXPECT_THROW(fb.forward<float>({history, nullptr, nullptr, bad}, g, node, edge), Error);
+  EXPECT_THROW(fb.forward<float>({history, nullptr, nullptr, {}}, g, node, edge), Error);
+}
+
+TEST(Features, InputsAreChecked) {
+  const FeatureBuilder fb(config(FeatureMode::kSurfsup, true));
+  std::vector<Positions> history = test::random_history(4, 6, 0.1, 0.3, 1e-3, 2);
+  const test::SdfSample s = test::sphere_sdf(history.back());
+  const Graph g = radius_graph(history.back(), 0.1);
+  Mat<double> node(4, fb.node_dim()), edge(g.num_edges(), kEdgeFeatureDim);
+  EXPECT_NO_THROW(fb.forward<double>({history, &s.values, &s.gradients, {}}, g, node, edge));
+  EXPECT_THROW(fb.forward<double>({history, nullptr, &s.gradients, {}}, g, node, edge), Error);
+  EXPECT_THROW(fb.forward<double>({std::span(history).first(5), &s.values, &s.gradients, {}}, g, node, edge), Error);
+  Mat<double> short_node(3, fb.node_dim());
+  EXPECT_THROW(fb.forward<double>({history, &s.values, &s.gradients, {}}, g, short_node, edge), Error);
+  history[2] = Positions::Zero(3, 3);
+  EXPECT_THROW(fb.forward<double>({history, &s.values, &s.gradients, {}}, g, node, edge), Error);
+}
+
+// History frames, F and grad F as slices of one buffer, so each gets its own gradient check.
+struct FeatureCase {
+  FeatureBuilder fb;
+  ParamBuffer<double> at;
+  std::vector<ad::Index> frames;
+  ad::Index f = -1, grad = -1;
+  std::vector<ParticleType> types;
+  Graph graph;
+  ad::Index n = 0;
+
+  FeatureCase(FeatureMode mode, bool walls) : fb(config(mode, walls)) {
+    // Particles in [-0.05, 0.55]^3 around a container of [0, 0.5] x [0, 0.6] x [0, 0.7] and R 0.1:
+    // some wall features are clipped, some not; F / R spans beyond [-1, 1] as well.
+    const std::vector<Positions> history = test::random_history(24, 6, -0.05, 0.6, 4e-3, 17);
+    n = history[0].rows();
+    for (std::size_t k = 0; k < history.size(); ++k) {
+      frames.push_back(at.add("history_" + std::to_string(k), n, 3));
+      at.view(frames.back()) = history[k];
+    }
+    graph = radius_graph(history.back(), 0.25);
+    if (mode == FeatureMode::kSurfsup) {
+      const test::SdfSample s = test::sphere_sdf(history.back());
+      f = at.add("F", n, 1);
+      grad = at.add("grad_F", n, 3);
+      at.view(f) = s.values;
+      at.view(grad) = s.gradients;
+    } else {
+      for (ad::Index i = 0; i < n; ++i) types.push_back(i % 3 ? ParticleType::kFluid : ParticleType::kSurface);
+    }
+  }
+
+  struct Unpacked {
+    std::vector<Positions> history;
+    Eigen::VectorXd F;
+    Positions grad;
+  };
+  Unpacked unpack(const ParamBuffer<double>& p) const {
+    Unpacked u;
+    for (const ad::Index k : frames) u.history.push_back(p.view(k));
+    if (f >= 0) {
+      u.F = p.view(f).col(0);
+      u.grad = p.view(grad);
+    }
+    return u;
+  }
+  FeatureInputs inputs(const Unpacked& u) const {
+    if (f >= 0) return {u.history, &u.F, &u.grad, {}};
+    return {u.history, nullptr, nullptr, types};
+  }
+  Eigen::VectorXd forward(const ParamBuffer<double>& p) const {
+    const Unpacked u = unpack(p);
+    Mat<double> node(n, fb.node_dim()), edge(graph.num_edges(), kEdgeFeatureDim);
+    fb.forward<double>(inputs(u), graph, node, edge);
+    Eigen::VectorXd out(node.size() + edge.size());
+    out << ad::test::flat(node), ad::test::flat(edge);
+    return out;
+  }
+  void vjp(const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) const {
+    const Unpacked u = unpack(p);
+    const ad::Index node_size = n * fb.node_dim();
+    const Mat<double> dn = Eigen::Map<const Mat<double>>(w.data(), n, fb.node_dim());
+    const Mat<double> de = Eigen::Map<const Mat<double>>(w.data() + node_size, graph.num_edges(), kEdgeFeatureDim);
+    std::vector<Positions> dh(frames.size(), Positions::Zero(n, 3));
+    Eigen::VectorXd dF = Eigen::VectorXd::Zero(n);
+    Positions dgrad = Positions::Zero(n, 3);
+    fb.vjp<double>(inputs(u), graph, dn, de, {dh, f >= 0 ? &dF : nullptr, f >= 0 ? &dgrad : nullptr});
+    for (std::size_t k = 0; k < frames.size(); ++k) g.view(frames[k]) += dh[k];
+    if (f >= 0) {
+      g.view(f) += dF;
+      g.view(grad) += dgrad;
+    }
+  }
+};
+
+class FeatureVjpTest : public ::testing::TestWithParam<std::tuple<FeatureMode, bool>> {};
+
+TEST_P(FeatureVjpTest, MatchesFiniteDifferences) {
+  const auto [mode, walls] = GetParam();
+  const FeatureCase c(mode, walls);
+  ASSERT_GT(c.graph.num_edges(), 3 * c.n);
+  ad::GradcheckOptions options;
+  options.rel_step = 1e-6;  // the test point must not straddle a clip end within the stencil
+  ad::test::expect_vjp_matches_fd(
+      c.at, [&](const ParamBuffer<double>& p) { return c.forward(p); },
+      [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); },
+      options);
+}
+
+TEST_P(FeatureVjpTest, VjpAdds) {
+  const auto [mode, walls] = GetParam();
+  const FeatureCase c(mode, walls);
+  ad::test::expect_vjp_adds(c.at, c.forward(c.at).size(),
+                            [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) {
+                              c.vjp(p, w, g);
+                            });
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, FeatureVjpTest,
+                         ::testing::Combine(::testing::Values(FeatureMode::kSurfsup, FeatureMode::kGnsBaseline),
+                                            ::testing::Bool()),
+                         [](const auto& info) {
+                           return std::string(to_string(std::get<0>(info.param))) +
+                                  (std::get<1>(info.param) ? "_walls" : "_no_walls");
+                         });
+
+TEST(Features, FloatIsTheRoundedDouble) {
+  const FeatureCase c(FeatureMode::kSurfsup, true);
+  const FeatureCase::Unpacked u = c.unpack(c.at);
+  Mat<double> nd(c.n, c.fb.node_dim()), ed(c.graph.num_edges(), kEdgeFeatureDim);
+  Mat<float> nf(c.n, c.fb.node_dim()), ef(c.graph.num_edges(), kEdgeFeatureDim);
+  c.fb.forward<double>(c.inputs(u), c.graph, nd, ed);
+  c.fb.forward<float>(c.inputs(u), c.graph, nf, ef);
+  EXPECT_EQ(nf, nd.cast<float>());
+  EXPECT_EQ(ef, ed.cast<float>());
+}
+
+}  // namespace
+}  // namespace surfsup::model

@@ -1,0 +1,420 @@
+#include "model/gnn.h"
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <numeric>
+
+#include "ad/concat.h"
+#include "ad/gather.h"
+#include "ad/layer_norm.h"
+#include "ad/linear.h"
+#include "ad/relu.h"
+#include "ad/scatter_add.h"
+#include "core/error.h"
+#include "tests/ad/expect_vjp.h"
+#include "tests/model/scenes.h"
+
+namespace surfsup::model {
+namespace {
+
+using ad::Index;
+using ad::Mat;
+using ad::ParamBuffer;
+
+FeatureConfig feature_config(bool walls) {
+  FeatureConfig c;
+  c.radius = 0.1;
+  c.vel_std = Eigen::Vector3d::Constant(2e-3);
+  c.wall_features = walls;
+  return c;
+}
+
+struct Inputs {
+  Mat<double> node, edge;
+  Graph graph;
+};
+
+// Positions history -> graph -> SURFSUP features (F and grad F of the test sphere).
+Inputs make_inputs(const FeatureBuilder& fb, const std::vector<Positions>& history) {
+  Inputs in;
+  in.graph = radius_graph(history.back(), fb.config().radius);
+  const test::SdfSample s = test::sphere_sdf(history.back());
+  in.node.resize(history[0].rows(), fb.node_dim());
+  in.edge.resize(in.graph.num_edges(), kEdgeFeatureDim);
+  fb.forward<double>({history, &s.values, &s.gradients, {}}, in.graph, in.node, in.edge);
+  return in;
+}
+
+// The network written out with unfused ops and the concatenated edge input [e, v_r, v_s]: the
+// reference for the split first layer. Also reports the smallest |ReLU input| it saw.
+struct Reference {
+  Mat<double> out;
+  double min_abs_preactivation = 1e300;
+};
+
+Mat<double> reference_mlp(const ad::Mlp<double>& mlp, const ParamBuffer<double>& p, const Mat<double>& x,
+                          double& min_abs) {
+  Mat<double> h = x;
+  for (Index k = 0; k < mlp.num_layers(); ++k) {
+    Mat<double> z(h.rows(), p.view(mlp.weight_slice(k)).cols());
+    ad::linear_forward<double>(h, p.view(mlp.weight_slice(k)), p.view(mlp.bias_slice(k)), z);
+    if (k + 1 < mlp.num_layers()) {
+      min_abs = std::min(min_abs, z.cwiseAbs().minCoeff());
+      ad::relu_forward<double>(z, z);
+    }
+    h = z;
+  }
+  if (mlp.config().layer_norm) {
+    ad::LayerNormSaved<double> saved;
+    ad::layer_norm_forward<double>(h, p.view(mlp.norm_gain_slice()), p.view(mlp.norm_bias_slice()), h, saved);
+  }
+  return h;
+}
+
+Reference reference_forward(const Gnn<double>& gnn, const ParamBuffer<double>& p, const Mat<double>& node,
+                            const Mat<double>& edge, const Graph& graph) {
+  Reference r;
+  const Index n = node.rows(), num_edges = edge.rows(), L = gnn.config().latent;
+  const ad::RowIndex senders(graph.senders, n), receivers(graph.receivers, n);
+  Mat<double> v = reference_mlp(gnn.node_encoder(), p, node, r.min_abs_preactivation);
+  Mat<double> e = reference_mlp(gnn.edge_encoder(), p, edge, r.min_abs_preactivation);
+  for (int m = 0; m < gnn.config().message_passing; ++m) {
+    Mat<double> vr(num_edges, L), vs(num_edges, L), x(num_edges, 3 * L);
+    ad::gather_forward<double>(v, receivers, vr);
+    ad::gather_forward<double>(v, senders, vs);
+    ad::concat_forward<double>({e, vr, vs}, x);
+    const Mat<double> msg = reference_mlp(gnn.edge_mlp(m), p, x, r.min_abs_preactivation);
+    e += msg;
+    Mat<double> agg(n, L), y(n, 2 * L);
+    ad::scatter_add_forward<double>(msg, receivers, agg);
+    ad::concat_forward<double>({agg, v}, y);
+    v += reference_mlp(gnn.node_mlp(m), p, y, r.min_abs_preactivation);
+  }
+  r.out = reference_mlp(gnn.decoder(), p, v, r.min_abs_preactivation);
+  return r;
+}
+
+GnnConfig tiny_config(Index node_in, Index latent = 6) { return GnnConfig{latent, 2, 2, node_in, kEdgeFeatureDim, 3}; }
+
+// Node and edge features and the network's parameters as slices of one buffer.
+struct NetworkCase {
+  // Edge tiles of about 4 edges (24 latent scalars / L = 6), so tiling and the chunked weight
+  // gradients are exercised on a small graph.
+  static constexpr Index kSmallTiles = 24;
+  FeatureBuilder fb{feature_config(true)};
+  Index tile_scalars = kSmallTiles;
+  Inputs in;
+  ParamBuffer<double> at;
+  Index node_slice, edge_slice;
+  Gnn<double> gnn;
+
+  // n particles at one density (about 8 neighbours each).
+  explicit NetworkCase(std::uint64_t seed, Index n = 16, Index latent = 6)
+      : in(make_inputs(fb, test::random_history(n, 6, 0.1, 0.2 * std::cbrt(n / 16.0), 2e-3, seed))),
+        node_slice(at.add("node_feats", in.node.rows(), in.node.cols())),
+        edge_slice(at.add("edge_feats", in.edge.rows(), in.edge.cols())),
+        gnn(at, tiny_config(fb.node_dim(), latent)) {
+    std::mt19937_64 rng(seed);
+    ad::test::fill_random(at, rng);  // random biases and LayerNorm gains too
+    at.view(node_slice) = in.node;
+    at.view(edge_slice) = in.edge;
+  }
+  Index n() const { return in.node.rows(); }
+  Mat<double> forward(const ParamBuffer<double>& p, GnnWorkspace<double>& ws, ForwardMode mode) const {
+    ws.tile_scalars = tile_scalars;
+    Mat<double> out(n(), 3);
+    gnn.forward(p, p.view(node_slice), p.view(edge_slice), in.graph, ws, out, mode);
+    return out;
+  }
+  void vjp(const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) const {
+    GnnWorkspace<double> ws;
+    forward(p, ws, ForwardMode::kTraining);
+    gnn.backward(p, p.view(node_slice), p.view(edge_slice), ws, ad::test::as_mat(w, n(), 3), &g,
+                 g.view(node_slice), g.view(edge_slice));
+  }
+};
+
+TEST(Gnn, SplitFirstEdgeLayerEqualsConcatenatedForm) {
+  const NetworkCase c(21, 40);
+  GnnWorkspace<double> ws;
+  const Mat<double> out = c.forward(c.at, ws, ForwardMode::kInference);
+  const Reference ref = reference_forward(c.gnn, c.at, c.in.node, c.in.edge, c.in.graph);
+  EXPECT_LT(ad::test::max_rel_diff(out, ref.out), 1e-12);
+}
+
+TEST(Gnn, GradientsOfParametersAndInputsMatchFiniteDifferences) {
+  // A seed whose ReLU inputs all stay 1e-3 from their kink, so the default finite-difference steps
+  // (1e-4, the stencil reaching 2e-4) do not cross one; smaller steps drown in rounding here.
+  const NetworkCase c(20);
+  ASSERT_GT(c.in.graph.num_edges(), 5 * c.n());
+  GnnWorkspace<double> probe;
+  c.forward(c.at, probe, ForwardMode::kInference);
+  ASSERT_GT(probe.tiles.size(), 8u);  // the edge blocks run tiled
+  ASSERT_GT(reference_forward(c.gnn, c.at, c.in.node, c.in.edge, c.in.graph).min_abs_preactivation, 1e-3);
+  ad::test::expect_vjp_matches_fd(
+      c.at,
+      [&](const ParamBuffer<double>& p) {
+        GnnWorkspace<double> ws;
+        return ad::test::flat(c.forward(p, ws, ForwardMode::kInference));
+      },
+      [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); });
+}
+
+// Gradients of everything (parameters, node and edge features) from one backward, flattened.
+Eigen::VectorXd all_gradients(const NetworkCase& c, GnnWorkspace<double>& ws, const Mat<double>& dL_dout) {
+  ParamBuffer<double> g = c.at.zeros_like();
+  c.forward(c.at, ws, ForwardMode::kTraining);
+  c.gnn.backward(c.at, c.at.view(c.node_slice), c.at.view(c.edge_slice), ws, dL_dout, &g, g.view(c.node_slice),
+                 g.view(c.edge_slice));
+  return g.values();
+}
+
+TEST(Gnn, TileSizeChangesNothingButRounding) {
+  NetworkCase c(7, 120);
+  std::mt19937_64 rng(1);
+  const Mat<double> dL_dout = ad::test::random_mat<double>(c.n(), 3, rng);
+  GnnWorkspace<double> one_tile, small_tiles;
+  c.tile_scalars = Index{1} << 20;
+  const Mat<double> out_one = c.forward(c.at, one_tile, ForwardMode::kInference);
+  const Eigen::VectorXd grad_one = all_gradients(c, one_tile, dL_dout);
+  ASSERT_EQ(one_tile.tiles.size(), 1u);
+  c.tile_scalars = NetworkCase::kSmallTiles;
+  const Mat<double> out_small = c.forward(c.at, small_tiles, ForwardMode::kInference);
+  const Eigen::VectorXd grad_small = all_gradients(c, small_tiles, dL_dout);
+  ASSERT_GT(small_tiles.tiles.size(), 16u);  // more tiles than gradient chunks
+  EXPECT_LT(ad::test::max_rel_diff(out_small, out_one), 1e-12);
+  EXPECT_LT(ad::test::max_rel_diff(grad_small, grad_one), 1e-12);
+}
+
+TEST(Gnn, SameResultsOnOneAndTwoThreads) {
+  NetworkCase c(8, 500, 16);  // E x L above the threshold for running tiles on threads
+  c.tile_scalars = 16 * 64;
+  ASSERT_GT(c.in.graph.num_edges() * 16, Index{1} << 15);
+  std::mt19937_64 rng(2);
+  const Mat<double> dL_dout = ad::test::random_mat<double>(c.n(), 3, rng);
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  GnnWorkspace<double> serial;
+  const Mat<double> out_serial = c.forward(c.at, serial, ForwardMode::kInference);
+  const Eigen::VectorXd grad_serial = all_gradients(c, serial, dL_dout);
+  omp_set_num_threads(2);
+  GnnWorkspace<double> parallel;
+  const Mat<double> out_parallel = c.forward(c.at, parallel, ForwardMode::kInference);
+  const Eigen::VectorXd grad_parallel = all_gradients(c, parallel, dL_dout);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(parallel.tile_scratch.size(), 2u);
+  // A workspace whose forward ran on one thread can run its backward on two.
+  omp_set_num_threads(1);
+  GnnWorkspace<double> mixed;
+  c.forward(c.at, mixed, ForwardMode::kTraining);
+  omp_set_num_threads(2);
+  ParamBuffer<double> g = c.at.zeros_like();
+  c.gnn.backward(c.at, c.at.view(c.node_slice), c.at.view(c.edge_slice), mixed, dL_dout, &g, nullptr, nullptr);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(mixed.tile_scratch.size(), 2u);
+  const Index params_begin = c.at.slice(c.edge_slice + 1).offset;  // the network's own slices
+  const Index params_size = c.at.size() - params_begin;
+  EXPECT_LT(ad::test::max_rel_diff(g.values().tail(params_size), grad_serial.tail(params_size)), 1e-13);
+  // The edge blocks are bitwise independent of the thread count; Eigen's GEMMs on the N-row MLPs
+  // block their products by thread count, so the whole agrees to rounding.
+  EXPECT_LT(ad::test::max_rel_diff(out_parallel, out_serial), 1e-13);
+  EXPECT_LT(ad::test::max_rel_diff(grad_parallel, grad_serial), 1e-13);
+}
+
+TEST(Gnn, BackwardAdds) {
+  const NetworkCase c(3);
+  ad::test::expect_vjp_adds(c.at, c.n() * 3,
+                            [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) {
+                              c.vjp(p, w, g);
+                            });
+}
+
+TEST(Gnn, InferenceAndTrainingForwardsAgreeAndWorkspacesAreReused) {
+  const NetworkCase c(5, 60);
+  GnnWorkspace<double> ws;
+  const Mat<double> inference = c.forward(c.at, ws, ForwardMode::kInference);
+  const std::size_t inference_bytes = ws.bytes();
+  const double* latent = ws.edge_latents[0].data();
+  EXPECT_EQ(c.forward(c.at, ws, ForwardMode::kInference), inference);
+  EXPECT_EQ(ws.edge_latents[0].data(), latent);
+  EXPECT_EQ(ws.bytes(), inference_bytes);
+  const Mat<double> training = c.forward(c.at, ws, ForwardMode::kTraining);
+  // Same arithmetic, but a tile's rows sit at other addresses, and Eigen's small products use
+  // fused multiply-adds on aligned packets only: agreement to rounding, not bit for bit.
+  EXPECT_LT(ad::test::max_rel_diff(training, inference), 1e-14);
+  EXPECT_GT(ws.bytes(), inference_bytes);  // every block's activations
+  const std::size_t training_bytes = ws.bytes();
+  ParamBuffer<double> g = c.at.zeros_like();
+  const Mat<double> dL_dout = Mat<double>::Ones(c.n(), 3);
+  c.gnn.backward(c.at, c.at.view(c.node_slice), c.at.view(c.edge_slice), ws, dL_dout, &g, nullptr, nullptr);
+  const std::size_t after_backward = ws.bytes();
+  const double* scratch = ws.d_edge.data();
+  c.forward(c.at, ws, ForwardMode::kTraining);
+  c.gnn.backward(c.at, c.at.view(c.node_slice), c.at.view(c.edge_slice), ws, dL_dout, &g, nullptr, nullptr);
+  EXPECT_EQ(ws.d_edge.data(), scratch);
+  EXPECT_EQ(ws.bytes(), after_backward);
+  EXPECT_GT(after_backward, training_bytes);
+}
+
+TEST(Gnn, BackwardNeedsATrainingForwardAndMatchingShapes) {
+  const NetworkCase c(5);
+  GnnWorkspace<double> ws;
+  const Mat<double> dL_dout = Mat<double>::Ones(c.n(), 3);
+  const auto node = c.at.view(c.node_slice);
+  const auto edge = c.at.view(c.edge_slice);
+  EXPECT_THROW(c.gnn.backward(c.at, node, edge, ws, dL_dout, nullptr, nullptr, nullptr), Error);
+  c.forward(c.at, ws, ForwardMode::kInference);
+  EXPECT_THROW(c.gnn.backward(c.at, node, edge, ws, dL_dout, nullptr, nullptr, nullptr), Error);
+  c.forward(c.at, ws, ForwardMode::kTraining);
+  EXPECT_THROW(c.gnn.backward(c.at, node, edge, ws, Mat<double>::Ones(c.n(), 2), nullptr, nullptr, nullptr), Error);
+  EXPECT_THROW(c.gnn.backward(c.at, node.topRows(c.n() - 1), edge, ws, dL_dout, nullptr, nullptr, nullptr), Error);
+  ParamBuffer<double> wrong;
+  wrong.add("x", 1, 1);
+  EXPECT_THROW(c.gnn.backward(c.at, node, edge, ws, dL_dout, &wrong, nullptr, nullptr), Error);
+  Mat<double> out(c.n(), 3);
+  EXPECT_THROW(c.gnn.forward(c.at, node, edge.topRows(3), c.in.graph, ws, out), Error);
+  EXPECT_THROW(c.gnn.forward(c.at, node.leftCols(5), edge, c.in.graph, ws, out), Error);
+  Graph bad = c.in.graph;
+  bad.senders[0] = static_cast<std::int32_t>(c.n());
+  EXPECT_THROW(c.gnn.forward(c.at, node, edge, bad, ws, out), Error);
+  Graph unsorted = c.in.graph;
+  std::swap(unsorted.receivers.front(), unsorted.receivers.back());
+  EXPECT_THROW(c.gnn.forward(c.at, node, edge, unsorted, ws, out), Error);
+}
+
+TEST(Gnn, ConfigurationsAreValidatedAndThePapersRuns) {
+  ParamBuffer<float> p;
+  GnnConfig bad = GnnConfig::small(19);
+  bad.message_passing = 0;
+  EXPECT_THROW(Gnn<float>(p, bad), Error);
+  EXPECT_THROW(Gnn<float>(p, GnnConfig::small(0)), Error);
+  EXPECT_EQ(p.size(), 0);
+
+  const GnnConfig paper = GnnConfig::paper(25);
+  EXPECT_EQ(paper.latent, 128);
+  EXPECT_EQ(paper.message_passing, 10);
+  const Gnn<float> gnn(p, paper);
+  std::mt19937_64 rng(1);
+  gnn.init(p, rng);
+  // Per block: edge MLP 3L L + 2 L^2 + 3 L + 2 L, node MLP 2L L + 2 L^2 + 3 L + 2 L.
+  const Index L = 128;
+  const Index block = (5 * L * L + 5 * L) + (4 * L * L + 5 * L);
+  const Index encoders = (25 * L + 2 * L * L + 5 * L) + (4 * L + 2 * L * L + 5 * L);
+  const Index decoder = 2 * L * L + L * 3 + 2 * L + 3;
+  EXPECT_EQ(p.size(), encoders + 10 * block + decoder);
+  EXPECT_TRUE(p.find("processor/9/edge/linear_0/w").has_value());
+
+  const FeatureBuilder fb(feature_config(true));
+  const Inputs in = make_inputs(fb, test::random_history(30, 6, 0.1, 0.3, 1e-3, 2));
+  GnnWorkspace<float> ws;
+  Mat<float> out(30, 3);
+  gnn.forward(p, in.node.cast<float>(), in.edge.cast<float>(), in.graph, ws, out, ForwardMode::kTraining);
+  EXPECT_TRUE(out.allFinite());
+  ParamBuffer<float> g = p.zeros_like();
+  Mat<float> dnode = Mat<float>::Zero(30, fb.node_dim());
+  gnn.backward(p, in.node.cast<float>(), in.edge.cast<float>(), ws, Mat<float>::Ones(30, 3), &g, dnode, nullptr);
+  EXPECT_GT(g.view("processor/9/node/linear_2/w").cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_GT(dnode.cwiseAbs().maxCoeff(), 0.0f);
+}
+
+// Positions -> graph -> features -> network, for one particle order.
+Mat<double> simulate(const Gnn<double>& gnn, const ParamBuffer<double>& p, const FeatureBuilder& fb,
+                     const std::vector<Positions>& history, const test::SdfSample& s, Graph* graph_out = nullptr) {
+  const Graph graph = radius_graph(history.back(), fb.config().radius);
+  Mat<double> node(history[0].rows(), fb.node_dim()), edge(graph.num_edges(), kEdgeFeatureDim);
+  fb.forward<double>({history, &s.values, &s.gradients, {}}, graph, node, edge);
+  GnnWorkspace<double> ws;
+  Mat<double> out(node.rows(), 3);
+  gnn.forward(p, node, edge, graph, ws, out);
+  if (graph_out) *graph_out = graph;
+  return out;
+}
+
+TEST(Gnn, PermutingParticlesPermutesOutputs) {
+  const FeatureBuilder fb(feature_config(true));
+  ParamBuffer<double> p;
+  const Gnn<double> gnn(p, tiny_config(fb.node_dim()));
+  std::mt19937_64 rng(8);
+  gnn.init(p, rng);
+  const std::vector<Positions> history = test::random_history(50, 6, 0.05, 0.4, 2e-3, 4);
+  const test::SdfSample s = test::sphere_sdf(history.back());
+  std::vector<Index> perm(50);
+  std::iota(perm.begin(), perm.end(), 0);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  std::vector<Positions> permuted = history;
+  test::SdfSample sp = s;
+  for (Index i = 0; i < 50; ++i) {
+    for (std::size_t k = 0; k < history.size(); ++k) permuted[k].row(i) = history[k].row(perm[static_cast<std::size_t>(i)]);
+    sp.values[i] = s.values[perm[static_cast<std::size_t>(i)]];
+    sp.gradients.row(i) = s.gradients.row(perm[static_cast<std::size_t>(i)]);
+  }
+  const Mat<double> out = simulate(gnn, p, fb, history, s);
+  const Mat<double> out_perm = simulate(gnn, p, fb, permuted, sp);
+  Mat<double> expected(50, 3);
+  for (Index i = 0; i < 50; ++i) expected.row(i) = out.row(perm[static_cast<std::size_t>(i)]);
+  EXPECT_LT(ad::test::max_rel_diff(out_perm, expected), 1e-12);
+  EXPECT_GT(ad::test::max_rel_diff(out_perm, out), 1e-3);  // the permutation did move rows
+}
+
+TEST(Gnn, TranslationInvariantWithoutWallFeatures) {
+  for (const bool walls : {false, true}) {
+    SCOPED_TRACE(walls);
+    const FeatureBuilder fb(feature_config(walls));
+    ParamBuffer<double> p;
+    const Gnn<double> gnn(p, tiny_config(fb.node_dim()));
+    std::mt19937_64 rng(9);
+    gnn.init(p, rng);
+    const std::vector<Positions> history = test::random_history(50, 6, 0.05, 0.4, 2e-3, 6);
+    std::vector<Positions> shifted = history;
+    for (Positions& h : shifted) h.rowwise() += Eigen::RowVector3d(0.3, -0.2, 0.1);
+    const test::SdfSample s = test::sphere_sdf(history.back());  // the surface moves along
+    Graph g, g_shifted;
+    const Mat<double> out = simulate(gnn, p, fb, history, s, &g);
+    const Mat<double> out_shifted = simulate(gnn, p, fb, shifted, s, &g_shifted);
+    ASSERT_EQ(g, g_shifted);
+    if (walls) {
+      EXPECT_GT(ad::test::max_rel_diff(out_shifted, out), 1e-3);  // the walls do see the shift
+    } else {
+      EXPECT_LT(ad::test::max_rel_diff(out_shifted, out), 1e-9);
+    }
+  }
+}
+
+TEST(Gnn, FloatAndDoubleForwardsAgreeOnTheBenchmarkScene) {
+  FeatureConfig fc;
+  fc.radius = test::kLatticeRadius;
+  fc.vel_std = Eigen::Vector3d::Constant(1e-3);
+  const FeatureBuilder fb(fc);
+  const std::vector<Positions> history = test::lattice_history();
+  const Inputs in = make_inputs(fb, history);
+  ASSERT_EQ(in.graph.num_edges(), 37 * 37 * 37);
+  ParamBuffer<float> pf;
+  const Gnn<float> gf(pf, GnnConfig::small(fb.node_dim()));
+  std::mt19937_64 rng(12);
+  gf.init(pf, rng);
+  ParamBuffer<double> pd;
+  const Gnn<double> gd(pd, GnnConfig::small(fb.node_dim()));
+  ASSERT_TRUE(pd.same_layout(pf.cast<double>()));
+  pd = pf.cast<double>();
+
+  const test::SdfSample s = test::sphere_sdf(history.back());
+  Mat<float> node_f(in.node.rows(), fb.node_dim()), edge_f(in.edge.rows(), kEdgeFeatureDim);
+  fb.forward<float>({history, &s.values, &s.gradients, {}}, in.graph, node_f, edge_f);
+  GnnWorkspace<float> wf;
+  GnnWorkspace<double> wd;
+  Mat<float> out_f(in.node.rows(), 3);
+  Mat<double> out_d(in.node.rows(), 3);
+  gf.forward(pf, node_f, edge_f, in.graph, wf, out_f);
+  gd.forward(pd, in.node, in.edge, in.graph, wd, out_d);
+  EXPECT_LT(ad::test::max_rel_diff(out_f.cast<double>(), out_d), 1e-4);
+}
+
+TEST(ForwardMode, HasNames) {
+  EXPECT_EQ(to_string(ForwardMode::kInference), "inference");
+  EXPECT_EQ(to_string(ForwardMode::kTraining), "training");
+}
+
+}  // namespace
+}  // namespace surfsup::model
