@@ -98,8 +98,10 @@ int main(int argc, char** argv) {
     std::vector<std::string> order;
     for (const auto& r : rep.runs()) {
       std::string name = r.benchmark_name();
-      const std::string shape = name.substr(7, name.rfind("/threads:") - 7);
-      const int t = name.back() - '0';
+      const std::size_t at = name.rfind("/threads:");
+      const std::string shape = name.substr(7, at - 7);
+      const int t = std::stoi(name.substr(at + 9));  // the name ends "/threads:<t>/real_time"
+      if (t < 1 || t > 2) continue;
       if (!rate.count(shape)) order.push_back(shape);
       const double per_s = kPoints * static_cast<double>(r.iterations) / r.real_accumulated_time;
       rate[shape][static_cast<std::size_t>(t - 1)] = per_s / 1e6;
