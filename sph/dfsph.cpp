@@ -185,6 +185,19 @@ void Solver::apply_stiffness(const std::vector<double>& c) {
   }
 }
 
+void Solver::warm_start(double dt, std::vector<double>& acc) {
+  const std::size_t N = static_cast<std::size_t>(num_particles());
+  const double scale = last_dt_ > 0.0 ? dt / last_dt_ : 0.0;
+  if (!settings_.warm_start || scale <= 0.0) {
+    acc.assign(N, 0.0);
+    return;
+  }
+  c_.resize(N);
+  for (std::size_t i = 0; i < N; ++i) c_[i] = 0.5 * scale * acc[i];
+  apply_stiffness(c_);
+  acc = c_;
+}
+
 int Solver::divergence_solve(double dt) {
   const int n = num_particles();
   const std::size_t N = static_cast<std::size_t>(n);
@@ -194,15 +207,7 @@ int Solver::divergence_solve(double dt) {
       adv_[i] = sparse ? 0.0 : std::max(adv_[i], 0.0);
     }
   };
-  const double scale = last_dt_ > 0.0 ? dt / last_dt_ : 0.0;
-  if (settings_.warm_start && scale > 0.0) {
-    c_.resize(N);
-    for (std::size_t i = 0; i < N; ++i) c_[i] = 0.5 * scale * cv_acc_[i];
-    apply_stiffness(c_);
-    cv_acc_ = c_;
-  } else {
-    cv_acc_.assign(N, 0.0);
-  }
+  warm_start(dt, cv_acc_);
   compute_density_change(adv_);
   clamp_adv();
   int it = 0;
@@ -227,15 +232,7 @@ int Solver::divergence_solve(double dt) {
 int Solver::pressure_solve(double dt) {
   const int n = num_particles();
   const std::size_t N = static_cast<std::size_t>(n);
-  const double scale = last_dt_ > 0.0 ? dt / last_dt_ : 0.0;
-  if (settings_.warm_start && scale > 0.0) {
-    c_.resize(N);
-    for (std::size_t i = 0; i < N; ++i) c_[i] = 0.5 * scale * cp_acc_[i];
-    apply_stiffness(c_);
-    cp_acc_ = c_;
-  } else {
-    cp_acc_.assign(N, 0.0);
-  }
+  warm_start(dt, cp_acc_);
   // tmp_ = predicted compression max(rho* - 1, 0) with rho* = rho + dt d(rho)/dt.
   auto predict = [&] {
     compute_density_change(adv_);

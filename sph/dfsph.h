@@ -109,6 +109,9 @@ class Solver {
   void prepare();  // neighbours, kernel pairs, boundary samples, densities, factors at x_
   void compute_density_change(std::vector<double>& out) const;
   void apply_stiffness(const std::vector<double>& c);
+  // Applies half of last step's accumulated stiffness `acc`, scaled to dt, and restarts `acc`
+  // from it (or zeroes it when warm starts are off or there was no previous step).
+  void warm_start(double dt, std::vector<double>& acc);
   int divergence_solve(double dt);
   int pressure_solve(double dt);
   int push_out();

@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/toml_reader.h"
+#include "sdf/csg.h"
 #include "sdf/surface_toml.h"
 
 namespace surfsup::sph {
@@ -17,6 +18,12 @@ Eigen::Vector3d vec3(const TomlReader& t, std::string_view key) {
 }
 
 }  // namespace
+
+sdf::SdfPtr Scene::surface_union() const {
+  if (surfaces.empty()) return nullptr;
+  if (surfaces.size() == 1) return surfaces[0];
+  return std::make_shared<sdf::Csg>(sdf::CsgOp::kUnion, surfaces);
+}
 
 int Scene::num_frames() const { return static_cast<int>(std::lround(duration / settings.frame_dt)); }
 

@@ -66,7 +66,9 @@ struct Scene {
   std::int64_t seed = 0;
   OutputOptions output;
 
-  int num_frames() const;  // duration / dt (frames after the initial one)
+  int num_frames() const;
+  // All rigid surfaces as one SDF (their union), or null if there are none.
+  sdf::SdfPtr surface_union() const;  // duration / dt (frames after the initial one)
   // Initial particles of all blocks in order (ids = row indices) and their velocities.
   void initial_state(Positions& x, Positions& v) const;
 };

@@ -7,7 +7,6 @@
 #include "core/progress.h"
 #include "io/png.h"
 #include "io/vtk.h"
-#include "sdf/csg.h"
 #include "sdf/primitives.h"
 #include "sdf/render.h"
 #include "sph/scene.h"
@@ -16,14 +15,6 @@
 namespace surfsup::sph {
 namespace fs = std::filesystem;
 
-namespace {
-// All rigid surfaces as one SDF (their union), or null if there are none.
-sdf::SdfPtr combined(const std::vector<sdf::SdfPtr>& s) {
-  if (s.empty()) return nullptr;
-  if (s.size() == 1) return s[0];
-  return std::make_shared<sdf::Csg>(sdf::CsgOp::kUnion, s);
-}
-}  // namespace
 
 SimulateResult run_simulate(const fs::path& scene_path, const fs::path& out_h5, const std::optional<fs::path>& vtk_dir,
                             const std::optional<fs::path>& png_dir) {
@@ -35,7 +26,7 @@ SimulateResult run_simulate(const fs::path& scene_path, const fs::path& out_h5, 
   Solver solver(scene.settings, scene.container, scene.surfaces, x0, v0);
 
   Trajectory traj = start_trajectory(scene, solver);
-  const sdf::SdfPtr surface = combined(scene.surfaces);
+  const sdf::SdfPtr surface = scene.surface_union();
 
   std::vector<std::pair<double, std::string>> vtk_frames;
   // The picture shows the surfaces (or, if none, the floor) with the particles.

@@ -1,6 +1,5 @@
 #include "sph/trajectory.h"
 
-#include "sdf/csg.h"
 #include "sdf/surface_toml.h"
 
 #include "core/error.h"
@@ -38,9 +37,7 @@ void Trajectory::append(const Solver& solver, const FrameDiagnostics& d) {
 
 Trajectory start_trajectory(const Scene& scene, const Solver& solver) {
   Trajectory t;
-  if (scene.surfaces.size() == 1) t.surface_toml = sdf::surface_to_toml(*scene.surfaces[0]);
-  if (scene.surfaces.size() > 1)
-    t.surface_toml = sdf::surface_to_toml(sdf::Csg(sdf::CsgOp::kUnion, scene.surfaces));
+  if (const sdf::SdfPtr u = scene.surface_union()) t.surface_toml = sdf::surface_to_toml(*u);
   t.num_surfaces = static_cast<int>(scene.surfaces.size());
   t.settings = scene.settings;
   t.container_min = scene.container.lo;
