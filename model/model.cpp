@@ -1,0 +1,69 @@
+#include "model/model.h"
+
+#include <cmath>
+
+#include "core/error.h"
+
+namespace surfsup::model {
+
+void ModelConfig::validate() const {
+  features.validate();
+  gnn.validate();
+  const FeatureBuilder builder(features);
+  if (gnn.node_in != builder.node_dim()) {
+    fail("model config: gnn.node_in = {} but the {} features have {} columns", gnn.node_in,
+         to_string(features.mode), builder.node_dim());
+  }
+  if (gnn.edge_in != kEdgeFeatureDim) fail("model config: gnn.edge_in = {} must be {}", gnn.edge_in, kEdgeFeatureDim);
+  if (gnn.out_dim != 3) fail("model config: gnn.out_dim = {} must be 3 (an acceleration)", gnn.out_dim);
+  if (!acc_mean.allFinite()) fail("model config: acc_mean must be finite");
+  if (!acc_std.allFinite() || (acc_std.array() <= 0).any()) {
+    fail("model config: acc_std ({}, {}, {}) must be positive and finite", acc_std[0], acc_std[1], acc_std[2]);
+  }
+  if (!(dt > 0) || !std::isfinite(dt)) fail("model config: dt = {} must be positive", dt);
+  if (!(particle_radius > 0) || !std::isfinite(particle_radius)) {
+    fail("model config: particle_radius = {} must be positive", particle_radius);
+  }
+  if (features.mode == FeatureMode::kGnsBaseline && surface_particles < 1) {
+    fail("model config: surface_particles = {} must be at least 1 for the GNS baseline", surface_particles);
+  }
+}
+
+namespace {
+const ModelConfig& validated(const ModelConfig& c) {
+  c.validate();
+  return c;
+}
+}  // namespace
+
+template <class T>
+Model<T>::Model(const ModelConfig& config)
+    : config_(validated(config)), features_(config_.features), gnn_(params_, config_.gnn) {}
+
+template <class T>
+Model<T>::Model(const Model& other) : Model(other.config_) {
+  params_ = other.params_;
+}
+
+template <class T>
+Model<T>& Model<T>::operator=(const Model& other) {
+  if (this != &other) {
+    Model copy(other);
+    config_ = copy.config_;
+    features_ = copy.features_;
+    params_ = copy.params_;
+    gnn_ = copy.gnn_;
+  }
+  return *this;
+}
+
+template <class T>
+void Model<T>::init(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  gnn_.init(params_, rng);
+}
+
+template class Model<float>;
+template class Model<double>;
+
+}  // namespace surfsup::model
