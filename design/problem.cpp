@@ -1,0 +1,530 @@
+#include "design/problem.h"
+
+#include <cctype>
+#include <cmath>
+#include <regex>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "core/atomic_path.h"
+#include "core/error.h"
+#include "core/toml_reader.h"
+#include "design/objectives.h"
+#include "model/model.h"
+#include "sdf/surface_toml.h"
+
+namespace surfsup::design {
+namespace {
+
+Eigen::Vector3d vec3(const TomlReader& t, std::string_view key) {
+  const std::vector<double> v = t.numbers(key, 3);
+  const Eigen::Vector3d out(v[0], v[1], v[2]);
+  if (!out.allFinite()) t.fail_at(key, "values must be finite");
+  return out;
+}
+
+std::string loc_of(const TomlReader& t, std::string_view key) {
+  const toml::node* n = key.empty() ? nullptr : t.table().get(key);
+  return where(n ? *n : static_cast<const toml::node&>(t.table()), t.file());
+}
+
+// The frames of a term: an array of integers (default [-1], the last frame).
+std::vector<int> read_frames(const TomlReader& t) {
+  if (!t.has("frames")) return {-1};
+  const toml::array* a = t.table().get("frames")->as_array();
+  if (!a || a->empty()) t.fail_at("frames", "expected a non-empty array of integers (frame indices)");
+  std::vector<int> out;
+  for (const auto& n : *a) {
+    auto v = n.as_integer();
+    if (!v) t.fail_at("frames", "expected integers (frame indices; negative count from the end)");
+    out.push_back(static_cast<int>(v->get()));
+  }
+  return out;
+}
+
+TermSpec read_term(const TomlReader& t, int steps, std::vector<std::string> extra_keys) {
+  TermSpec s;
+  s.type = t.string("type");
+  s.weight = t.number_or("weight", 1.0);
+  if (!std::isfinite(s.weight)) t.fail_at("weight", "must be finite");
+  s.frames = read_frames(t);
+  s.table = t.table();  // node copies keep their source regions
+  s.file = t.file();
+  s.path = t.path();
+  make_frame_term(s, extra_keys);  // checks the term's own keys now
+  try {
+    resolve_frames(s.frames, steps);
+  } catch (const Error& e) {
+    t.fail_at("frames", e.what());
+  }
+  return s;
+}
+
+bool valid_name(const std::string& n) {
+  if (n.empty()) return false;
+  for (char c : n)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) return false;
+  return true;
+}
+
+OptionValue read_option(const TomlReader& o, const std::string& key, const toml::node& n) {
+  OptionValue v;
+  v.key = key;
+  v.where = where(n, o.file());
+  v.path = o.key_path(key);
+  if (auto d = n.as_floating_point()) v.value = d->get();
+  else if (auto i = n.as_integer()) v.value = i->get();
+  else if (auto b = n.as_boolean()) v.value = b->get();
+  else if (auto s = n.as_string()) v.value = s->get();
+  else o.fail_at(key, "backend options are numbers, integers, booleans or strings");
+  return v;
+}
+
+void parse_scene(const TomlReader& root, Problem& p) {
+  const TomlReader s = root.sub("scene");
+  s.allow_only({"container", "steps", "dt", "particle_radius", "fluid", "surfaces", "sph"});
+  SceneSpec& sc = p.scene;
+  sc.where = loc_of(root, "scene");
+  const TomlReader c = s.sub("container");
+  c.allow_only({"min", "max"});
+  sc.container.lo = vec3(c, "min");
+  sc.container.hi = vec3(c, "max");
+  if (!((sc.container.hi - sc.container.lo).array() > 0.0).all()) c.fail_at("max", "must exceed min on every axis");
+  const std::int64_t steps = s.integer("steps");
+  s.check_range("steps", static_cast<double>(steps), 1, 100000);
+  sc.steps = static_cast<int>(steps);
+  sc.dt = s.number_or("dt", sc.dt);
+  s.check_range("dt", sc.dt, 1e-5, 1.0);
+  sc.particle_radius = s.number_or("particle_radius", sc.particle_radius);
+  s.check_range("particle_radius", sc.particle_radius, 1e-4, 1.0);
+
+  if (!s.has("fluid")) s.fail_at("fluid", "missing key: at least one [[scene.fluid]] block is required");
+  for (const TomlReader& b : s.subs("fluid")) {
+    b.allow_only({"min", "max", "velocity"});
+    FluidBlockSpec fb;
+    fb.lo = vec3(b, "min");
+    fb.hi = vec3(b, "max");
+    if (!((fb.hi - fb.lo).array() >= 2.0 * sc.particle_radius).all())
+      b.fail_at("max", fmt::format("the block must be at least one particle diameter ({} m) wide on every axis",
+                                   2.0 * sc.particle_radius));
+    if ((fb.lo.array() < sc.container.lo.array()).any() || (fb.hi.array() > sc.container.hi.array()).any())
+      b.fail_at("min", "the block must lie inside the container");
+    if (b.has("velocity")) fb.velocity = vec3(b, "velocity");
+    sc.fluid.push_back(fb);
+  }
+  if (s.has("surfaces"))
+    for (const TomlReader& t : s.subs("surfaces")) sc.fixed_surfaces_toml.push_back(sdf::surface_to_toml(*sdf::parse_surface(t)));
+
+  sph::SolverSettings& st = sc.sph;
+  st.particle_radius = sc.particle_radius;
+  st.frame_dt = sc.dt;
+  st.min_dt = std::min(st.min_dt, 0.5 * st.frame_dt);
+  if (s.has("sph")) {
+    const TomlReader g = s.sub("sph");
+    g.allow_only({"viscosity", "cfl", "max_density_error", "max_divergence_error", "gravity"});
+    st.xsph = g.number_or("viscosity", st.xsph);
+    g.check_range("viscosity", st.xsph, 0.0, 1.0);
+    st.cfl = g.number_or("cfl", st.cfl);
+    g.check_range("cfl", st.cfl, 0.01, 1.0);
+    st.max_density_error = g.number_or("max_density_error", st.max_density_error);
+    g.check_range("max_density_error", st.max_density_error, 1e-7, 0.1);
+    st.max_divergence_error = g.number_or("max_divergence_error", st.max_divergence_error);
+    g.check_range("max_divergence_error", st.max_divergence_error, 1e-7, 0.1);
+    if (g.has("gravity")) st.gravity = vec3(g, "gravity");
+  }
+  const double span = 2.0 * st.support();
+  if (!((sc.container.hi - sc.container.lo).array() > span).all())
+    c.fail_at("max", fmt::format("the container must be wider than {} m (two kernel supports) on every axis", span));
+}
+
+void parse_design(const TomlReader& root, Problem& p) {
+  const TomlReader d = root.sub("design");
+  d.allow_only({"surface", "parameters", "linear"});
+  sdf::SdfPtr surface = sdf::parse_surface(d.sub("surface"));
+  const std::vector<sdf::ParamInfo> info = surface->params();
+  DesignSpec& ds = p.design;
+  if (!d.has("parameters")) d.fail_at("parameters", "missing key: at least one [[design.parameters]] is required");
+  Eigen::VectorXd theta = surface->param_values();
+  for (const TomlReader& t : d.subs("parameters")) {
+    t.allow_only({"name", "value", "lower", "upper", "scale"});
+    ParameterSpec ps;
+    ps.name = t.string("name");
+    bool known = false;
+    for (std::size_t i = 0; i < info.size(); ++i)
+      if (info[i].name == ps.name) {
+        ps.sdf_index = static_cast<int>(i);
+        known = true;
+      }
+    if (!known) {
+      std::string list;
+      for (const auto& q : info) list += (list.empty() ? "" : ", ") + q.name;
+      t.fail_at("name", fmt::format("the surface has no parameter '{}' (it has: {})", ps.name, list));
+    }
+    for (const ParameterSpec& q : ds.parameters)
+      if (q.name == ps.name) t.fail_at("name", fmt::format("parameter '{}' is listed twice", ps.name));
+    const sdf::ParamInfo& pi = info[static_cast<std::size_t>(ps.sdf_index)];
+    ps.value = t.number_or("value", pi.value);
+    ps.lower = t.number("lower");
+    ps.upper = t.number("upper");
+    ps.scale = t.number_or("scale", 1.0);
+    if (!std::isfinite(ps.lower)) t.fail_at("lower", "must be finite");
+    if (!std::isfinite(ps.upper)) t.fail_at("upper", "must be finite");
+    if (!(ps.lower <= ps.upper))
+      t.fail_at("lower", fmt::format("lower bound {} is greater than upper bound {}", ps.lower, ps.upper));
+    if (ps.lower < pi.lower || ps.upper > pi.upper)
+      t.fail_at(ps.lower < pi.lower ? "lower" : "upper",
+                fmt::format("bounds [{}, {}] exceed the shape's allowed range [{}, {}] for '{}'", ps.lower, ps.upper,
+                            pi.lower, pi.upper, ps.name));
+    if (!(ps.scale > 0.0) || !std::isfinite(ps.scale)) t.fail_at("scale", fmt::format("must be positive, got {}", ps.scale));
+    if (!(ps.value >= ps.lower && ps.value <= ps.upper))
+      t.fail_at(t.has("value") ? "value" : "lower",
+                fmt::format("infeasible start: value {} is outside the bounds [{}, {}]", ps.value, ps.lower, ps.upper));
+    theta[ps.sdf_index] = ps.value;
+    ds.parameters.push_back(ps);
+  }
+  // The start must be a valid shape (e.g. funnel r2 < r1).
+  try {
+    surface->set_params(theta);
+  } catch (const Error& e) {
+    d.fail_at("parameters", fmt::format("infeasible start: {}", e.what()));
+  }
+  ds.surface_toml = sdf::surface_to_toml(*surface);
+
+  std::vector<std::string> names;
+  for (const auto& q : ds.parameters) names.push_back(q.name);
+  Eigen::VectorXd x0(static_cast<Eigen::Index>(names.size()));
+  for (std::size_t i = 0; i < names.size(); ++i) x0[static_cast<Eigen::Index>(i)] = ds.parameters[i].value;
+  if (d.has("linear")) {
+    const toml::array* a = d.table().get("linear")->as_array();
+    if (!a) d.fail_at("linear", "expected an array of strings such as \"r1 - r2 >= 0.02\"");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      auto s = (*a)[i].as_string();
+      const std::string loc = where((*a)[i], d.file());
+      if (!s) d.fail_at("linear", fmt::format("element {} is not a string", i));
+      LinearConstraintSpec lc;
+      try {
+        lc = parse_linear_constraint(s->get(), names);
+      } catch (const Error& e) {
+        throw Error(fmt::format("{}: {}[{}]: {}", loc, d.key_path("linear"), i, e.what()));
+      }
+      lc.where = loc;
+      const double lhs = lc.a.dot(x0);
+      if (lhs < lc.lower - 1e-12)
+        throw Error(fmt::format("{}: {}[{}]: infeasible start: '{}' is violated at the start ({} < {})", loc,
+                                d.key_path("linear"), i, lc.text, lhs, lc.lower));
+      ds.linear.push_back(lc);
+    }
+  }
+}
+
+void parse_objective(const TomlReader& root, Problem& p) {
+  const TomlReader o = root.sub("objective");
+  o.allow_only({"sense", "terms"});
+  const std::string sense = o.string_or("sense", "maximize");
+  if (sense == "maximize" || sense == "maximise") p.objective.sense = Sense::kMaximize;
+  else if (sense == "minimize" || sense == "minimise") p.objective.sense = Sense::kMinimize;
+  else o.fail_at("sense", fmt::format("unknown sense '{}' (allowed: maximize, minimize)", sense));
+  if (!o.has("terms")) o.fail_at("terms", "missing key: at least one [[objective.terms]] is required");
+  for (const TomlReader& t : o.subs("terms")) p.objective.terms.push_back(read_term(t, p.scene.steps, {}));
+}
+
+void parse_constraints(const TomlReader& root, Problem& p) {
+  if (!root.has("constraints")) return;
+  for (const TomlReader& t : root.subs("constraints")) {
+    ConstraintSpec c;
+    if (t.has("weight")) t.fail_at("weight", "a constraint has no weight (give lower and/or upper)");
+    c.term = read_term(t, p.scene.steps, {"lower", "upper"});
+    if (t.has("lower")) c.lower = t.number("lower");
+    if (t.has("upper")) c.upper = t.number("upper");
+    if (!c.lower && !c.upper) t.fail_at("", "a constraint needs lower and/or upper");
+    if (c.lower && c.upper && *c.lower > *c.upper)
+      t.fail_at("lower", fmt::format("lower bound {} is greater than upper bound {}", *c.lower, *c.upper));
+    p.constraints.push_back(std::move(c));
+  }
+}
+
+void parse_optimizer(const TomlReader& root, Problem& p) {
+  OptimizerSpec& os = p.optimizer;
+  if (!root.has("optimizer")) root.fail_at("optimizer", "missing key: an [optimizer] table is required");
+  const TomlReader o = root.sub("optimizer");
+  o.allow_only({"backend", "algorithm", "max_evaluations", "max_seconds", "on_failure", "gradient_check", "options"});
+  os.where = loc_of(root, "optimizer");
+  os.backend = o.string("backend");
+  if (os.backend != "nlopt" && os.backend != "ipopt" && os.backend != "ceres")
+    o.fail_at("backend", fmt::format("unknown backend '{}' (allowed: nlopt, ipopt, ceres)", os.backend));
+  if (os.backend == "nlopt") {
+    os.algorithm = o.string("algorithm");
+    os.algorithm_where = loc_of(o, "algorithm");
+  } else if (o.has("algorithm")) {
+    o.fail_at("algorithm", fmt::format("backend {} takes no algorithm (nlopt only)", os.backend));
+  }
+  const std::int64_t me = o.integer_or("max_evaluations", 0);
+  o.check_range("max_evaluations", static_cast<double>(me), 0, 1e7);
+  os.max_evaluations = static_cast<int>(me);
+  os.max_seconds = o.number_or("max_seconds", 0.0);
+  o.check_range("max_seconds", os.max_seconds, 0.0, 1e7);
+  const std::string pol = o.string_or("on_failure", "backtrack");
+  if (pol == "backtrack") os.on_failure = FailurePolicy::kBacktrack;
+  else if (pol == "penalty") os.on_failure = FailurePolicy::kPenalty;
+  else if (pol == "abort") os.on_failure = FailurePolicy::kAbort;
+  else o.fail_at("on_failure", fmt::format("unknown policy '{}' (allowed: backtrack, penalty, abort)", pol));
+  os.gradient_check = o.boolean_or("gradient_check", false);
+  if (o.has("options")) {
+    const TomlReader opts = o.sub("options");
+    for (const auto& [k, n] : opts.table()) os.options.push_back(read_option(opts, std::string(k.str()), n));
+  }
+}
+
+void parse_sweep(const TomlReader& root, Problem& p) {
+  if (!root.has("sweep")) return;
+  const TomlReader s = root.sub("sweep");
+  s.allow_only({"method", "starts", "points", "designs", "parallel"});
+  SweepSpec sw;
+  const std::string m = s.string("method");
+  const std::size_t dim = p.design.parameters.size();
+  if (m == "lhs" || m == "latin_hypercube") {
+    sw.method = SweepMethod::kLatinHypercube;
+    const std::int64_t n = s.integer("starts");
+    s.check_range("starts", static_cast<double>(n), 1, 10000);
+    sw.starts = static_cast<int>(n);
+  } else if (m == "grid") {
+    sw.method = SweepMethod::kGrid;
+    const std::int64_t n = s.integer("points");
+    s.check_range("points", static_cast<double>(n), 1, 1000);
+    sw.points = static_cast<int>(n);
+    if (std::pow(static_cast<double>(n), static_cast<double>(dim)) > 10000)
+      s.fail_at("points", fmt::format("{}^{} starts is too many (at most 10000)", n, dim));
+  } else if (m == "list") {
+    sw.method = SweepMethod::kList;
+    const toml::array* a = s.has("designs") ? s.table().get("designs")->as_array() : nullptr;
+    if (!a || a->empty()) s.fail_at("designs", "expected a non-empty array of designs (arrays of the free parameters)");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::array* r = (*a)[i].as_array();
+      if (!r || r->size() != dim)
+        s.fail_at("designs", fmt::format("design {} must be an array of {} numbers (the free parameters)", i, dim));
+      Eigen::VectorXd x(static_cast<Eigen::Index>(dim));
+      for (std::size_t j = 0; j < dim; ++j) {
+        auto v = (*r)[j].value<double>();
+        if (!v) s.fail_at("designs", fmt::format("design {}, element {}: expected a number", i, j));
+        const ParameterSpec& ps = p.design.parameters[j];
+        if (!(*v >= ps.lower && *v <= ps.upper))
+          s.fail_at("designs", fmt::format("design {}: {} = {} is outside the bounds [{}, {}]", i, ps.name, *v, ps.lower, ps.upper));
+        x[static_cast<Eigen::Index>(j)] = *v;
+      }
+      sw.designs.push_back(x);
+    }
+  } else {
+    s.fail_at("method", fmt::format("unknown sweep method '{}' (allowed: lhs, grid, list)", m));
+  }
+  if (sw.method != SweepMethod::kLatinHypercube && s.has("starts")) s.fail_at("starts", "only for method = \"lhs\"");
+  if (sw.method != SweepMethod::kGrid && s.has("points")) s.fail_at("points", "only for method = \"grid\"");
+  if (sw.method != SweepMethod::kList && s.has("designs")) s.fail_at("designs", "only for method = \"list\"");
+  const std::int64_t par = s.integer_or("parallel", 2);
+  s.check_range("parallel", static_cast<double>(par), 1, 64);
+  sw.parallel = static_cast<int>(par);
+  p.sweep = sw;
+}
+
+void parse_output(const TomlReader& root, Problem& p) {
+  OutputSpec& o = p.output;
+  o.dir = std::filesystem::path("results") / p.name;
+  if (!root.has("output")) return;
+  const TomlReader t = root.sub("output");
+  t.allow_only({"dir", "vtk", "png", "verify_sph", "png_frames", "mesh_resolution"});
+  if (t.has("dir")) o.dir = t.string("dir");
+  o.vtk = t.boolean_or("vtk", o.vtk);
+  o.png = t.boolean_or("png", o.png);
+  o.verify_sph = t.boolean_or("verify_sph", o.verify_sph);
+  o.png_frames = static_cast<int>(t.integer_or("png_frames", o.png_frames));
+  t.check_range("png_frames", o.png_frames, 1, 100);
+  o.mesh_resolution = static_cast<int>(t.integer_or("mesh_resolution", o.mesh_resolution));
+  t.check_range("mesh_resolution", o.mesh_resolution, 8, 1024);
+}
+
+}  // namespace
+
+const char* to_string(Sense s) { return s == Sense::kMaximize ? "maximize" : "minimize"; }
+
+const char* to_string(FailurePolicy p) {
+  switch (p) {
+    case FailurePolicy::kBacktrack: return "backtrack";
+    case FailurePolicy::kPenalty: return "penalty";
+    case FailurePolicy::kAbort: return "abort";
+  }
+  return "?";
+}
+
+const char* to_string(SweepMethod m) {
+  switch (m) {
+    case SweepMethod::kLatinHypercube: return "lhs";
+    case SweepMethod::kGrid: return "grid";
+    case SweepMethod::kList: return "list";
+  }
+  return "?";
+}
+
+std::string OptionValue::to_string() const {
+  return std::visit(
+      [](const auto& v) -> std::string {
+        using V = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<V, std::string>) return "\"" + v + "\"";
+        else if constexpr (std::is_same_v<V, bool>) return v ? "true" : "false";
+        else return fmt::format("{}", v);
+      },
+      value);
+}
+
+sdf::SdfPtr DesignSpec::make_surface() const {
+  const toml::table doc = parse_toml(surface_toml, "design surface");
+  return sdf::parse_surface(TomlReader(*doc["surface"].as_table(), "design surface", "surface"));
+}
+
+Eigen::VectorXd Problem::start() const {
+  Eigen::VectorXd x(static_cast<Eigen::Index>(design.parameters.size()));
+  for (std::size_t i = 0; i < design.parameters.size(); ++i) x[static_cast<Eigen::Index>(i)] = design.parameters[i].value;
+  return x;
+}
+
+LinearConstraintSpec parse_linear_constraint(const std::string& text, const std::vector<std::string>& names) {
+  LinearConstraintSpec out;
+  out.text = text;
+  out.a = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(names.size()));
+  std::size_t op = text.find(">=");
+  bool ge = true;
+  if (op == std::string::npos) {
+    op = text.find("<=");
+    ge = false;
+  }
+  if (op == std::string::npos || text.find(">=", op + 2) != std::string::npos || text.find("<=", op + 2) != std::string::npos)
+    fail("'{}': expected one '>=' or '<=' (e.g. \"r1 - r2 >= 0.02\")", text);
+  const std::string lhs = text.substr(0, op), rhs = text.substr(op + 2);
+  // Right side: a number.
+  double c = 0;
+  {
+    std::istringstream in(rhs);
+    if (!(in >> c)) fail("'{}': the right side must be a number", text);
+    std::string rest;
+    if (in >> rest) fail("'{}': the right side must be a number (got '{}')", text, rhs);
+  }
+  // Left side: [+|-] [number [*]] name ...
+  static const std::regex term(R"(\s*([+-])?\s*(?:([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*\*?\s*)?([A-Za-z_][A-Za-z0-9_.]*)\s*)");
+  std::size_t at = 0;
+  int count = 0;
+  while (at < lhs.size()) {
+    if (std::all_of(lhs.begin() + static_cast<std::ptrdiff_t>(at), lhs.end(), [](char ch) { return std::isspace(static_cast<unsigned char>(ch)); }))
+      break;
+    std::smatch m;
+    const std::string rest = lhs.substr(at);
+    if (!std::regex_search(rest, m, term, std::regex_constants::match_continuous))
+      fail("'{}': cannot read '{}' (terms are [coefficient [*]] name, joined by + or -)", text, rest);
+    if (count > 0 && !m[1].matched) fail("'{}': expected + or - before '{}'", text, m[3].str());
+    const double sign = m[1].matched && m[1].str() == "-" ? -1.0 : 1.0;
+    const double coef = m[2].matched ? std::stod(m[2].str()) : 1.0;
+    const std::string name = m[3].str();
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      fail("'{}': '{}' is not a free parameter (free: {})", text, name, list);
+    }
+    out.a[it - names.begin()] += sign * coef;
+    at += static_cast<std::size_t>(m.length(0));
+    ++count;
+  }
+  if (count == 0) fail("'{}': the left side names no parameter", text);
+  if (ge) {
+    out.lower = c;
+  } else {
+    out.a = -out.a;
+    out.lower = -c;
+  }
+  return out;
+}
+
+Problem parse_problem(const toml::table& doc, const std::string& file, const std::string& text) {
+  const TomlReader root(doc, file, "");
+  root.allow_only({"schema_version", "name", "seed", "model", "scene", "design", "objective", "constraints",
+                   "optimizer", "sweep", "output"});
+  Problem p;
+  p.file = file;
+  p.text = text;
+  const std::int64_t version = root.integer("schema_version");
+  if (version != kProblemSchemaVersion)
+    root.fail_at("schema_version", fmt::format("unsupported schema_version {} (this surfsup reads {})", version,
+                                               kProblemSchemaVersion));
+  p.name = root.string("name");
+  if (!valid_name(p.name)) root.fail_at("name", "use letters, digits, '_' and '-' only (it names results/<name>/)");
+  p.seed = root.integer_or("seed", 0);
+  const TomlReader m = root.sub("model");
+  m.allow_only({"checkpoint"});
+  p.checkpoint = m.string("checkpoint");
+  p.checkpoint_where = loc_of(m, "checkpoint");
+  parse_scene(root, p);
+  parse_design(root, p);
+  parse_objective(root, p);
+  parse_constraints(root, p);
+  parse_optimizer(root, p);
+  parse_sweep(root, p);
+  parse_output(root, p);
+  return p;
+}
+
+Problem parse_problem_text(const std::string& text, const std::string& source) {
+  const toml::table doc = parse_toml(text, source);
+  return parse_problem(doc, source, text);
+}
+
+Problem parse_problem_file(const std::filesystem::path& path) {
+  if (!std::filesystem::exists(path)) fail("{}: no such file", path.string());
+  return parse_problem_text(read_file(path), path.string());
+}
+
+void check_against_model(const Problem& p, const model::ModelConfig& config) {
+  const SceneSpec& s = p.scene;
+  const auto differs = [](double a, double b) { return std::abs(a - b) > 1e-9 * std::max(std::abs(a), std::abs(b)); };
+  if (differs(s.particle_radius, config.particle_radius))
+    fail("{}: scene.particle_radius: {} m does not match the model's particle radius {} m ({})", s.where,
+         s.particle_radius, config.particle_radius, p.checkpoint.string());
+  if (differs(s.dt, config.dt))
+    fail("{}: scene.dt: {} s does not match the model's frame spacing {} s ({})", s.where, s.dt, config.dt,
+         p.checkpoint.string());
+  if (config.features.wall_features) {
+    const Eigen::Vector3d lo = config.features.container_lo, hi = config.features.container_hi;
+    if ((s.container.lo - lo).cwiseAbs().maxCoeff() > 1e-9 || (s.container.hi - hi).cwiseAbs().maxCoeff() > 1e-9)
+      fail("{}: scene.container: [{}, {}, {}]..[{}, {}, {}] differs from the container the model was trained in "
+           "[{}, {}, {}]..[{}, {}, {}] (its wall features) ({})",
+           s.where, s.container.lo.x(), s.container.lo.y(), s.container.lo.z(), s.container.hi.x(), s.container.hi.y(),
+           s.container.hi.z(), lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), p.checkpoint.string());
+  }
+}
+
+SphSceneParts sph_scene_parts(const SceneSpec& scene, sdf::SdfPtr design_surface) {
+  SphSceneParts out;
+  out.container = scene.container;
+  for (const std::string& t : scene.fixed_surfaces_toml) {
+    const toml::table doc = parse_toml(t, "fixed surface");
+    out.surfaces.push_back(sdf::parse_surface(TomlReader(*doc["surface"].as_table(), "fixed surface", "surface")));
+  }
+  if (design_surface) out.surfaces.push_back(std::move(design_surface));
+  return out;
+}
+
+void initial_state(const SceneSpec& scene, Positions& x, Positions& v) {
+  std::vector<Positions> parts;
+  Eigen::Index n = 0;
+  for (const auto& b : scene.fluid) {
+    parts.push_back(sph::block_particles(b.lo, b.hi, scene.particle_radius));
+    n += parts.back().rows();
+  }
+  x.resize(n, 3);
+  v.resize(n, 3);
+  Eigen::Index at = 0;
+  for (std::size_t k = 0; k < scene.fluid.size(); ++k) {
+    x.middleRows(at, parts[k].rows()) = parts[k];
+    v.middleRows(at, parts[k].rows()).rowwise() = scene.fluid[k].velocity.transpose();
+    at += parts[k].rows();
+  }
+}
+
+}  // namespace surfsup::design

@@ -1,0 +1,3 @@
+surfsup_add_test(surfsup_design_tests
+  SOURCES problem_test.cpp objectives_test.cpp optimizers_test.cpp
+  DEPS surfsup::design surfsup::ad)

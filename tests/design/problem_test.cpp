@@ -1,0 +1,230 @@
+// Problem-file validation: one test per error class, each asserting that the message names the
+// file, the culprit key and the reason.
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "design/optimizers.h"
+#include "design/problem.h"
+#include "model/model.h"
+#include "tests/design/problem_text.h"
+
+namespace surfsup::design {
+namespace {
+
+using test::base_problem;
+using test::edit;
+
+// The message of the Error load_problem_text throws (fails the test if none).
+std::string error_of(const std::string& text) {
+  try {
+    load_problem_text(text, "p.toml");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return "";
+}
+
+#define EXPECT_HAS(msg, part) EXPECT_NE(std::string(msg).find(part), std::string::npos) << (msg)
+
+TEST(Problem, ValidFileParses) {
+  const Problem p = load_problem_text(base_problem(), "p.toml");
+  EXPECT_EQ(p.name, "toy");
+  EXPECT_EQ(p.seed, 3);
+  ASSERT_EQ(p.design.parameters.size(), 2u);
+  EXPECT_EQ(p.design.parameters[0].name, "r1");
+  EXPECT_DOUBLE_EQ(p.design.parameters[0].scale, 0.1);
+  EXPECT_DOUBLE_EQ(p.design.parameters[1].value, 0.05);  // from the surface
+  ASSERT_EQ(p.design.linear.size(), 1u);
+  EXPECT_DOUBLE_EQ(p.design.linear[0].a[0], 1.0);
+  EXPECT_DOUBLE_EQ(p.design.linear[0].a[1], -1.0);
+  EXPECT_DOUBLE_EQ(p.design.linear[0].lower, 0.02);
+  EXPECT_EQ(p.scene.steps, 10);
+  EXPECT_EQ(p.output.dir, std::filesystem::path("results/toy"));
+  EXPECT_EQ(p.objective.sense, Sense::kMaximize);
+}
+
+TEST(Problem, UnknownKeyNamesKeyAndLine) {
+  const std::string m = error_of(edit(base_problem(), "steps = 10", "steps = 10\nstepz = 3"));
+  EXPECT_HAS(m, "p.toml:11:");
+  EXPECT_HAS(m, "unknown key 'stepz'");
+  EXPECT_HAS(m, "scene");
+}
+
+TEST(Problem, WrongTypeNamesKey) {
+  const std::string m = error_of(edit(base_problem(), "steps = 10", "steps = \"ten\""));
+  EXPECT_HAS(m, "p.toml:10:");
+  EXPECT_HAS(m, "scene.steps");
+  EXPECT_HAS(m, "expected an integer");
+}
+
+TEST(Problem, MissingKeyNamesIt) {
+  const std::string m = error_of(edit(base_problem(), "upper = 0.2\n", "\n"));
+  EXPECT_HAS(m, "design.parameters[1]");
+  EXPECT_HAS(m, "missing key 'upper'");
+}
+
+TEST(Problem, LowerAboveUpper) {
+  const std::string m = error_of(edit(base_problem(), "lower = 0.02\nupper = 0.2", "lower = 0.2\nupper = 0.02"));
+  EXPECT_HAS(m, "design.parameters[1].lower");
+  EXPECT_HAS(m, "greater than upper bound");
+}
+
+TEST(Problem, InfeasibleStartOutsideBounds) {
+  const std::string m = error_of(edit(base_problem(), "value = 0.12", "value = 0.3"));
+  EXPECT_HAS(m, "p.toml:24:");
+  EXPECT_HAS(m, "design.parameters[0].value");
+  EXPECT_HAS(m, "infeasible start");
+}
+
+TEST(Problem, InfeasibleStartViolatesLinearConstraint) {
+  const std::string m = error_of(edit(base_problem(), "r1 - r2 >= 0.02", "r1 - r2 >= 0.1"));
+  EXPECT_HAS(m, "design.linear[0]");
+  EXPECT_HAS(m, "infeasible start");
+  EXPECT_HAS(m, "r1 - r2 >= 0.1");
+}
+
+TEST(Problem, InfeasibleStartBreaksShapeConstraint) {
+  // r2 = 0.13 > r1 = 0.12 is within the bounds but not a funnel.
+  const std::string m = error_of(edit(edit(base_problem(), "r1 - r2 >= 0.02", "r1 + r2 >= 0.02"), "lower = 0.02\n",
+                                      "value = 0.13\nlower = 0.02\n"));
+  EXPECT_HAS(m, "design.parameters");
+  EXPECT_HAS(m, "infeasible start");
+  EXPECT_HAS(m, "r2");
+}
+
+TEST(Problem, BoundsBeyondTheShapesRange) {
+  const std::string m = error_of(edit(base_problem(), "lower = 0.02", "lower = -0.5"));
+  EXPECT_HAS(m, "design.parameters[1].lower");
+  EXPECT_HAS(m, "allowed range");
+}
+
+TEST(Problem, UnknownDesignParameterListsTheSurfaces) {
+  const std::string m = error_of(edit(base_problem(), "name = \"r2\"", "name = \"r3\""));
+  EXPECT_HAS(m, "design.parameters[1].name");
+  EXPECT_HAS(m, "no parameter 'r3'");
+  EXPECT_HAS(m, "r1");
+}
+
+TEST(Problem, MalformedLinearConstraint) {
+  const std::string m = error_of(edit(base_problem(), "r1 - r2 >= 0.02", "r1 - rr >= 0.02"));
+  EXPECT_HAS(m, "design.linear[0]");
+  EXPECT_HAS(m, "'rr' is not a free parameter");
+}
+
+TEST(Problem, UnknownObjectiveTermKey) {
+  const std::string m = error_of(edit(base_problem(), "sigma = 0.1", "sigma = 0.1\nsigmaa = 2"));
+  EXPECT_HAS(m, "objective.terms[0]");
+  EXPECT_HAS(m, "unknown key 'sigmaa'");
+}
+
+TEST(Problem, FrameOutsideTheRollout) {
+  const std::string m = error_of(edit(base_problem(), "frames = [-1]", "frames = [11]"));
+  EXPECT_HAS(m, "objective.terms[0].frames");
+  EXPECT_HAS(m, "outside the rollout");
+}
+
+TEST(Problem, UnknownBackend) {
+  const std::string m = error_of(base_problem("backend = \"scipy\"\n"));
+  EXPECT_HAS(m, "optimizer.backend");
+  EXPECT_HAS(m, "unknown backend 'scipy'");
+}
+
+TEST(Problem, UnknownNloptAlgorithm) {
+  const std::string m = error_of(base_problem("backend = \"nlopt\"\nalgorithm = \"LD_FOO\"\n"));
+  EXPECT_HAS(m, "p.toml:");
+  EXPECT_HAS(m, "optimizer.algorithm");
+  EXPECT_HAS(m, "LD_FOO");
+}
+
+TEST(Problem, BoundsOnlyAlgorithmWithConstraints) {
+  const std::string m = error_of(base_problem("backend = \"nlopt\"\nalgorithm = \"LD_LBFGS\"\n"));
+  EXPECT_HAS(m, "optimizer.algorithm");
+  EXPECT_HAS(m, "bounds only");
+}
+
+TEST(Problem, UnknownNloptOption) {
+  const std::string m =
+      error_of(base_problem("backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\n[optimizer.options]\nxtol_rell = 1e-3\n"));
+  EXPECT_HAS(m, "optimizer.options.xtol_rell");
+  EXPECT_HAS(m, "no option");
+}
+
+TEST(Problem, UnknownIpoptOptionAndWrongType) {
+  std::string m = error_of(base_problem("backend = \"ipopt\"\n[optimizer.options]\nmax_itr = 5\n"));
+  EXPECT_HAS(m, "optimizer.options.max_itr");
+  EXPECT_HAS(m, "Ipopt has no option");
+  m = error_of(base_problem("backend = \"ipopt\"\n[optimizer.options]\nmax_iter = 2.5\n"));
+  EXPECT_HAS(m, "optimizer.options.max_iter");
+  EXPECT_HAS(m, "expects an integer");
+  m = error_of(base_problem("backend = \"ipopt\"\n[optimizer.options]\nmu_strategy = \"fast\"\n"));
+  EXPECT_HAS(m, "mu_strategy");
+  EXPECT_HAS(m, "listed values");
+}
+
+TEST(Problem, UnknownCeresOption) {
+  const std::string m = error_of(base_problem("backend = \"ceres\"\n[optimizer.options]\nmax_iteration = 5\n"));
+  EXPECT_HAS(m, "optimizer.options.max_iteration");
+  EXPECT_HAS(m, "Ceres has no option");
+}
+
+TEST(Problem, ValidBackendOptionsAccepted) {
+  EXPECT_NO_THROW(load_problem_text(
+      base_problem("backend = \"ipopt\"\n[optimizer.options]\nmax_iter = 5\nmu_strategy = \"adaptive\"\n"), "p.toml"));
+  EXPECT_NO_THROW(load_problem_text(base_problem("backend = \"ceres\"\n[optimizer.options]\nmax_iterations = 5\n"), "p.toml"));
+  EXPECT_NO_THROW(load_problem_text(
+      base_problem("backend = \"nlopt\"\nalgorithm = \"LD_CCSAQ\"\n[optimizer.options]\ninner_maxeval = 3\n"), "p.toml"));
+}
+
+TEST(Problem, ModelMismatch) {
+  const Problem p = load_problem_text(base_problem(), "p.toml");
+  model::ModelConfig c;
+  c.features.container_lo = Eigen::Vector3d::Zero();
+  c.features.container_hi = Eigen::Vector3d::Ones();
+  c.gnn = model::GnnConfig::small(model::FeatureBuilder(c.features).node_dim());
+  EXPECT_NO_THROW(check_against_model(p, c));
+  const auto msg = [&](const model::ModelConfig& cc) {
+    try {
+      check_against_model(p, cc);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  model::ModelConfig r = c;
+  r.particle_radius = 0.02;
+  EXPECT_HAS(msg(r), "p.toml:8:1: scene.particle_radius");
+  EXPECT_HAS(msg(r), "0.02");
+  model::ModelConfig d = c;
+  d.dt = 0.004;
+  EXPECT_HAS(msg(d), "scene.dt");
+  model::ModelConfig b = c;
+  b.features.container_hi = Eigen::Vector3d(1, 1, 2);
+  EXPECT_HAS(msg(b), "scene.container");
+}
+
+TEST(Problem, SweepValidation) {
+  std::string m = error_of(base_problem() + "[sweep]\nmethod = \"lhs\"\n");
+  EXPECT_HAS(m, "sweep");
+  EXPECT_HAS(m, "missing key 'starts'");
+  m = error_of(base_problem() + "[sweep]\nmethod = \"list\"\ndesigns = [[0.12, 0.05], [0.5, 0.05]]\n");
+  EXPECT_HAS(m, "sweep.designs");
+  EXPECT_HAS(m, "outside the bounds");
+  const Problem p = load_problem_text(base_problem() + "[sweep]\nmethod = \"lhs\"\nstarts = 4\n", "p.toml");
+  ASSERT_TRUE(p.sweep.has_value());
+  EXPECT_EQ(p.sweep->starts, 4);
+}
+
+TEST(LinearConstraint, Parses) {
+  const auto c = parse_linear_constraint("2 r1 - 0.5 * r2 + r3 <= 1", {"r1", "r2", "r3"});
+  EXPECT_DOUBLE_EQ(c.a[0], -2);
+  EXPECT_DOUBLE_EQ(c.a[1], 0.5);
+  EXPECT_DOUBLE_EQ(c.a[2], -1);
+  EXPECT_DOUBLE_EQ(c.lower, -1);
+  EXPECT_THROW(parse_linear_constraint("r1 r2 >= 0", {"r1", "r2"}), Error);
+  EXPECT_THROW(parse_linear_constraint("r1 = 0", {"r1"}), Error);
+  EXPECT_THROW(parse_linear_constraint("r1 >= x", {"r1"}), Error);
+}
+
+}  // namespace
+}  // namespace surfsup::design
