@@ -4,4 +4,7 @@ surfsup_add_module(model
     model.cpp
     gnn.cpp
     radius_graph.cpp
+    simulator.cpp
+    rollout.cpp
+    adjoint_rollout.cpp
   PUBLIC_DEPS surfsup::ad surfsup::sdf surfsup::core)

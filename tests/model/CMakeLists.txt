@@ -9,3 +9,9 @@ surfsup_add_test(surfsup_model_slow_tests
   SOURCES gnn_paper_test.cpp
   DEPS surfsup::model
   LABELS slow)
+
+surfsup_add_test(surfsup_rollout_tests
+  SOURCES
+    adjoint_rollout_test.cpp
+    simulator_test.cpp
+  DEPS surfsup::model)

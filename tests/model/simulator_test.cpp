@@ -1,0 +1,181 @@
+// One learned step (model/simulator.h): the forward against its definition, and step_vjp against
+// central finite differences in double (history and surface parameters, with and without the
+// projection, SURFSUP and GNS baseline).
+#include "model/simulator.h"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <random>
+
+#include "../ad/expect_vjp.h"
+#include "core/error.h"
+#include "sdf/primitives.h"
+#include "sdf/transform.h"
+
+namespace surfsup::model {
+namespace {
+
+ModelConfig small_config(FeatureMode mode = FeatureMode::kSurfsup) {
+  ModelConfig c;
+  c.features.mode = mode;
+  c.features.radius = 0.045;
+  c.features.vel_std = Eigen::Vector3d::Constant(5e-3);
+  c.acc_std = Eigen::Vector3d(1e-4, 2e-4, 3e-4);
+  c.acc_mean = Eigen::Vector3d(1e-5, 0, -2.45e-4);
+  c.gnn = GnnConfig::small(FeatureBuilder(c.features).node_dim());
+  c.gnn.latent = 16;
+  c.gnn.message_passing = 2;
+  return c;
+}
+
+// n particles in a 0.2 m cube around (0.5, 0.5, 0.33), moving with random velocities: with the
+// sphere below, a good share of them sit inside it or within R of its surface.
+std::vector<Positions> random_history(Eigen::Index n, int frames, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-0.1, 0.1), s(-4e-3, 4e-3);
+  Positions base(n, 3), vel(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    base.row(i) << 0.5 + u(rng), 0.5 + u(rng), 0.33 + u(rng);
+    vel.row(i) << s(rng), s(rng), s(rng);
+  }
+  std::vector<Positions> h;
+  for (int k = 0; k < frames; ++k) h.push_back(base + static_cast<double>(k - frames + 1) * vel);
+  return h;
+}
+
+sdf::SdfPtr sphere() {
+  return std::make_shared<sdf::Transform>(std::make_shared<sdf::Sphere>(0.15), Eigen::Vector3d(0.5, 0.5, 0.2),
+                                          Eigen::Vector3d(1, 0, 0), 0.2, 1.0);
+}
+
+TEST(Simulator, StepIsTheNetworkIntegratedAndProjected) {
+  Model<double> model(small_config());
+  model.init(1);
+  const sdf::SdfPtr surface = sphere();
+  const auto h = random_history(80, 6, 2);
+  Simulator<double> plain(model, surface.get());
+  Simulator<double> projected(model, surface.get(), nullptr, {.project = true});
+  Positions next, next_projected;
+  plain.step(h, next);
+  projected.step(h, next_projected);
+
+  // The definition, spelled out.
+  Eigen::VectorXd F;
+  Positions grad;
+  surface->values_and_gradients(h.back(), F, grad);
+  const Graph g = radius_graph(h.back(), model.config().features.radius);
+  ad::Mat<double> node(80, model.features().node_dim()), edge(g.num_edges(), kEdgeFeatureDim), out(80, 3);
+  model.features().forward<double>({h, &F, &grad, {}}, g, node, edge);
+  GnnWorkspace<double> ws;
+  model.gnn().forward(model.params(), node, edge, g, ws, out);
+  Positions want(80, 3);
+  for (Eigen::Index i = 0; i < 80; ++i) {
+    want.row(i) = 2 * h[5].row(i) - h[4].row(i) +
+                  model.denormalize_acceleration(out.row(i).transpose()).transpose();
+  }
+  EXPECT_LT((next - want).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(plain.last_counts().nodes, 80);
+  EXPECT_EQ(plain.last_counts().edges, g.num_edges());
+
+  surface->values_and_gradients(want, F, grad);
+  int inside = 0;
+  for (Eigen::Index i = 0; i < 80; ++i) {
+    if (F[i] < 1e-6) {
+      want.row(i) -= (F[i] - 1e-6) * grad.row(i);
+      ++inside;
+    }
+  }
+  EXPECT_GT(inside, 5);
+  EXPECT_LT((next_projected - want).cwiseAbs().maxCoeff(), 1e-15);
+  Eigen::VectorXd F_after;
+  surface->values(next_projected, F_after);
+  EXPECT_GT(F_after.minCoeff(), 1e-6 - 1e-12);  // a sphere's projection lands on its skin
+}
+
+// step_vjp against finite differences of step(), as a function of [history (flattened); theta].
+void expect_step_vjp_matches_fd(FeatureMode mode, bool project) {
+  SCOPED_TRACE(fmt::format("{}, projection {}", to_string(mode), project));
+  Model<double> model(small_config(mode));
+  model.init(4);
+  const sdf::SdfPtr surface = sphere();
+  const int frames = model.config().features.num_velocities + 1;
+  const Eigen::Index n = 60;
+  const auto h0 = random_history(n, frames, 5);
+  Positions particles;
+  if (mode == FeatureMode::kGnsBaseline) {
+    particles = random_history(40, 1, 6)[0];
+    particles.col(2).array() -= 0.1;
+  }
+  Simulator<double> sim(model, surface.get(), mode == FeatureMode::kGnsBaseline ? &particles : nullptr,
+                        {.project = project});
+  const std::vector<int> which = {surface->param_index("radius"), surface->param_index("transform.translate_z"),
+                                  surface->param_index("transform.angle")};
+  const Eigen::Index hn = frames * n * 3;
+  Eigen::VectorXd x0(hn + 3);
+  for (int k = 0; k < frames; ++k) x0.segment(k * n * 3, n * 3) = Eigen::Map<const Eigen::VectorXd>(h0[static_cast<std::size_t>(k)].data(), n * 3);
+  x0.tail(3) = surface->param_values()(which);
+
+  const auto unpack = [&](const Eigen::VectorXd& x) {
+    std::vector<Positions> h(static_cast<std::size_t>(frames), Positions(n, 3));
+    for (int k = 0; k < frames; ++k) Eigen::Map<Eigen::VectorXd>(h[static_cast<std::size_t>(k)].data(), n * 3) = x.segment(k * n * 3, n * 3);
+    Eigen::VectorXd theta = surface->param_values();
+    theta(which) = x.tail(3);
+    surface->set_params(theta);
+    return h;
+  };
+  const ad::GradcheckFunction f = [&](const Eigen::VectorXd& x) {
+    const auto h = unpack(x);
+    Positions next;
+    sim.step(h, next);
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(next.data(), n * 3));
+  };
+  const ad::GradcheckVjp vjp = [&](const Eigen::VectorXd& x, const Eigen::VectorXd& w) {
+    const auto h = unpack(x);
+    std::vector<Positions> dh(static_cast<std::size_t>(frames), Positions::Zero(n, 3));
+    Eigen::VectorXd dtheta = Eigen::VectorXd::Zero(3);
+    Positions dnext(n, 3);
+    Eigen::Map<Eigen::VectorXd>(dnext.data(), n * 3) = w;
+    sim.step_vjp(h, dnext, dh, &dtheta, which);
+    Eigen::VectorXd g(hn + 3);
+    for (int k = 0; k < frames; ++k) g.segment(k * n * 3, n * 3) = Eigen::Map<const Eigen::VectorXd>(dh[static_cast<std::size_t>(k)].data(), n * 3);
+    g.tail(3) = dtheta;
+    return g;
+  };
+  ad::GradcheckOptions options;
+  // Positions move 1e-8 m: no edge crosses R and few ReLUs change sign (the error of the stencil
+  // grows linearly with the step from the kinks it straddles: 2e-5 at 1e-7), while rounding stays
+  // near 1e-6. Hence the tolerance of 1e-5 rather than ad/'s 1e-6.
+  options.rel_step = 1e-8;
+  options.max_full_entries = 0;
+  options.num_directions = 12;
+  ad::test::expect_vjp_matches_fd(f, vjp, x0, options, 1e-5);
+  unpack(x0);
+
+  // The theta part on its own (its scale is far below the positions').
+  const ad::GradcheckFunction f_theta = [&](const Eigen::VectorXd& t) {
+    Eigen::VectorXd x = x0;
+    x.tail(3) = t;
+    return f(x);
+  };
+  const ad::GradcheckVjp vjp_theta = [&](const Eigen::VectorXd& t, const Eigen::VectorXd& w) {
+    Eigen::VectorXd x = x0;
+    x.tail(3) = t;
+    return Eigen::VectorXd(vjp(x, w).tail(3));
+  };
+  options.max_full_entries = 1 << 14;
+  options.rel_step = 1e-5;  // theta moves few particles' features: a wider step is safe and beats rounding
+  ad::test::expect_vjp_matches_fd(f_theta, vjp_theta, x0.tail(3), options, 1e-5);
+  unpack(x0);
+}
+
+TEST(Simulator, StepVjpMatchesFiniteDifferences) { expect_step_vjp_matches_fd(FeatureMode::kSurfsup, false); }
+TEST(Simulator, StepVjpWithProjectionMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true);
+}
+TEST(Simulator, BaselineStepVjpMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, true);
+}
+
+}  // namespace
+}  // namespace surfsup::model
