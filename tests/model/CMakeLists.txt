@@ -13,5 +13,6 @@ surfsup_add_test(surfsup_model_slow_tests
 surfsup_add_test(surfsup_rollout_tests
   SOURCES
     adjoint_rollout_test.cpp
+    rollout_test.cpp
     simulator_test.cpp
   DEPS surfsup::model)
