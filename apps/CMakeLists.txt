@@ -1,4 +1,5 @@
-add_executable(surfsup main.cpp mesh_command.cpp simulate_command.cpp generate_command.cpp)
-target_link_libraries(surfsup PRIVATE surfsup_options surfsup::sph surfsup::sdf surfsup::io CLI11::CLI11)
+add_executable(surfsup main.cpp mesh_command.cpp simulate_command.cpp generate_command.cpp
+  design_command.cpp)
+target_link_libraries(surfsup PRIVATE surfsup_options surfsup::design surfsup::sph surfsup::sdf surfsup::io CLI11::CLI11)
 # The executable sits at build/surfsup.
 set_target_properties(surfsup PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,7 +1,7 @@
 # design/: problem files, objectives, design spaces, the Objective (design/objective.h) and one
 # target per optimiser backend, so that a missing package disables one backend only.
 surfsup_add_module(design_core
-  SOURCES problem.cpp objectives.cpp design_space.cpp objective.cpp optimizer.cpp
+  SOURCES problem.cpp objectives.cpp design_space.cpp objective.cpp optimizer.cpp rollout_evaluator.cpp
   PUBLIC_DEPS surfsup::sdf surfsup::sph surfsup::model surfsup::core)
 
 set(SURFSUP_DESIGN_BACKEND_DEFS "")
@@ -30,6 +30,7 @@ endif()
 
 # surfsup::design: the backends compiled in, problem loading and (below) runs, outputs, C API.
 surfsup_add_module(design
-  SOURCES optimizers.cpp
-  PUBLIC_DEPS surfsup::design_core ${SURFSUP_DESIGN_BACKENDS})
+  SOURCES optimizers.cpp run.cpp sweep.cpp
+  PUBLIC_DEPS surfsup::design_core ${SURFSUP_DESIGN_BACKENDS}
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(surfsup_design PRIVATE ${SURFSUP_DESIGN_BACKEND_DEFS})

@@ -22,7 +22,8 @@
 //   velocity = [0, 0, 0]                # optional, m/s
 //   [[scene.surfaces]]                  # optional fixed surfaces (SDF trees, sdf/surface_toml.h)
 //   [scene.sph]                         # optional ground-truth settings used to verify designs
-//   viscosity = 0.01, cfl = 0.4, max_density_error = 1e-4, max_divergence_error = 1e-3
+//   viscosity = 0.01, cfl = 0.4, max_density_error = 1e-4, max_divergence_error = 1e-3,
+//   gravity = [0, 0, -9.81], map_spacing = 0 (volume-map nodes, m; 0 = r; coarser is cheaper)
 //
 //   [design]
 //   surface = { type = "funnel", R = 0.3, H = 0.3, r1 = 0.12, r2 = 0.05,

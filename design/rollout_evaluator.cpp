@@ -1,0 +1,141 @@
+#include "design/rollout_evaluator.h"
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "model/adjoint_rollout.h"
+#include "sdf/csg.h"
+
+namespace surfsup::design {
+
+template <class T>
+RolloutEvaluator<T>::RolloutEvaluator(const Problem& problem, const model::Model<T>& model)
+    : problem_(problem), model_(model), space_(problem.design),
+      objective_(problem.objective.terms, problem.scene.steps) {
+  check_against_model(problem, model.config());
+  for (const ConstraintSpec& c : problem.constraints) {
+    TermSpec t = c.term;
+    t.weight = 1.0;
+    constraints_.emplace_back(std::vector<TermSpec>{t}, problem.scene.steps);
+    bounds_.emplace_back(c.lower, c.upper);
+  }
+  design_ = problem.design.make_surface();
+  SphSceneParts parts = sph_scene_parts(problem.scene, nullptr);
+  int offset = 0;
+  if (parts.surfaces.empty()) {
+    solid_ = design_;
+  } else {
+    std::vector<sdf::SdfPtr> children{design_};
+    children.insert(children.end(), parts.surfaces.begin(), parts.surfaces.end());
+    solid_ = std::make_shared<sdf::Csg>(sdf::CsgOp::kUnion, children);
+    int in_children = 0;
+    for (const auto& c : children) in_children += c->num_params();
+    offset = solid_->num_params() - in_children;  // the union's own parameters come first
+  }
+  for (int i : space_.sdf_indices()) which_.push_back(offset + i);
+  initial_state(problem.scene, x0_, v0_);
+  v0_ *= problem.scene.dt;
+  options_.simulator.project = true;
+  options_.stop_on_leave = false;
+}
+
+template <class T>
+std::vector<ConstraintBounds> RolloutEvaluator<T>::constraint_bounds() const {
+  std::vector<ConstraintBounds> out;
+  for (std::size_t j = 0; j < bounds_.size(); ++j)
+    out.push_back({bounds_[j].first, bounds_[j].second,
+                   fmt::format("{}[{}]", problem_.constraints[j].term.type, j)});
+  return out;
+}
+
+template <class T>
+sdf::SdfPtr RolloutEvaluator<T>::surface_at(const Eigen::VectorXd& theta) const {
+  sdf::SdfPtr s = problem_.design.make_surface();
+  space_.apply(theta, *s);
+  return s;
+}
+
+namespace {
+
+model::TrajectoryObjective as_model_objective(const TrajectoryObjective& J) {
+  model::TrajectoryObjective out;
+  out.frames = J.frames();
+  const std::vector<int> frames = out.frames;
+  out.evaluate = [&J, frames](std::span<const Positions> x, std::span<Positions> dJ_dx) {
+    double v = 0;
+    Positions g;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      v += J.eval_frame(frames[i], x[i], &g);
+      dJ_dx[i] += g;
+    }
+    return v;
+  };
+  return out;
+}
+
+EvalStatus status_of(const model::RolloutStatus& s) {
+  return s.code == model::RolloutStatusCode::kNonFinite ? EvalStatus::kNonFinite : EvalStatus::kDiverged;
+}
+
+}  // namespace
+
+template <class T>
+model::RolloutResult RolloutEvaluator<T>::rollout_at(const Eigen::VectorXd& theta) {
+  space_.apply(theta, *design_);
+  const std::vector<Positions> history =
+      model::history_from_velocity(x0_, v0_, model_.config().features.num_velocities);
+  return model::rollout(model_, solid_.get(), std::span<const Positions>(history), problem_.scene.steps, options_);
+}
+
+template <class T>
+EvaluatorResult RolloutEvaluator<T>::evaluate(const Eigen::VectorXd& theta, bool gradient) {
+  EvaluatorResult r;
+  try {
+    space_.apply(theta, *design_);
+  } catch (const Error& e) {
+    r.status = EvalStatus::kInvalidShape;
+    r.message = e.what();
+    return r;
+  }
+  const int m = num_constraints(), n = space_.dim();
+  r.constraints.resize(m);
+  if (!gradient) {
+    const model::RolloutResult ro = rollout_at(theta);
+    if (!ro.status.ok() && ro.status.code == model::RolloutStatusCode::kNonFinite) {
+      r.status = status_of(ro.status);
+      r.message = ro.status.describe();
+      return r;
+    }
+    r.value = objective_.eval(ro.frames, nullptr);
+    for (int j = 0; j < m; ++j) r.constraints[j] = constraints_[static_cast<std::size_t>(j)].eval(ro.frames, nullptr);
+    return r;
+  }
+  model::AdjointOptions opts;
+  opts.rollout = options_;
+  const auto run = [&](const TrajectoryObjective& J, double& value, Eigen::Ref<Eigen::VectorXd> grad) {
+    const model::AdjointResult a = model::adjoint_rollout_from_velocity(model_, solid_.get(), which_, x0_, v0_,
+                                                                        problem_.scene.steps, as_model_objective(J), opts);
+    if (!a.completed) {
+      r.status = status_of(a.status);
+      r.message = a.status.describe();
+      return false;
+    }
+    value = a.J;
+    grad = a.dJ_dtheta;
+    return true;
+  };
+  r.grad.resize(n);
+  if (!run(objective_, r.value, r.grad)) return r;
+  r.constraint_grad.resize(m, n);
+  for (int j = 0; j < m; ++j) {
+    Eigen::VectorXd g(n);
+    if (!run(constraints_[static_cast<std::size_t>(j)], r.constraints[j], g)) return r;
+    r.constraint_grad.row(j) = g.transpose();
+  }
+  return r;
+}
+
+template class RolloutEvaluator<float>;
+template class RolloutEvaluator<double>;
+
+}  // namespace surfsup::design

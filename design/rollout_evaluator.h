@@ -1,0 +1,68 @@
+#pragma once
+// RolloutEvaluator: the Evaluator (design/objective.h) of a design problem with a learned
+// simulator. J(theta) and the rollout constraints g_j(theta) are trajectory objectives
+// (design/objectives.h) of the model's rollout from the problem's initial state with the design
+// surface at theta; gradients come from the adjoint rollout (model/adjoint_rollout.h): one
+// reverse pass for J and one per rollout constraint. Without a gradient, one forward rollout
+// serves J and every constraint.
+//
+// The solid the network sees is the design surface alone, or the union (sdf::Csg) of the design
+// surface (child 0) and the problem's fixed surfaces; dJ/dtheta is restricted to the free
+// parameters. Initial state: the fluid blocks at rest or with their velocity (m/s, converted to
+// m per frame), history by constant velocity (model::history_from_velocity).
+// Statuses: a shape that set_params rejects is kInvalidShape; a non-finite rollout kNonFinite.
+// Particles leaving the container are recorded by the model's rollout but do not fail an
+// evaluation (the projection keeps particles out of the solid).
+// Not thread-safe (one per concurrent run; the model is shared read-only).
+#include <memory>
+#include <vector>
+
+#include "design/design_space.h"
+#include "design/objective.h"
+#include "design/objectives.h"
+#include "design/problem.h"
+#include "model/model.h"
+#include "model/rollout.h"
+
+namespace surfsup::design {
+
+template <class T>
+class RolloutEvaluator final : public Evaluator {
+ public:
+  // `model` must outlive the evaluator. Throws Error if the problem does not match the model.
+  RolloutEvaluator(const Problem& problem, const model::Model<T>& model);
+
+  int num_constraints() const override { return static_cast<int>(constraints_.size()); }
+  EvaluatorResult evaluate(const Eigen::VectorXd& theta, bool gradient) override;
+
+  // Bounds of the rollout constraints, for the Objective.
+  std::vector<ConstraintBounds> constraint_bounds() const;
+  const DesignSpace& space() const { return space_; }
+  const TrajectoryObjective& objective() const { return objective_; }
+  const std::vector<TrajectoryObjective>& constraints() const { return constraints_; }
+
+  // The forward rollout at theta (all frames), e.g. for pictures and ParaView files. Throws Error
+  // if theta is not a valid shape.
+  model::RolloutResult rollout_at(const Eigen::VectorXd& theta);
+  // The design surface at theta (a fresh copy).
+  sdf::SdfPtr surface_at(const Eigen::VectorXd& theta) const;
+  const Positions& initial_positions() const { return x0_; }
+
+ private:
+  const Problem& problem_;
+  const model::Model<T>& model_;
+  DesignSpace space_;
+  TrajectoryObjective objective_;
+  std::vector<TrajectoryObjective> constraints_;
+  std::vector<std::pair<std::optional<double>, std::optional<double>>> bounds_;
+  sdf::SdfPtr design_;  // mutated by set_params
+  sdf::SdfPtr solid_;   // design_ or the union with the fixed surfaces
+  std::vector<int> which_;
+  Positions x0_, v0_;  // v0 in m per frame
+  model::RolloutOptions options_;
+};
+
+extern template class RolloutEvaluator<float>;
+extern template class RolloutEvaluator<double>;
+
+}  // namespace surfsup::design

@@ -1,0 +1,531 @@
+#include "design/run.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <mutex>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_path.h"
+#include "core/error.h"
+#include "design/optimizers.h"
+#include "design/rollout_evaluator.h"
+#include "io/hdf5.h"
+#include "io/mesh_io.h"
+#include "io/plot.h"
+#include "io/png.h"
+#include "io/vtk.h"
+#include "sdf/csg.h"
+#include "sdf/marching_cubes.h"
+#include "sdf/render.h"
+#include "sdf/surface_toml.h"
+#include "sph/dfsph.h"
+
+namespace surfsup::design {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+std::mutex& hdf5_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+
+std::vector<double> to_std(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::string theta_text(const std::vector<std::string>& names, const Eigen::VectorXd& t) {
+  std::string s;
+  for (Eigen::Index i = 0; i < t.size(); ++i) s += fmt::format("{}{} = {:.5g}", i ? ", " : "", names[static_cast<std::size_t>(i)], t[i]);
+  return s;
+}
+
+}  // namespace
+
+// ---- history --------------------------------------------------------------------------------
+
+void write_history(const fs::path& dir, const std::vector<EvaluationRecord>& history,
+                   const std::vector<std::string>& names, const std::string& problem_text, const std::string& backend) {
+  const Eigen::Index E = static_cast<Eigen::Index>(history.size());
+  const Eigen::Index n = static_cast<Eigen::Index>(names.size());
+  Eigen::Index m = 0;
+  for (const auto& r : history) m = std::max<Eigen::Index>(m, r.constraints.size());
+  Eigen::MatrixXd X(E, n), Th(E, n), G(E, n), Gt(E, n), C(E, m), CG(E, m * n);
+  Eigen::VectorXd J(E), F(E), sec(E), ela(E);
+  std::vector<std::int32_t> idx, grad, pen, rep;
+  std::string status, message;
+  for (Eigen::Index e = 0; e < E; ++e) {
+    const EvaluationRecord& r = history[static_cast<std::size_t>(e)];
+    X.row(e) = r.x.transpose();
+    Th.row(e) = r.theta.transpose();
+    G.row(e) = r.grad_x.size() == n ? Eigen::RowVectorXd(r.grad_x.transpose()) : Eigen::RowVectorXd::Constant(n, kNaN);
+    Gt.row(e) = r.grad_theta.size() == n ? Eigen::RowVectorXd(r.grad_theta.transpose()) : Eigen::RowVectorXd::Constant(n, kNaN);
+    C.row(e).setConstant(kNaN);
+    CG.row(e).setConstant(kNaN);
+    if (r.constraints.size() == m) C.row(e) = r.constraints.transpose();
+    if (r.constraint_grad.rows() == m && r.constraint_grad.cols() == n)
+      for (Eigen::Index j = 0; j < m; ++j) CG.block(e, j * n, 1, n) = r.constraint_grad.row(j);
+    J[e] = r.J;
+    F[e] = r.f;
+    sec[e] = r.seconds;
+    ela[e] = r.elapsed;
+    idx.push_back(r.index);
+    grad.push_back(r.gradient);
+    pen.push_back(r.penalised);
+    rep.push_back(r.replayed);
+    status += std::string(e ? "\n" : "") + to_string(r.status);
+    message += std::string(e ? "\n" : "") + one_line(r.message);
+  }
+  {
+    std::lock_guard<std::mutex> lock(hdf5_mutex());
+    io::H5File f = io::H5File::create(dir / "history.h5", kHistorySchema, kHistoryVersion);
+    f.set_attr("problem_text", problem_text);
+    f.set_attr("backend", backend);
+    std::string nm;
+    for (const auto& s : names) nm += (nm.empty() ? "" : "\n") + s;
+    f.write_string("names", nm);
+    f.write("index", idx);
+    f.write("x", X);
+    f.write("theta", Th);
+    f.write("grad_x", G);
+    f.write("grad_theta", Gt);
+    f.write("constraints", C);
+    f.write("constraint_grad", CG);
+    f.write("J", J);
+    f.write("f", F);
+    f.write("gradient", grad);
+    f.write("penalised", pen);
+    f.write("replayed", rep);
+    f.write("seconds", sec);
+    f.write("elapsed", ela);
+    f.write_string("status", status);
+    f.write_string("message", message);
+    f.commit();
+  }
+  std::string csv = "index,status,J,f";
+  for (const auto& s : names) csv += "," + s;
+  for (const auto& s : names) csv += ",dJ_d" + s;
+  for (Eigen::Index j = 0; j < m; ++j) csv += fmt::format(",g{}", j);
+  csv += ",gradient,penalised,replayed,seconds,elapsed,message\n";
+  for (const auto& r : history) {
+    csv += fmt::format("{},{},{:.17g},{:.17g}", r.index, to_string(r.status), r.J, r.f);
+    for (Eigen::Index i = 0; i < n; ++i) csv += fmt::format(",{:.17g}", r.theta[i]);
+    for (Eigen::Index i = 0; i < n; ++i) csv += fmt::format(",{:.17g}", r.grad_theta.size() == n ? r.grad_theta[i] : kNaN);
+    for (Eigen::Index j = 0; j < m; ++j) csv += fmt::format(",{:.17g}", r.constraints.size() == m ? r.constraints[j] : kNaN);
+    std::string msg = one_line(r.message);
+    for (char& c : msg)
+      if (c == '"') c = '\'';
+    csv += fmt::format(",{},{},{},{:.6g},{:.6g},\"{}\"\n", int(r.gradient), int(r.penalised), int(r.replayed), r.seconds,
+                       r.elapsed, msg);
+  }
+  write_file_atomic(dir / "history.csv", csv);
+}
+
+History read_history(const fs::path& h5) {
+  std::lock_guard<std::mutex> lock(hdf5_mutex());
+  io::H5File f = io::H5File::open(h5, kHistorySchema, kHistoryVersion);
+  History h;
+  h.problem_text = f.get_attr<std::string>("problem_text");
+  h.backend = f.get_attr<std::string>("backend");
+  const auto idx = f.read<std::vector<std::int32_t>>("index");
+  const auto X = f.read<Eigen::MatrixXd>("x");
+  const auto Th = f.read<Eigen::MatrixXd>("theta");
+  const auto G = f.read<Eigen::MatrixXd>("grad_x");
+  const auto Gt = f.read<Eigen::MatrixXd>("grad_theta");
+  const auto C = f.read<Eigen::MatrixXd>("constraints");
+  const auto CG = f.read<Eigen::MatrixXd>("constraint_grad");
+  const auto J = f.read<Eigen::VectorXd>("J");
+  const auto F = f.read<Eigen::VectorXd>("f");
+  const auto grad = f.read<std::vector<std::int32_t>>("gradient");
+  const auto pen = f.read<std::vector<std::int32_t>>("penalised");
+  const auto rep = f.read<std::vector<std::int32_t>>("replayed");
+  const auto sec = f.read<Eigen::VectorXd>("seconds");
+  const auto ela = f.read<Eigen::VectorXd>("elapsed");
+  std::vector<std::string> status, message;
+  {
+    std::istringstream s(f.read_string("status")), m(f.read_string("message"));
+    for (std::string line; std::getline(s, line);) status.push_back(line);
+    for (std::string line; std::getline(m, line);) message.push_back(line);
+  }
+  const std::size_t E = idx.size();
+  if (static_cast<std::size_t>(X.rows()) != E || status.size() != E)
+    fail("{}: inconsistent history ({} indices, {} rows of x, {} statuses)", h5.string(), E, X.rows(), status.size());
+  message.resize(E);
+  const Eigen::Index n = X.cols(), m = C.cols();
+  for (std::size_t e = 0; e < E; ++e) {
+    const auto k = static_cast<Eigen::Index>(e);
+    EvaluationRecord r;
+    r.index = idx[e];
+    r.x = X.row(k).transpose();
+    r.theta = Th.row(k).transpose();
+    r.J = J[k];
+    r.f = F[k];
+    r.gradient = grad[e] != 0;
+    r.penalised = pen[e] != 0;
+    r.replayed = rep[e] != 0;
+    r.status = parse_eval_status(status[e]);
+    r.message = message[e];
+    r.seconds = sec[k];
+    r.elapsed = ela[k];
+    if (r.gradient) {
+      r.grad_x = G.row(k).transpose();
+      if (r.status == EvalStatus::kOk) {
+        r.grad_theta = Gt.row(k).transpose();
+        r.constraint_grad.resize(m, n);
+        for (Eigen::Index j = 0; j < m; ++j) r.constraint_grad.row(j) = CG.block(k, j * n, 1, n);
+      }
+    }
+    if (r.status == EvalStatus::kOk) r.constraints = C.row(k).transpose();
+    h.records.push_back(std::move(r));
+  }
+  return h;
+}
+
+// ---- SPH verification ---------------------------------------------------------------------
+
+SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface) {
+  const SphSceneParts parts = sph_scene_parts(problem.scene, std::move(design_surface));
+  Positions x0, v0;
+  initial_state(problem.scene, x0, v0);
+  sph::Solver solver(problem.scene.sph, parts.container, parts.surfaces, x0, v0);
+  SphEvaluation out;
+  out.frames.push_back(solver.positions());
+  out.status = "ok";
+  for (int t = 1; t <= problem.scene.steps; ++t) {
+    const sph::FrameDiagnostics d = solver.step_frame();
+    if (d.status != sph::RunStatus::kOk) {
+      out.status = fmt::format("{} at frame {}", sph::to_string(d.status), t);
+      out.J = kNaN;
+      return out;
+    }
+    out.frames.push_back(solver.positions());
+  }
+  const TrajectoryObjective J(problem.objective.terms, problem.scene.steps);
+  out.J = J.eval(out.frames, nullptr);
+  return out;
+}
+
+// ---- outputs ------------------------------------------------------------------------------
+
+namespace {
+
+io::TriangleMesh mesh_of(const sdf::Sdf& s, const Problem& p) {
+  sdf::Aabb b = s.bounds();
+  if (!b.bounded()) b = p.scene.container;
+  const double margin = 3.0 * (b.hi - b.lo).maxCoeff() / p.output.mesh_resolution;
+  return sdf::mesh_sdf(s, b.lo.array() - margin, b.hi.array() + margin, p.output.mesh_resolution);
+}
+
+std::vector<int> picture_frames(int steps, int count) {
+  std::vector<int> out;
+  for (int k = 0; k < count; ++k) {
+    const int f = count == 1 ? steps : static_cast<int>(std::lround(static_cast<double>(k) * steps / (count - 1)));
+    if (out.empty() || out.back() != f) out.push_back(f);
+  }
+  return out;
+}
+
+void write_rollout_files(const fs::path& dir, const std::string& tag, const std::vector<Positions>& frames,
+                         const sdf::SdfPtr& solid, const io::TriangleMesh& mesh, const Problem& p,
+                         std::vector<std::string>& files) {
+  if (p.output.vtk) {
+    const fs::path vd = dir / "vtk" / tag;
+    fs::create_directories(vd);
+    std::vector<std::pair<double, std::string>> series;
+    for (std::size_t t = 0; t < frames.size(); ++t) {
+      const std::string name = fmt::format("frame_{:04d}.vtp", t);
+      io::write_vtp_points(vd / name, frames[t]);
+      series.emplace_back(static_cast<double>(t) * p.scene.dt, name);
+    }
+    io::write_pvd(vd / "rollout.pvd", series);
+    io::write_vtp_mesh(vd / "surface.vtp", mesh);
+    files.push_back(fmt::format("vtk/{}/rollout.pvd", tag));
+    files.push_back(fmt::format("vtk/{}/surface.vtp", tag));
+  }
+  if (p.output.png) {
+    fs::create_directories(dir / "png");
+    for (int f : picture_frames(static_cast<int>(frames.size()) - 1, p.output.png_frames)) {
+      sdf::RenderOptions ro;
+      ro.width = 480;
+      ro.height = 360;
+      ro.frame = p.scene.container;
+      ro.shadows = false;
+      ro.particles = &frames[static_cast<std::size_t>(f)];
+      ro.particle_radius = p.scene.particle_radius;
+      const std::string name = fmt::format("png/{}_{:04d}.png", tag, f);
+      io::write_png(dir / name, sdf::render(*solid, ro));
+      files.push_back(name);
+    }
+  }
+}
+
+sdf::SdfPtr solid_of(const Problem& p, sdf::SdfPtr design) {
+  SphSceneParts parts = sph_scene_parts(p.scene, design);
+  if (parts.surfaces.size() == 1) return parts.surfaces[0];
+  return std::make_shared<sdf::Csg>(sdf::CsgOp::kUnion, parts.surfaces);
+}
+
+void write_convergence(const fs::path& path, const std::vector<EvaluationRecord>& h, Sense sense) {
+  io::PlotSeries all{"J per evaluation", {}, {}, {31, 119, 180}, false, true};
+  io::PlotSeries best{"best so far", {}, {}, {214, 39, 40}, true, false};
+  double b = sense == Sense::kMaximize ? -INFINITY : INFINITY;
+  for (const auto& r : h) {
+    if (r.status != EvalStatus::kOk) continue;
+    all.x.push_back(r.index);
+    all.y.push_back(r.J);
+    b = sense == Sense::kMaximize ? std::max(b, r.J) : std::min(b, r.J);
+    best.x.push_back(r.index);
+    best.y.push_back(b);
+  }
+  if (all.x.empty()) return;
+  io::PlotOptions o;
+  o.title = "convergence";
+  o.x_label = "evaluation";
+  o.y_label = "objective J (learned model)";
+  io::write_png(path, io::line_plot({all, best}, o));
+}
+
+}  // namespace
+
+// ---- the run -------------------------------------------------------------------------------
+
+RunSummary run_design(const Problem& problem, const model::Model<float>& model, const RunOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RunSummary s;
+  s.problem = problem.name;
+  s.dir = options.dir ? *options.dir : problem.output.dir;
+  fs::create_directories(s.dir);
+
+  RolloutEvaluator<float> evaluator(problem, model);
+  const DesignSpace& space = evaluator.space();
+  const std::vector<std::string> names = space.names();
+  std::unique_ptr<Optimizer> optimizer =
+      make_optimizer(problem.optimizer, static_cast<int>(problem.design.linear.size()), rollout_rows(problem));
+  s.backend = optimizer->name();
+  ObjectiveOptions oo;
+  oo.sense = problem.objective.sense;
+  oo.on_failure = problem.optimizer.on_failure;
+  oo.max_evaluations = problem.optimizer.max_evaluations;
+  oo.max_seconds = problem.optimizer.max_seconds;
+  oo.interrupt = options.interrupt;
+  Objective objective(space, evaluator, evaluator.constraint_bounds(), oo);
+
+  s.theta_initial = options.start ? *options.start : problem.start();
+  if (space.violation(s.theta_initial) > 1e-12) fail("{}: the start design violates its bounds or linear constraints", problem.file);
+
+  if (options.resume) {
+    const fs::path h5 = s.dir / "history.h5";
+    if (!fs::exists(h5)) fail("--resume: {} does not exist (nothing to resume)", h5.string());
+    History h = read_history(h5);
+    if (h.problem_text != problem.text)
+      fail("--resume: {} was written for a different problem text than {} (start afresh without --resume)",
+           h5.string(), problem.file);
+    s.replayed = static_cast<int>(h.records.size());
+    objective.replay(std::move(h.records));
+    if (options.verbose) fmt::print(stderr, "{}: resuming from {} recorded evaluations\n", options.log_prefix, s.replayed);
+  }
+  write_file_atomic(s.dir / "problem.toml", problem.text);
+  s.files.push_back("problem.toml");
+
+  // Gradient check at the start.
+  if (problem.optimizer.gradient_check && !(options.resume && fs::exists(s.dir / "gradient_check.json"))) {
+    const EvaluatorResult r0 = evaluator.evaluate(s.theta_initial, true);
+    json gc;
+    gc["theta"] = to_std(s.theta_initial);
+    gc["names"] = names;
+    if (r0.status != EvalStatus::kOk) {
+      gc["status"] = to_string(r0.status);
+    } else {
+      Eigen::VectorXd fd(space.dim());
+      const Eigen::VectorXd lo = space.theta_lower(), hi = space.theta_upper();
+      bool ok = true;
+      for (int i = 0; i < space.dim(); ++i) {
+        const double h = 1e-3 * std::max(hi[i] - lo[i], 1e-12);
+        Eigen::VectorXd a = s.theta_initial, b = s.theta_initial;
+        a[i] += h;
+        b[i] -= h;
+        const EvaluatorResult fa = evaluator.evaluate(a, false), fb = evaluator.evaluate(b, false);
+        ok = ok && fa.status == EvalStatus::kOk && fb.status == EvalStatus::kOk;
+        fd[i] = (fa.value - fb.value) / (2 * h);
+      }
+      const double err = ok ? (r0.grad - fd).cwiseAbs().maxCoeff() / std::max(fd.cwiseAbs().maxCoeff(), 1e-300) : kNaN;
+      gc["status"] = ok ? "ok" : "a finite-difference evaluation failed";
+      gc["J"] = num(r0.value);
+      gc["adjoint"] = to_std(r0.grad);
+      gc["finite_differences"] = to_std(fd);
+      gc["max_rel_error"] = num(err);
+      gc["step"] = "h_i = 1e-3 (upper_i - lower_i), central";
+      s.gradient_check_max_rel_error = err;
+      if (options.verbose) {
+        fmt::print(stderr, "{}: gradient check at the start (J = {:.6g}):\n", options.log_prefix, r0.value);
+        for (int i = 0; i < space.dim(); ++i)
+          fmt::print(stderr, "  dJ/d{:<12} adjoint {:+.6e}   central differences {:+.6e}\n", names[static_cast<std::size_t>(i)],
+                     r0.grad[i], fd[i]);
+        fmt::print(stderr, "  max relative error {:.3g}\n", err);
+      }
+    }
+    write_file_atomic(s.dir / "gradient_check.json", gc.dump(2) + "\n");
+  }
+  if (fs::exists(s.dir / "gradient_check.json")) s.files.push_back("gradient_check.json");
+
+  objective.set_callback([&](const EvaluationRecord& r) {
+    if (options.verbose)
+      fmt::print(stderr, "{}: eval {:>3}{} J = {:<12.6g} {}  [{}{}, {:.2f} s]\n", options.log_prefix, r.index,
+                 r.replayed ? " (replayed)" : "", r.J, theta_text(names, r.theta), to_string(r.status),
+                 r.gradient ? ", with gradient" : "", r.seconds);
+    write_history(s.dir, objective.history(), names, problem.text, s.backend);
+    return options.progress ? options.progress(r) : true;
+  });
+
+  const OptimizeResult res = optimizer->minimize(objective, space.to_x(s.theta_initial));
+  s.status = res.status;
+  s.message = res.message;
+  s.evaluations = objective.evaluations();
+  for (const auto& r : objective.history()) s.failed_evaluations += r.status != EvalStatus::kOk;
+  if (s.evaluations > 0) write_history(s.dir, objective.history(), names, problem.text, s.backend);
+  s.files.push_back("history.h5");
+  s.files.push_back("history.csv");
+
+  // Initial and final designs: J of the start (its recorded evaluation if the start was
+  // evaluated first, as every backend does) and the best recorded evaluation.
+  s.J_initial = kNaN;
+  for (const auto& r : objective.history())
+    if (r.theta == s.theta_initial && r.status == EvalStatus::kOk) {
+      s.J_initial = r.J;
+      break;
+    }
+  const auto best = objective.best(1e-4);
+  s.theta_final = best ? best->theta : s.theta_initial;
+  s.J_final = best ? best->J : s.J_initial;
+  s.best_index = best ? best->index : -1;
+  if (options.verbose)
+    fmt::print(stderr, "{}: {} ({}): {} evaluations; final {} J = {:.6g} (start J = {:.6g})\n", options.log_prefix,
+               to_string(s.status), s.message, s.evaluations, theta_text(names, s.theta_final), s.J_final, s.J_initial);
+
+  const sdf::SdfPtr initial_surface = evaluator.surface_at(s.theta_initial);
+  const sdf::SdfPtr final_surface = evaluator.surface_at(s.theta_final);
+  write_file_atomic(s.dir / "final_design.toml", sdf::surface_to_toml(*final_surface));
+  const io::TriangleMesh final_mesh = mesh_of(*final_surface, problem);
+  io::write_mesh(s.dir / "final_design.stl", final_mesh);
+  s.files.push_back("final_design.toml");
+  s.files.push_back("final_design.stl");
+
+  if (options.full_outputs) {
+    write_file_atomic(s.dir / "initial_design.toml", sdf::surface_to_toml(*initial_surface));
+    const io::TriangleMesh initial_mesh = mesh_of(*initial_surface, problem);
+    io::write_mesh(s.dir / "initial_design.stl", initial_mesh);
+    s.files.push_back("initial_design.toml");
+    s.files.push_back("initial_design.stl");
+    if (!objective.history().empty()) {
+      write_convergence(s.dir / "convergence.png", objective.history(), problem.objective.sense);
+      if (fs::exists(s.dir / "convergence.png")) s.files.push_back("convergence.png");
+    }
+    if (problem.output.vtk || problem.output.png) {
+      for (const auto& [tag, theta, surf, mesh] :
+           {std::tuple{std::string("initial"), s.theta_initial, initial_surface, initial_mesh},
+            std::tuple{std::string("final"), s.theta_final, final_surface, final_mesh}}) {
+        const model::RolloutResult ro = evaluator.rollout_at(theta);
+        write_rollout_files(s.dir, tag, ro.frames, solid_of(problem, surf), mesh, problem, s.files);
+      }
+    }
+    if (problem.output.verify_sph) {
+      const auto ts = std::chrono::steady_clock::now();
+      if (options.verbose) fmt::print(stderr, "{}: verifying the initial and final designs with SPH ...\n", options.log_prefix);
+      const SphEvaluation a = sph_objective(problem, evaluator.surface_at(s.theta_initial));
+      const SphEvaluation b = sph_objective(problem, evaluator.surface_at(s.theta_final));
+      s.sph = {true, a.J, b.J, a.status, b.status,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count()};
+      if (options.verbose)
+        fmt::print(stderr, "{}: SPH objective: initial {:.6g} ({}), final {:.6g} ({})  [{:.1f} s]\n", options.log_prefix,
+                   a.J, a.status, b.J, b.status, s.sph.seconds);
+    }
+  }
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  json j;
+  j["problem"] = problem.name;
+  j["problem_file"] = problem.file;
+  j["backend"] = s.backend;
+  j["status"] = to_string(s.status);
+  j["message"] = s.message;
+  j["sense"] = to_string(problem.objective.sense);
+  j["evaluations"] = s.evaluations;
+  j["replayed_evaluations"] = s.replayed;
+  j["failed_evaluations"] = s.failed_evaluations;
+  j["on_failure"] = to_string(problem.optimizer.on_failure);
+  j["parameters"] = names;
+  j["initial"] = {{"theta", to_std(s.theta_initial)}, {"J_model", num(s.J_initial)}};
+  j["final"] = {{"theta", to_std(s.theta_final)}, {"J_model", num(s.J_final)}, {"evaluation", s.best_index}};
+  if (s.sph.done)
+    j["sph_verification"] = {{"J_initial", num(s.sph.J_initial)}, {"J_final", num(s.sph.J_final)},
+                             {"status_initial", s.sph.status_initial}, {"status_final", s.sph.status_final},
+                             {"final_beats_initial", (s.sph.J_final > s.sph.J_initial) ==
+                                                         (problem.objective.sense == Sense::kMaximize)},
+                             {"seconds", s.sph.seconds}};
+  if (s.gradient_check_max_rel_error) j["gradient_check_max_rel_error"] = num(*s.gradient_check_max_rel_error);
+  j["seconds"] = s.seconds;
+  s.files.push_back("summary.json");
+  if (options.full_outputs) s.files.push_back("report.md");
+  j["files"] = s.files;
+  write_file_atomic(s.dir / "summary.json", j.dump(2) + "\n");
+
+  if (options.full_outputs) {
+    std::string md = fmt::format("# Design run: {}\n\nProblem `{}`, backend {}, objective {} ({}).\n\n", problem.name,
+                                 problem.file, s.backend, to_string(problem.objective.sense),
+                                 problem.objective.terms.size() == 1 ? problem.objective.terms[0].type : "weighted sum");
+    md += fmt::format("Status: **{}** ({}); {} evaluations ({} replayed from a previous run, {} failed; policy {}); "
+                      "{:.1f} s in all.\n\n",
+                      to_string(s.status), s.message, s.evaluations, s.replayed, s.failed_evaluations,
+                      to_string(problem.optimizer.on_failure), s.seconds);
+    md += "| | ";
+    for (const auto& nm : names) md += nm + " | ";
+    md += "J (learned model) | J (SPH ground truth) |\n|---|";
+    for (std::size_t i = 0; i < names.size(); ++i) md += "---|";
+    md += "---|---|\n";
+    const auto row = [&](const char* label, const Eigen::VectorXd& t, double jm, double js) {
+      md += fmt::format("| {} | ", label);
+      for (Eigen::Index i = 0; i < t.size(); ++i) md += fmt::format("{:.5g} | ", t[i]);
+      md += fmt::format("{:.6g} | {} |\n", jm, s.sph.done ? fmt::format("{:.6g}", js) : std::string("not run"));
+    };
+    row("initial", s.theta_initial, s.J_initial, s.sph.J_initial);
+    row("final", s.theta_final, s.J_final, s.sph.J_final);
+    if (s.sph.done) {
+      const bool better = (s.sph.J_final > s.sph.J_initial) == (problem.objective.sense == Sense::kMaximize);
+      md += fmt::format("\nUnder the SPH ground truth the final design is **{}** than the initial one "
+                        "({:.6g} vs {:.6g}; SPH runs: {} / {}).\n",
+                        better ? "better" : "not better", s.sph.J_final, s.sph.J_initial, s.sph.status_initial,
+                        s.sph.status_final);
+    }
+    if (s.gradient_check_max_rel_error)
+      md += fmt::format("\nGradient check at the start: adjoint vs central differences, max relative error {:.3g} "
+                        "(`gradient_check.json`).\n",
+                        *s.gradient_check_max_rel_error);
+    md += "\n## Files\n\n- `final_design.toml` (surface tree), `final_design.stl` (open in CAD), the same for the "
+          "initial design\n- `history.h5`, `history.csv`: every evaluation\n- `summary.json`\n";
+    if (problem.output.vtk) md += "- `vtk/initial/rollout.pvd`, `vtk/final/rollout.pvd`: ParaView (particles + surface)\n";
+    if (fs::exists(s.dir / "convergence.png")) md += "\n## Convergence\n\n![convergence](convergence.png)\n";
+    if (problem.output.png) {
+      md += "\n## Initial vs final (learned model rollouts)\n\n| frame | initial | final |\n|---|---|---|\n";
+      for (int f : picture_frames(problem.scene.steps, problem.output.png_frames))
+        md += fmt::format("| {} | ![](png/initial_{:04d}.png) | ![](png/final_{:04d}.png) |\n", f, f, f);
+    }
+    write_file_atomic(s.dir / "report.md", md);
+  }
+  return s;
+}
+
+}  // namespace surfsup::design

@@ -1,0 +1,111 @@
+#pragma once
+// A design run: a problem, a model, a backend -> results/<problem>/ (DESIGN.md, design/).
+//
+// run_design(problem, model, options):
+//   1. builds the RolloutEvaluator, the Objective (limits, failure policy, interrupt flag) and the
+//      backend; with --resume, replays <dir>/history.h5 (design/objective.h: the run retraces the
+//      recorded evaluations without simulating, then continues); the stored problem text must
+//      equal the problem's, else Error;
+//   2. optional gradient check at the start: adjoint dJ/dtheta against central differences
+//      (h_i = 1e-3 (upper_i - lower_i)), printed and written to gradient_check.json;
+//   3. optimises, logging every evaluation on stderr and rewriting history.h5 / history.csv after
+//      each (atomically), so an interrupted run (Ctrl-C, a limit) keeps every evaluation so far;
+//   4. writes the outputs for the initial and the best design (the best successful evaluation
+//      within feasibility 1e-4, see Objective::best; the start if none is better):
+//        problem.toml                    the problem as given
+//        summary.json                    status, counts, initial/final theta and J, SPH check, files
+//        history.h5, history.csv         every evaluation (x, theta, J, f, gradients, constraints,
+//                                        status, message, seconds)
+//        gradient_check.json             when asked
+//        initial_design.toml, final_design.toml, initial_design.stl, final_design.stl
+//        convergence.png                 J per evaluation and best so far
+//        vtk/{initial,final}/rollout.pvd ParaView: particles per frame + the surface mesh
+//        png/{initial,final}_<frame>.png the surface and the fluid at png_frames frames
+//        report.md                       ties them together
+//   5. verification (output.verify_sph): the initial and the final design re-simulated with the
+//      ground-truth DFSPH (sph::Solver, the scene's [scene.sph] settings, same steps and frame dt),
+//      and the objective evaluated on those trajectories; both go into summary.json and report.md.
+// Interrupts are checked between evaluations: the evaluation under way finishes, then the run
+// stops with status "stopped" and writes every output.
+//
+// Threads: the rollout uses OpenMP inside; sweeps (design/sweep.h) run starts concurrently with
+// one thread each. HDF5 files are written under one process-wide lock (serial libhdf5).
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "design/objective.h"
+#include "design/optimizer.h"
+#include "design/problem.h"
+#include "model/model.h"
+
+namespace surfsup::design {
+
+struct RunOptions {
+  bool resume = false;
+  const std::atomic<bool>* interrupt = nullptr;
+  std::optional<std::filesystem::path> dir;  // default: problem.output.dir
+  std::optional<Eigen::VectorXd> start;     // theta; default: the problem's start
+  bool verbose = true;                      // one stderr line per evaluation
+  std::string log_prefix = "design";
+  bool full_outputs = true;  // false: history, summary and final design only (sweep starts)
+  // Called after every evaluation; returning false stops the run (the C API's progress callback).
+  std::function<bool(const EvaluationRecord&)> progress;
+};
+
+struct SphCheck {
+  bool done = false;
+  double J_initial = 0.0, J_final = 0.0;
+  std::string status_initial, status_final;
+  double seconds = 0.0;
+};
+
+struct RunSummary {
+  std::string problem, backend;
+  OptimizeStatus status = OptimizeStatus::kFailed;
+  std::string message;
+  int evaluations = 0, replayed = 0, failed_evaluations = 0;
+  Eigen::VectorXd theta_initial, theta_final;
+  double J_initial = 0.0, J_final = 0.0;  // model rollouts (NaN if the evaluation failed)
+  int best_index = -1;
+  SphCheck sph;
+  std::optional<double> gradient_check_max_rel_error;
+  double seconds = 0.0;
+  std::filesystem::path dir;
+  std::vector<std::string> files;  // written, relative to dir
+};
+
+RunSummary run_design(const Problem& problem, const model::Model<float>& model, const RunOptions& options = {});
+
+// ---- history files ------------------------------------------------------------------------
+inline constexpr const char* kHistorySchema = "surfsup.design_history";
+inline constexpr int kHistoryVersion = 1;
+// Writes history.h5 (with the problem text and backend as attributes) and history.csv.
+void write_history(const std::filesystem::path& dir, const std::vector<EvaluationRecord>& history,
+                   const std::vector<std::string>& names, const std::string& problem_text,
+                   const std::string& backend);
+struct History {
+  std::vector<EvaluationRecord> records;
+  std::string problem_text, backend;
+};
+// Error naming the file if it is missing or malformed.
+History read_history(const std::filesystem::path& h5);
+
+// SPH verification of one design: the objective on the ground-truth trajectory.
+struct SphEvaluation {
+  double J = 0.0;
+  std::string status;
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> frames;
+};
+SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface);
+
+// The process-wide lock around libhdf5 calls of design runs.
+std::mutex& hdf5_mutex();
+
+}  // namespace surfsup::design

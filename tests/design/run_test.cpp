@@ -1,0 +1,157 @@
+// The design layer with a tiny random model: Objective::evaluate's gradient (adjoint rollout)
+// against central finite differences in double; a short design run writes every output file;
+// an interrupted run resumes from its history.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "core/error.h"
+
+#include "design/objective.h"
+#include "design/optimizers.h"
+#include "design/rollout_evaluator.h"
+#include "design/run.h"
+#include "tests/design/problem_text.h"
+#include "tests/design/tiny_model.h"
+
+namespace surfsup::design {
+namespace {
+namespace fs = std::filesystem;
+
+std::string run_problem(const fs::path& dir, const std::string& optimizer =
+                                                 "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 3\n[optimizer.options]\nxtol_rel = 1e-12\n") {
+  std::string t = test::base_problem(optimizer);
+  t = test::edit(t, "steps = 10", "steps = 4");
+  t = test::edit(t, "min = [0.4, 0.4, 0.7]\nmax = [0.6, 0.6, 0.8]", "min = [0.4, 0.4, 0.3]\nmax = [0.6, 0.6, 0.45]\nvelocity = [0.0, 0.0, -1.0]");
+  // The water starts inside the funnel's opening, where F depends on r1 and r2 (above the funnel
+  // the CSG bound is the flat top's distance, which does not).
+  t = test::edit(t, "frames = [-1]", "frames = [2, -1]\nground = 0.3\nband = 0.05\nsoftness = 0.02");
+  t = test::edit(t, "particle_radius = 0.025\n", "particle_radius = 0.025\n[scene.sph]\nmap_spacing = 0.05\n");
+  t += "\n[output]\ndir = \"" + dir.string() + "\"\npng_frames = 2\nmesh_resolution = 24\n";
+  return t;
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / fmt::format("surfsup_design_{}_{}", name, ::getpid());
+  fs::remove_all(d);
+  return d;
+}
+
+TEST(RolloutEvaluator, GradientMatchesFiniteDifferences) {
+  std::string text = run_problem("unused");
+  text += R"(
+[[constraints]]
+type = "box_fraction"
+min = [0.3, 0.3, 0.2]
+max = [0.7, 0.7, 0.8]
+softness = 0.05
+frames = [-1]
+lower = 0.1
+)";
+  const Problem p = load_problem_text(text, "run.toml");
+  const model::Model<double> m = test::tiny_model<double>();
+  RolloutEvaluator<double> ev(p, m);
+  ASSERT_EQ(ev.num_constraints(), 1);
+  const Eigen::Vector2d theta(0.2, 0.08);
+  const EvaluatorResult r = ev.evaluate(theta, true);
+  ASSERT_EQ(r.status, EvalStatus::kOk) << r.message;
+  const EvaluatorResult v = ev.evaluate(theta, false);
+  EXPECT_NEAR(v.value, r.value, 1e-12 * std::abs(r.value));  // forward-only gives the same J
+  for (int i = 0; i < 2; ++i) {
+    const double h = 1e-6;
+    Eigen::Vector2d a = theta, b = theta;
+    a[i] += h;
+    b[i] -= h;
+    const EvaluatorResult fa = ev.evaluate(a, false), fb = ev.evaluate(b, false);
+    const double fd = (fa.value - fb.value) / (2 * h);
+    const double fdc = (fa.constraints[0] - fb.constraints[0]) / (2 * h);
+    EXPECT_NEAR(r.grad[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "dJ/dtheta_" << i;
+    EXPECT_NEAR(r.constraint_grad(0, i), fdc, 1e-5 * std::max(1e-2, std::abs(fdc))) << "dg/dtheta_" << i;
+    EXPECT_GT(std::abs(r.grad[i]), 1e-8) << "the objective must depend on theta_" << i;
+  }
+  // An invalid shape is a failed evaluation, not an exception.
+  EXPECT_EQ(ev.evaluate(Eigen::Vector2d(0.1, 0.15), true).status, EvalStatus::kInvalidShape);
+}
+
+TEST(DesignRun, WritesEveryOutputFile) {
+  const fs::path dir = temp_dir("run");
+  const Problem p = load_problem_text(run_problem(dir), "run.toml");
+  const model::Model<float> m = test::tiny_model<float>();
+  RunOptions o;
+  o.verbose = std::getenv("VERBOSE") != nullptr;
+  const RunSummary s = run_design(p, m, o);
+  EXPECT_EQ(s.status, OptimizeStatus::kStopped) << s.message;
+  EXPECT_EQ(s.evaluations, 3);
+  for (const char* f : {"problem.toml", "summary.json", "history.h5", "history.csv", "final_design.toml",
+                        "final_design.stl", "initial_design.toml", "initial_design.stl", "convergence.png",
+                        "report.md", "vtk/initial/rollout.pvd", "vtk/final/rollout.pvd", "vtk/final/surface.vtp",
+                        "vtk/final/frame_0004.vtp", "png/initial_0000.png", "png/final_0004.png"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  for (const std::string& f : s.files) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  std::ifstream in(dir / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["evaluations"], 3);
+  EXPECT_TRUE(j["sph_verification"]["J_initial"].is_number());
+  EXPECT_TRUE(j["sph_verification"]["J_final"].is_number());
+  EXPECT_TRUE(s.sph.done);
+  EXPECT_TRUE(std::isfinite(s.sph.J_final));
+  // The history on disk is the run's.
+  const History h = read_history(dir / "history.h5");
+  ASSERT_EQ(h.records.size(), 3u);
+  EXPECT_EQ(h.problem_text, p.text);
+  EXPECT_TRUE(h.records[0].theta.isApprox(p.start()));
+  fs::remove_all(dir);
+}
+
+TEST(DesignRun, ResumeContinuesFromTheHistory) {
+  const model::Model<float> m = test::tiny_model<float>();
+  RunOptions o;
+  o.verbose = false;
+  o.full_outputs = false;
+  const fs::path full_dir = temp_dir("full"), cut_dir = temp_dir("cut");
+  const std::string opt5 = "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 5\n[optimizer.options]\nxtol_rel = 1e-12\n";
+  const std::string opt2 = "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 2\n[optimizer.options]\nxtol_rel = 1e-12\n";
+  Problem full = load_problem_text(run_problem(full_dir, opt5), "run.toml");
+  full.output.verify_sph = false;
+  const RunSummary a = run_design(full, m, o);
+  ASSERT_EQ(a.evaluations, 5);
+
+  // Interrupted after 2 evaluations (a limit here; Ctrl-C sets the same stop), then resumed with
+  // the same problem text: the stored problem must match, so the limit is raised afterwards.
+  Problem cut = load_problem_text(run_problem(cut_dir, opt5), "run.toml");
+  cut.output.verify_sph = false;
+  std::atomic<bool> stop{false};
+  RunOptions oc = o;
+  oc.interrupt = &stop;
+  oc.progress = [&](const EvaluationRecord& r) {
+    if (r.index == 1) stop = true;
+    return true;
+  };
+  const RunSummary b = run_design(cut, m, oc);
+  ASSERT_EQ(b.evaluations, 2);
+  EXPECT_EQ(b.status, OptimizeStatus::kStopped);
+  RunOptions orr = o;
+  orr.resume = true;
+  const RunSummary c = run_design(cut, m, orr);
+  EXPECT_EQ(c.replayed, 2);
+  ASSERT_EQ(c.evaluations, 5);
+  const History hc = read_history(cut_dir / "history.h5"), ha = read_history(full_dir / "history.h5");
+  ASSERT_EQ(hc.records.size(), ha.records.size());
+  for (std::size_t i = 0; i < ha.records.size(); ++i) {
+    EXPECT_EQ(hc.records[i].replayed, i < 2) << i;
+    EXPECT_EQ(hc.records[i].x, ha.records[i].x) << i;
+    EXPECT_EQ(hc.records[i].J, ha.records[i].J) << i;
+  }
+  // Resuming with another problem text is an error.
+  Problem other = load_problem_text(run_problem(cut_dir, opt2), "run.toml");
+  EXPECT_THROW(run_design(other, m, orr), Error);
+  fs::remove_all(full_dir);
+  fs::remove_all(cut_dir);
+}
+
+}  // namespace
+}  // namespace surfsup::design
