@@ -8,6 +8,7 @@ namespace surfsup::apps {
 void add_mesh_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
+void add_train_command(CLI::App& app);
 void add_design_command(CLI::App& app);
 
 }  // namespace surfsup::apps

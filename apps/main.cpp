@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   surfsup::apps::add_mesh_command(app);
   surfsup::apps::add_simulate_command(app);
   surfsup::apps::add_generate_command(app);
+  surfsup::apps::add_train_command(app);
   surfsup::apps::add_design_command(app);
   try {
     app.parse(argc, argv);

@@ -2,9 +2,13 @@ surfsup_add_module(model
   SOURCES
     features.cpp
     model.cpp
+    adam.cpp
+    checkpoint.cpp
+    training.cpp
+    metrics.cpp
     gnn.cpp
     radius_graph.cpp
     simulator.cpp
     rollout.cpp
     adjoint_rollout.cpp
-  PUBLIC_DEPS surfsup::ad surfsup::sdf surfsup::core)
+  PUBLIC_DEPS surfsup::ad surfsup::sdf surfsup::io surfsup::core)

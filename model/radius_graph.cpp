@@ -139,6 +139,18 @@ Graph radius_graph(const Positions& positions, double radius) {
   return graph;
 }
 
+void remove_static_edges(Graph& graph, std::int32_t first_static) {
+  std::size_t kept = 0;
+  for (std::size_t e = 0; e < graph.senders.size(); ++e) {
+    if (graph.senders[e] >= first_static && graph.receivers[e] >= first_static) continue;
+    graph.senders[kept] = graph.senders[e];
+    graph.receivers[kept] = graph.receivers[e];
+    ++kept;
+  }
+  graph.senders.resize(kept);
+  graph.receivers.resize(kept);
+}
+
 void check_graph(const Graph& graph, Eigen::Index num_nodes, std::string_view who) {
   if (graph.num_nodes != num_nodes) fail("{}: graph has {} nodes, expected {}", who, graph.num_nodes, num_nodes);
   if (graph.senders.size() != graph.receivers.size()) {

@@ -49,6 +49,11 @@ class RadiusGraphBuilder {
 // One-off form of RadiusGraphBuilder::build.
 Graph radius_graph(const Positions& positions, double radius);
 
+// GNS baseline: drops every edge whose sender and receiver are both >= first_static (the static
+// kinematic surface particles, placed after the fluid). Two static ends give a constant edge, and
+// a 2000-particle surface sheet would otherwise hold most of the graph's edges. Order is kept.
+void remove_static_edges(Graph& graph, std::int32_t first_static);
+
 // Throws Error naming `who` unless graph has num_nodes nodes, as many senders as receivers, and
 // every index in [0, num_nodes). Order is not checked.
 void check_graph(const Graph& graph, Eigen::Index num_nodes, std::string_view who);

@@ -3,6 +3,8 @@ surfsup_add_test(surfsup_model_tests
     features_test.cpp
     gnn_test.cpp
     radius_graph_test.cpp
+    training_test.cpp
+    metrics_test.cpp
   DEPS surfsup::model)
 
 surfsup_add_test(surfsup_model_slow_tests

@@ -1,0 +1,323 @@
+// surfsup train <recipe.toml> [--resume] [--steps N]: train a learned simulator (model/training.h)
+// on a generated dataset, with checkpoints, validation, progress and training curves.
+//
+// Recipe (problems/training/*.toml; every key listed, unknown keys are errors):
+//   [data]
+//   dataset = "data/primshapes"        # folder with index.json (surfsup generate)
+//   train_scenes = -1                  # use the first N training scenes (-1: all)
+//   valid_scenes = -1
+//   [model]
+//   kind = "surfsup"                   # surfsup | gns_baseline
+//   latent = 64                        # L
+//   message_passing = 5                # M
+//   mlp_hidden_layers = 2
+//   radius = 0.09                      # R (m)
+//   num_velocities = 5
+//   wall_features = true
+//   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
+//   [training]
+//   steps = 60000                      # optimiser steps in all (a resumed run continues to it)
+//   batch_size = 2                     # whole graphs per step (run in parallel, one per core)
+//   seed = 1
+//   noise_std = 3e-4                   # m per frame
+//   lambda = 5.0                       # loss weight where F <= alpha
+//   alpha = 0.0                        # m; 0: alpha = R
+//   clip_norm = 0.0                    # gradient clipping (0: off)
+//   validation_samples = 64
+//   validate_every = 1000              # steps
+//   checkpoint_every = 1000            # steps
+//   curve_every = 100                  # steps averaged per point of the training curve
+//   learning_rate = { initial = 1e-3, final = 1e-5, decay = 0.1, decay_steps = 30000 }
+//   [output]
+//   checkpoint = "results/models/surfsup-small.h5"   # the curves go beside it as <stem>.png
+//
+// Without --resume an existing checkpoint is an error (nothing is overwritten); with it, the run
+// continues from the checkpoint's step with its optimiser and sampler state, bit for bit as if it
+// had not stopped. Ctrl-C (SIGINT) or SIGTERM saves a checkpoint before exiting.
+#include <csignal>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "apps/commands.h"
+#include "apps/training_data.h"
+#include "core/atomic_path.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "core/toml_reader.h"
+#include "io/plot.h"
+#include "io/png.h"
+#include "model/checkpoint.h"
+#include "model/training.h"
+#include "sph/trajectory.h"
+
+namespace surfsup::apps {
+namespace fs = std::filesystem;
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int) { g_stop = true; }
+
+struct Recipe {
+  std::string text;
+  fs::path dataset;
+  int train_scenes = -1, valid_scenes = -1;
+  model::FeatureMode mode = model::FeatureMode::kSurfsup;
+  model::GnnConfig gnn;
+  model::FeatureConfig features;
+  int surface_particles = 0;
+  model::TrainingSettings settings;
+  std::int64_t steps = 0;
+  std::int64_t validate_every = 1000, checkpoint_every = 1000, curve_every = 100;
+  fs::path checkpoint;
+};
+
+Recipe parse_recipe(const fs::path& path) {
+  Recipe r;
+  r.text = read_file(path);
+  const toml::table doc = parse_toml(r.text, path.string());
+  const TomlReader root(doc, path.string(), "");
+  root.allow_only({"data", "model", "training", "output"});
+
+  const TomlReader data = root.sub("data");
+  data.allow_only({"dataset", "train_scenes", "valid_scenes"});
+  r.dataset = data.string("dataset");
+  r.train_scenes = static_cast<int>(data.integer_or("train_scenes", -1));
+  r.valid_scenes = static_cast<int>(data.integer_or("valid_scenes", -1));
+
+  const TomlReader m = root.sub("model");
+  m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
+                "surface_particles"});
+  try {
+    r.mode = model::parse_feature_mode(m.string("kind"));
+  } catch (const Error& e) {
+    m.fail_at("kind", e.what());
+  }
+  r.features.mode = r.mode;
+  r.features.radius = m.number("radius");
+  m.check_range("radius", r.features.radius, 1e-6, 10.0);
+  r.features.num_velocities = static_cast<int>(m.integer_or("num_velocities", 5));
+  m.check_range("num_velocities", r.features.num_velocities, 1, 20);
+  r.features.wall_features = m.boolean_or("wall_features", true);
+  const model::FeatureBuilder probe(r.features);
+  r.gnn = model::GnnConfig::small(probe.node_dim());
+  r.gnn.latent = m.integer_or("latent", r.gnn.latent);
+  m.check_range("latent", static_cast<double>(r.gnn.latent), 1, 4096);
+  r.gnn.message_passing = static_cast<int>(m.integer_or("message_passing", r.gnn.message_passing));
+  m.check_range("message_passing", r.gnn.message_passing, 0, 100);
+  r.gnn.mlp_hidden_layers = static_cast<int>(m.integer_or("mlp_hidden_layers", r.gnn.mlp_hidden_layers));
+  m.check_range("mlp_hidden_layers", r.gnn.mlp_hidden_layers, 0, 10);
+  r.surface_particles = static_cast<int>(m.integer_or("surface_particles", r.mode == model::FeatureMode::kGnsBaseline ? 2000 : 0));
+  if (r.mode == model::FeatureMode::kGnsBaseline) m.check_range("surface_particles", r.surface_particles, 1, 1000000);
+  else if (m.has("surface_particles")) m.fail_at("surface_particles", "only the gns_baseline kind has surface particles");
+
+  const TomlReader t = root.sub("training");
+  t.allow_only({"steps", "batch_size", "seed", "noise_std", "lambda", "alpha", "clip_norm", "validation_samples",
+                "validate_every", "checkpoint_every", "curve_every", "learning_rate"});
+  r.steps = t.integer("steps");
+  t.check_range("steps", static_cast<double>(r.steps), 1, 1e12);
+  auto& s = r.settings;
+  s.batch_size = static_cast<int>(t.integer_or("batch_size", s.batch_size));
+  t.check_range("batch_size", s.batch_size, 1, 1024);
+  s.seed = static_cast<std::uint64_t>(t.integer_or("seed", 1));
+  s.noise_std = t.number_or("noise_std", s.noise_std);
+  t.check_range("noise_std", s.noise_std, 0, 1);
+  s.lambda = t.number_or("lambda", s.lambda);
+  t.check_range("lambda", s.lambda, 1e-12, 1e12);
+  s.alpha = t.number_or("alpha", 0.0);
+  t.check_range("alpha", s.alpha, 0, 10);
+  s.adam.clip_norm = t.number_or("clip_norm", 0.0);
+  t.check_range("clip_norm", s.adam.clip_norm, 0, 1e12);
+  s.validation_samples = static_cast<int>(t.integer_or("validation_samples", s.validation_samples));
+  t.check_range("validation_samples", s.validation_samples, 0, 100000);
+  r.validate_every = t.integer_or("validate_every", r.validate_every);
+  t.check_range("validate_every", static_cast<double>(r.validate_every), 1, 1e12);
+  r.checkpoint_every = t.integer_or("checkpoint_every", r.checkpoint_every);
+  t.check_range("checkpoint_every", static_cast<double>(r.checkpoint_every), 1, 1e12);
+  r.curve_every = t.integer_or("curve_every", r.curve_every);
+  t.check_range("curve_every", static_cast<double>(r.curve_every), 1, 1e12);
+  if (t.has("learning_rate")) {
+    const TomlReader lr = t.sub("learning_rate");
+    lr.allow_only({"initial", "final", "decay", "decay_steps"});
+    s.adam.lr_initial = lr.number_or("initial", s.adam.lr_initial);
+    s.adam.lr_final = lr.number_or("final", s.adam.lr_final);
+    s.adam.decay = lr.number_or("decay", s.adam.decay);
+    s.adam.decay_steps = lr.number_or("decay_steps", s.adam.decay_steps);
+    try {
+      s.adam.validate();
+    } catch (const Error& e) {
+      t.fail_at("learning_rate", e.what());
+    }
+  }
+  const TomlReader o = root.sub("output");
+  o.allow_only({"checkpoint"});
+  r.checkpoint = o.string("checkpoint");
+  return r;
+}
+
+// Whether two configs describe the same network and inputs. The normalisation is left out: a
+// resumed run keeps its checkpoint's, even if the dataset has grown since.
+bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
+  const auto& fa = a.features;
+  const auto& fb = b.features;
+  return fa.mode == fb.mode && fa.radius == fb.radius && fa.num_velocities == fb.num_velocities &&
+         fa.wall_features == fb.wall_features && fa.container_lo == fb.container_lo &&
+         fa.container_hi == fb.container_hi && a.gnn.latent == b.gnn.latent &&
+         a.gnn.message_passing == b.gnn.message_passing && a.gnn.mlp_hidden_layers == b.gnn.mlp_hidden_layers &&
+         a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&
+         a.surface_particles == b.surface_particles;
+}
+
+void write_curves(const fs::path& path, const model::TrainingState& st, const std::string& title) {
+  io::PlotSeries train{"training loss", st.train_step, st.train_loss, {31, 119, 180}};
+  io::PlotSeries valid{"validation loss", st.valid_step, st.valid_loss, {214, 39, 40}};
+  valid.markers = true;
+  io::PlotOptions opt;
+  opt.title = title;
+  opt.x_label = "step";
+  opt.y_label = "loss (normalised acceleration, squared)";
+  opt.log_y = true;
+  std::vector<io::PlotSeries> series{train};
+  if (!st.valid_step.empty()) series.push_back(valid);
+  if (st.train_step.empty()) return;
+  io::write_png(path, io::line_plot(series, opt));
+}
+
+void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_override) {
+  Recipe r = parse_recipe(recipe_path);
+  if (steps_override > 0) r.steps = steps_override;
+  const DatasetIndex index = read_dataset_index(r.dataset);
+
+  model::ModelConfig config;
+  config.features = r.features;
+  config.gnn = r.gnn;
+  config.dt = index.dt;
+  config.particle_radius = index.particle_radius;
+  config.surface_particles = r.mode == model::FeatureMode::kGnsBaseline ? r.surface_particles : 2000;
+
+  std::optional<model::Checkpoint> previous;
+  if (fs::exists(r.checkpoint)) {
+    if (!resume)
+      fail("{} exists; pass --resume to continue that run, or remove it to start afresh", r.checkpoint.string());
+    previous = model::load_checkpoint(r.checkpoint);
+    if (!previous->training) fail("{}: a model file without training state cannot be resumed", r.checkpoint.string());
+  } else if (resume) {
+    fail("--resume: there is no checkpoint {} to continue", r.checkpoint.string());
+  }
+
+  const auto train = load_split(index, "train", r.train_scenes, r.surface_particles);
+  const auto valid = load_split(index, "valid", r.valid_scenes, r.surface_particles);
+  if (train.empty()) fail("dataset {}: the training split is empty", index.dir.string());
+  // Container from the first scene's trajectory metadata: all scenes of a dataset share it.
+  {
+    const sph::Trajectory first = sph::read_trajectory(index.dir / index.train.front());
+    config.features.container_lo = first.container_min;
+    config.features.container_hi = first.container_max;
+  }
+  model::set_normalization(config, index.stats, r.settings.noise_std);
+
+  model::Model<float> net(config);
+  model::TrainingState state;
+  if (previous) {
+    if (!same_structure(previous->model.config(), net.config()))
+      fail("{}: its model differs from what {} and dataset {} give; resume with the recipe it was started with",
+           r.checkpoint.string(), recipe_path.string(), index.dir.string());
+    if (previous->model.config().features.vel_std != net.config().features.vel_std ||
+        previous->model.config().acc_std != net.config().acc_std)
+      fmt::print(stderr, "note: the dataset's statistics changed since the run started; keeping the checkpoint's normalisation\n");
+    net = previous->model;
+    state = *previous->training;
+  } else {
+    net.init(r.settings.seed);
+    state.recipe = r.text;
+  }
+  model::Trainer trainer(net, train, valid, r.settings);
+  if (previous) trainer.restore_state(state);
+
+  const fs::path curves = fs::path(r.checkpoint).replace_extension(".png");
+  if (!r.checkpoint.parent_path().empty()) fs::create_directories(r.checkpoint.parent_path());
+  auto save = [&](double elapsed) {
+    trainer.save_state(state);
+    state.elapsed_s = elapsed;
+    model::save_checkpoint(r.checkpoint, net, &state);
+    write_curves(curves, state, fmt::format("{} ({} L = {}, M = {})", r.checkpoint.filename().string(),
+                                            to_string(r.mode), config.gnn.latent, config.gnn.message_passing));
+  };
+
+  fmt::print(stderr, "training {} (L = {}, M = {}, {} parameters) on {} train / {} valid scenes of {}, step {} -> {}\n",
+             to_string(r.mode), config.gnn.latent, config.gnn.message_passing, net.params().size(), train.size(),
+             valid.size(), index.name, trainer.steps(), r.steps);
+  g_stop = false;
+  auto old_int = std::signal(SIGINT, on_stop_signal);
+  auto old_term = std::signal(SIGTERM, on_stop_signal);
+  const auto start = std::chrono::steady_clock::now();
+  const double elapsed0 = state.elapsed_s;
+  auto elapsed = [&] {
+    return elapsed0 + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  Progress progress("training", r.steps - trainer.steps(), 10.0);
+  const std::int64_t first_step = trainer.steps();
+  double curve_sum = 0;
+  int curve_n = 0;
+  double last_valid = state.valid_loss.empty() ? std::nan("") : state.valid_loss.back();
+  try {
+    while (trainer.steps() < r.steps && !g_stop) {
+      curve_sum += trainer.step();
+      ++curve_n;
+      const std::int64_t s = trainer.steps();
+      if (s % r.curve_every == 0) {
+        state.train_step.push_back(static_cast<double>(s));
+        state.train_loss.push_back(curve_sum / curve_n);
+        curve_sum = 0;
+        curve_n = 0;
+      }
+      if (s % r.validate_every == 0 && !valid.empty()) {
+        last_valid = trainer.validation_loss();
+        state.valid_step.push_back(static_cast<double>(s));
+        state.valid_loss.push_back(last_valid);
+      }
+      if (s % r.checkpoint_every == 0 || s == r.steps) save(elapsed());
+      progress.update(s - first_step,
+                      fmt::format("loss {:.3e} valid {:.3e} |g| {:.2e}",
+                                  state.train_loss.empty() ? std::nan("") : state.train_loss.back(), last_valid,
+                                  trainer.last_gradient_norm()));
+    }
+  } catch (...) {
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+    throw;
+  }
+  std::signal(SIGINT, old_int);
+  std::signal(SIGTERM, old_term);
+  if (g_stop) {
+    save(elapsed());
+    progress.finish("interrupted");
+    fmt::print("interrupted at step {}; checkpoint {} saved (continue with --resume)\n", trainer.steps(),
+               r.checkpoint.string());
+    return;
+  }
+  progress.finish();
+  fmt::print("{}: {} steps in {:.0f} s of training, last training loss {:.4e}, validation loss {:.4e}; curves {}\n",
+             r.checkpoint.string(), trainer.steps(), state.elapsed_s,
+             state.train_loss.empty() ? std::nan("") : state.train_loss.back(), last_valid, curves.string());
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  struct Args {
+    std::string recipe;
+    bool resume = false;
+    std::int64_t steps = 0;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("train", "Train a learned simulator from a training recipe (checkpoints, resumable)");
+  cmd->add_option("recipe", a->recipe, "training recipe TOML (problems/training/*.toml)")->required()->check(CLI::ExistingFile);
+  cmd->add_flag("--resume", a->resume, "continue from the recipe's checkpoint");
+  cmd->add_option("--steps", a->steps, "train to this many steps instead of the recipe's")->check(CLI::Range(std::int64_t{1}, std::int64_t{1000000000000}));
+  cmd->callback([a] { run_train(a->recipe, a->resume, a->steps); });
+}
+
+}  // namespace surfsup::apps

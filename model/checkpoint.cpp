@@ -1,0 +1,193 @@
+#include "model/checkpoint.h"
+
+#include <sstream>
+
+#include "core/error.h"
+#include "io/hdf5.h"
+
+namespace surfsup::model {
+namespace {
+
+std::vector<double> as_vec(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
+
+Eigen::Vector3d as_vector3(const io::Group& g, const std::string& name, const std::string& file) {
+  const auto v = g.get_attr<std::vector<double>>(name);
+  if (v.size() != 3) fail("{}: config attribute '{}' has {} values, expected 3", file, name, v.size());
+  return {v[0], v[1], v[2]};
+}
+
+void write_config(io::Group& g, const ModelConfig& c) {
+  g.set_attr("mode", std::string(to_string(c.features.mode)));
+  g.set_attr("radius", c.features.radius);
+  g.set_attr("num_velocities", c.features.num_velocities);
+  g.set_attr("vel_mean", as_vec(c.features.vel_mean));
+  g.set_attr("vel_std", as_vec(c.features.vel_std));
+  g.set_attr("wall_features", c.features.wall_features ? 1 : 0);
+  g.set_attr("container_lo", as_vec(c.features.container_lo));
+  g.set_attr("container_hi", as_vec(c.features.container_hi));
+  g.set_attr("latent", static_cast<std::int64_t>(c.gnn.latent));
+  g.set_attr("message_passing", c.gnn.message_passing);
+  g.set_attr("mlp_hidden_layers", c.gnn.mlp_hidden_layers);
+  g.set_attr("node_in", static_cast<std::int64_t>(c.gnn.node_in));
+  g.set_attr("edge_in", static_cast<std::int64_t>(c.gnn.edge_in));
+  g.set_attr("out_dim", static_cast<std::int64_t>(c.gnn.out_dim));
+  g.set_attr("acc_mean", as_vec(c.acc_mean));
+  g.set_attr("acc_std", as_vec(c.acc_std));
+  g.set_attr("dt", c.dt);
+  g.set_attr("particle_radius", c.particle_radius);
+  g.set_attr("surface_particles", c.surface_particles);
+}
+
+ModelConfig read_config(const io::Group& g, const std::string& file) {
+  ModelConfig c;
+  c.features.mode = parse_feature_mode(g.get_attr<std::string>("mode"));
+  c.features.radius = g.get_attr<double>("radius");
+  c.features.num_velocities = g.get_attr<int>("num_velocities");
+  c.features.vel_mean = as_vector3(g, "vel_mean", file);
+  c.features.vel_std = as_vector3(g, "vel_std", file);
+  c.features.wall_features = g.get_attr<int>("wall_features") != 0;
+  c.features.container_lo = as_vector3(g, "container_lo", file);
+  c.features.container_hi = as_vector3(g, "container_hi", file);
+  c.gnn.latent = g.get_attr<std::int64_t>("latent");
+  c.gnn.message_passing = g.get_attr<int>("message_passing");
+  c.gnn.mlp_hidden_layers = g.get_attr<int>("mlp_hidden_layers");
+  c.gnn.node_in = g.get_attr<std::int64_t>("node_in");
+  c.gnn.edge_in = g.get_attr<std::int64_t>("edge_in");
+  c.gnn.out_dim = g.get_attr<std::int64_t>("out_dim");
+  c.acc_mean = as_vector3(g, "acc_mean", file);
+  c.acc_std = as_vector3(g, "acc_std", file);
+  c.dt = g.get_attr<double>("dt");
+  c.particle_radius = g.get_attr<double>("particle_radius");
+  c.surface_particles = g.get_attr<int>("surface_particles");
+  return c;
+}
+
+std::string join_lines(const std::vector<ad::ParamSlice>& slices) {
+  std::string out;
+  for (const auto& s : slices) {
+    out += s.name;
+    out += '\n';
+  }
+  return out;
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+}  // namespace
+
+void save_checkpoint(const std::filesystem::path& path, const Model<float>& model, const TrainingState* training) {
+  io::H5File file = io::H5File::create(path, kModelSchema, kModelVersion);
+  io::Group config = file.create_group("config");
+  write_config(config, model.config());
+
+  const ad::ParamBuffer<float>& p = model.params();
+  io::Group params = file.create_group("params");
+  const Eigen::VectorXf values = p.values();
+  params.write("values", values);
+  io::Group slices = params.create_group("slices");
+  std::vector<std::int64_t> rows, cols, offset;
+  for (const auto& s : p.slices()) {
+    rows.push_back(s.rows);
+    cols.push_back(s.cols);
+    offset.push_back(s.offset);
+  }
+  slices.write_string("names", join_lines(p.slices()));
+  slices.write("rows", rows);
+  slices.write("cols", cols);
+  slices.write("offset", offset);
+
+  if (training) {
+    const TrainingState& t = *training;
+    const bool has_adam = t.adam_m.size() > 0 || t.adam_v.size() > 0;
+    if (has_adam && (t.adam_m.size() != p.size() || t.adam_v.size() != p.size()))
+      fail("{}: Adam state has {} and {} values for {} parameters", path.string(), t.adam_m.size(),
+           t.adam_v.size(), p.size());
+    io::Group g = file.create_group("training");
+    g.set_attr("step", t.step);
+    g.set_attr("seed", static_cast<std::int64_t>(t.seed));
+    g.set_attr("elapsed_s", t.elapsed_s);
+    g.write_string("rng", t.rng);
+    g.write_string("recipe", t.recipe);
+    if (has_adam) {
+      g.write("adam_m", t.adam_m);
+      g.write("adam_v", t.adam_v);
+    }
+    io::Group c = g.create_group("curves");
+    c.write("train_step", t.train_step);
+    c.write("train_loss", t.train_loss);
+    c.write("valid_step", t.valid_step);
+    c.write("valid_loss", t.valid_loss);
+  }
+  file.commit();
+}
+
+Checkpoint load_checkpoint(const std::filesystem::path& path) {
+  const std::string file_name = path.string();
+  io::H5File file = io::H5File::open(path, kModelSchema, kModelVersion);
+  ModelConfig config;
+  try {
+    config = read_config(file.group("config"), file_name);
+    config.validate();
+  } catch (const Error& e) {
+    fail("{}: invalid model config: {}", file_name, e.what());
+  }
+  Checkpoint out{Model<float>(config), std::nullopt};
+  ad::ParamBuffer<float>& p = out.model.params();
+
+  const io::Group params = file.group("params");
+  const io::Group slices = params.group("slices");
+  const auto names = split_lines(slices.read_string("names"));
+  const auto rows = slices.read<std::vector<std::int64_t>>("rows");
+  const auto cols = slices.read<std::vector<std::int64_t>>("cols");
+  const auto offset = slices.read<std::vector<std::int64_t>>("offset");
+  const auto& expected = p.slices();
+  if (names.size() != expected.size() || rows.size() != expected.size() || cols.size() != expected.size() ||
+      offset.size() != expected.size())
+    fail("{}: the parameter table has {} slices, but its config ({} L = {}, M = {}) builds {}", file_name,
+         names.size(), to_string(config.features.mode), config.gnn.latent, config.gnn.message_passing,
+         expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    const ad::ParamSlice& s = expected[i];
+    if (names[i] != s.name || rows[i] != s.rows || cols[i] != s.cols || offset[i] != s.offset)
+      fail("{}: parameter slice {} is '{}' {} x {} at {}, but the config builds '{}' {} x {} at {}", file_name, i,
+           names[i], rows[i], cols[i], offset[i], s.name, s.rows, s.cols, s.offset);
+  }
+  const auto values = params.read<Eigen::VectorXf>("values");
+  if (values.size() != p.size())
+    fail("{}: {} parameter values for a layout of {}", file_name, values.size(), p.size());
+  if (!values.allFinite()) fail("{}: the parameters contain NaN or infinite values", file_name);
+  p.values() = values;
+
+  if (file.has("training")) {
+    const io::Group g = file.group("training");
+    TrainingState t;
+    t.step = g.get_attr<std::int64_t>("step");
+    t.seed = static_cast<std::uint64_t>(g.get_attr<std::int64_t>("seed"));
+    t.elapsed_s = g.get_attr<double>("elapsed_s");
+    t.rng = g.read_string("rng");
+    t.recipe = g.read_string("recipe");
+    if (g.has("adam_m")) {
+      t.adam_m = g.read<Eigen::VectorXf>("adam_m");
+      t.adam_v = g.read<Eigen::VectorXf>("adam_v");
+      if (t.adam_m.size() != p.size() || t.adam_v.size() != p.size())
+        fail("{}: Adam state has {} and {} values for {} parameters", file_name, t.adam_m.size(), t.adam_v.size(),
+             p.size());
+    }
+    const io::Group c = g.group("curves");
+    t.train_step = c.read<std::vector<double>>("train_step");
+    t.train_loss = c.read<std::vector<double>>("train_loss");
+    t.valid_step = c.read<std::vector<double>>("valid_step");
+    t.valid_loss = c.read<std::vector<double>>("valid_loss");
+    out.training = std::move(t);
+  }
+  return out;
+}
+
+Model<float> load_model(const std::filesystem::path& path) { return std::move(load_checkpoint(path).model); }
+
+}  // namespace surfsup::model

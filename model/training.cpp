@@ -1,0 +1,273 @@
+#include "model/training.h"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include <omp.h>
+
+#include "core/error.h"
+#include "model/radius_graph.h"
+
+namespace surfsup::model {
+namespace {
+
+// Uniform in [0, 1) from the top 53 bits (platform-independent).
+double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// Standard normal by Box-Muller (one value per call; no cached second value to checkpoint).
+double normal(std::mt19937_64& rng) {
+  const double u1 = 1.0 - uniform01(rng);  // (0, 1]
+  const double u2 = uniform01(rng);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
+int uniform_int(std::mt19937_64& rng, int lo, int hi) {  // inclusive
+  const double u = uniform01(rng);
+  return std::min(hi, lo + static_cast<int>(u * (hi - lo + 1)));
+}
+
+Eigen::Vector3d frame_row(const io::Tensor3f& x, int frame, Eigen::Index i) {
+  const std::size_t base = (static_cast<std::size_t>(frame) * x.dims[1] + static_cast<std::size_t>(i)) * 3;
+  return {x.data[base], x.data[base + 1], x.data[base + 2]};
+}
+
+}  // namespace
+
+void TrainingSettings::validate() const {
+  if (!(noise_std >= 0) || !std::isfinite(noise_std)) fail("training noise_std = {} must be >= 0", noise_std);
+  if (!(lambda > 0) || !std::isfinite(lambda)) fail("training lambda = {} must be positive", lambda);
+  if (!(alpha >= 0) || !std::isfinite(alpha)) fail("training alpha = {} must be >= 0 (0: the radius)", alpha);
+  if (batch_size < 1) fail("training batch_size = {} must be at least 1", batch_size);
+  if (validation_samples < 0) fail("training validation_samples = {} must be >= 0", validation_samples);
+  adam.validate();
+}
+
+void set_normalization(ModelConfig& config, const DatasetStatistics& stats, double noise_std) {
+  const double s2 = noise_std * noise_std;
+  config.features.vel_mean = stats.vel_mean;
+  config.features.vel_std = (stats.vel_std.array().square() + s2).sqrt().matrix();
+  config.acc_mean = stats.acc_mean;
+  config.acc_std = (stats.acc_std.array().square() + s2).sqrt().matrix();
+}
+
+struct Trainer::Worker {
+  RadiusGraphBuilder builder;
+  Graph graph;
+  GnnWorkspace<float> ws;
+  std::vector<Positions> history;
+  Eigen::VectorXd F;
+  Positions grad_F;
+  std::vector<ParticleType> types;
+  ad::Mat<float> node, edge, out, d_out;
+};
+
+Trainer::Trainer(Model<float>& model, std::vector<std::shared_ptr<const TrainingScene>> train,
+                 std::vector<std::shared_ptr<const TrainingScene>> valid, const TrainingSettings& settings)
+    : model_(model),
+      train_(std::move(train)),
+      valid_(std::move(valid)),
+      settings_(settings),
+      alpha_(settings.alpha > 0 ? settings.alpha : model.config().features.radius),
+      adam_(settings.adam, model.params().size()),
+      rng_(settings.seed) {
+  settings_.validate();
+  if (train_.empty()) fail("training: the training set is empty");
+  const int K = model_.config().features.num_velocities;
+  const bool baseline = model_.config().features.mode == FeatureMode::kGnsBaseline;
+  for (const auto* set : {&train_, &valid_}) {
+    for (const auto& s : *set) {
+      if (!s) fail("training: a null scene");
+      if (s->positions.dims[2] != 3 || s->positions.data.size() != s->positions.dims[0] * s->positions.dims[1] * 3)
+        fail("training scene {}: positions are not [frames, particles, 3]", s->name);
+      if (static_cast<int>(s->positions.dims[0]) < K + 2)
+        fail("training scene {}: {} frames, a sample needs {} (num_velocities + 2)", s->name, s->positions.dims[0],
+             K + 2);
+      if (!s->surface) fail("training scene {}: no surface", s->name);
+      if (baseline && s->surface_particles.rows() == 0)
+        fail("training scene {}: the GNS baseline needs surface particles", s->name);
+    }
+  }
+  const int threads = std::max(1, omp_get_max_threads());
+  for (int i = 0; i < threads; ++i) workers_.push_back(std::make_unique<Worker>());
+  sample_grads_.assign(static_cast<std::size_t>(settings_.batch_size), model_.params().zeros_like());
+  if (!valid_.empty()) {
+    std::mt19937_64 vrng(settings_.seed ^ 0x5eedf00dULL);
+    for (int i = 0; i < settings_.validation_samples; ++i) valid_samples_.push_back(draw_sample(vrng, valid_, false));
+  }
+}
+
+Trainer::~Trainer() = default;
+
+Trainer::Worker& Trainer::worker(int i) { return *workers_.at(static_cast<std::size_t>(i)); }
+
+Trainer::Sample Trainer::draw_sample(std::mt19937_64& rng,
+                                     const std::vector<std::shared_ptr<const TrainingScene>>& scenes,
+                                     bool with_noise) const {
+  const int K = model_.config().features.num_velocities;
+  Sample s;
+  s.scene = uniform_int(rng, 0, static_cast<int>(scenes.size()) - 1);
+  const TrainingScene& sc = *scenes[static_cast<std::size_t>(s.scene)];
+  s.frame = uniform_int(rng, K, static_cast<int>(sc.positions.dims[0]) - 2);
+  if (with_noise && settings_.noise_std > 0) {
+    const Eigen::Index n = static_cast<Eigen::Index>(sc.positions.dims[1]);
+    const double step_std = settings_.noise_std / std::sqrt(static_cast<double>(K));
+    s.noise.assign(static_cast<std::size_t>(K + 1), Positions::Zero(n, 3));
+    for (int k = 1; k <= K; ++k) {
+      Positions& nk = s.noise[static_cast<std::size_t>(k)];
+      const Positions& prev = s.noise[static_cast<std::size_t>(k - 1)];
+      // n_k = n_{k-1} + nv_k with nv_k = nv_{k-1} + u_k, u_k the fresh increments; nv_{k-1} is
+      // n_{k-1} - n_{k-2}.
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (int d = 0; d < 3; ++d) nk(i, d) = normal(rng) * step_std;
+      if (k >= 2) nk += s.noise[static_cast<std::size_t>(k - 1)] - s.noise[static_cast<std::size_t>(k - 2)];
+      nk += prev;
+    }
+  }
+  return s;
+}
+
+double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad::ParamBuffer<float>* dL_dparams,
+                            float grad_scale, int worker_index) {
+  const ModelConfig& cfg = model_.config();
+  const int K = cfg.features.num_velocities;
+  const bool baseline = cfg.features.mode == FeatureMode::kGnsBaseline;
+  const Eigen::Index n = static_cast<Eigen::Index>(scene.positions.dims[1]);
+  const Eigen::Index ns = baseline ? scene.surface_particles.rows() : 0;
+  const Eigen::Index nodes = n + ns;
+  Worker& w = worker(worker_index);
+
+  w.history.resize(static_cast<std::size_t>(K + 1));
+  for (int k = 0; k <= K; ++k) {
+    Positions& h = w.history[static_cast<std::size_t>(k)];
+    h.resize(nodes, 3);
+    const int frame = sample.frame - K + k;
+    for (Eigen::Index i = 0; i < n; ++i) h.row(i) = frame_row(scene.positions, frame, i).transpose();
+    if (!sample.noise.empty()) h.topRows(n) += sample.noise[static_cast<std::size_t>(k)];
+    if (ns > 0) h.bottomRows(ns) = scene.surface_particles;
+  }
+  const Positions& current = w.history.back();
+  const Positions fluid_now = current.topRows(n);
+  scene.surface->values_and_gradients(fluid_now, w.F, w.grad_F);
+
+  w.builder.build(current, cfg.features.radius, w.graph);
+  if (baseline) remove_static_edges(w.graph, static_cast<std::int32_t>(n));
+
+  FeatureInputs in;
+  in.history = w.history;
+  if (baseline) {
+    w.types.assign(static_cast<std::size_t>(nodes), ParticleType::kFluid);
+    for (Eigen::Index i = n; i < nodes; ++i) w.types[static_cast<std::size_t>(i)] = ParticleType::kSurface;
+    in.types = w.types;
+  } else {
+    in.sdf_values = &w.F;
+    in.sdf_gradients = &w.grad_F;
+  }
+  w.node.resize(nodes, model_.features().node_dim());
+  w.edge.resize(w.graph.num_edges(), kEdgeFeatureDim);
+  model_.features().forward<float>(in, w.graph, w.node, w.edge);
+  w.out.resize(nodes, 3);
+  const ForwardMode mode = dL_dparams ? ForwardMode::kTraining : ForwardMode::kInference;
+  model_.gnn().forward(model_.params(), w.node, w.edge, w.graph, w.ws, w.out, mode);
+
+  // Target: the acceleration from the noisy current state to the true next position.
+  const Eigen::Vector3d inv_std = cfg.acc_std.cwiseInverse();
+  const double inv_count = 1.0 / (3.0 * static_cast<double>(n));
+  if (dL_dparams) w.d_out.setZero(nodes, 3);
+  double loss = 0;
+  const Positions& prev = w.history[static_cast<std::size_t>(K - 1)];
+  for (Eigen::Index i = 0; i < n; ++i) {
+    // The true next position shifted by the current position noise (GNS): the target corrects
+    // the noisy last velocity and keeps the position offset.
+    Eigen::Vector3d next = frame_row(scene.positions, sample.frame + 1, i);
+    if (!sample.noise.empty()) next += sample.noise.back().row(i).transpose();
+    const Eigen::Vector3d a = next - 2.0 * current.row(i).transpose() + prev.row(i).transpose();
+    const Eigen::Vector3d target = (a - cfg.acc_mean).cwiseProduct(inv_std);
+    const double weight = w.F[i] <= alpha_ ? settings_.lambda : 1.0;
+    for (int d = 0; d < 3; ++d) {
+      const double r = static_cast<double>(w.out(i, d)) - target[d];
+      loss += weight * r * r * inv_count;
+      if (dL_dparams) w.d_out(i, d) = static_cast<float>(grad_scale * 2.0 * weight * r * inv_count);
+    }
+  }
+  if (dL_dparams) model_.gnn().backward(model_.params(), w.node, w.edge, w.ws, w.d_out, dL_dparams, nullptr, nullptr);
+  return loss;
+}
+
+double Trainer::step() {
+  const int b = settings_.batch_size;
+  std::vector<Sample> batch;
+  batch.reserve(static_cast<std::size_t>(b));
+  for (int i = 0; i < b; ++i) batch.push_back(draw_sample(rng_, train_, true));
+  std::vector<double> losses(static_cast<std::size_t>(b), 0.0);
+  std::exception_ptr error;
+  const float scale = 1.0f / static_cast<float>(b);
+#pragma omp parallel for schedule(dynamic, 1) if (b > 1)
+  for (int i = 0; i < b; ++i) {
+    try {
+      auto& g = sample_grads_[static_cast<std::size_t>(i)];
+      g.values().setZero();
+      const Sample& s = batch[static_cast<std::size_t>(i)];
+      losses[static_cast<std::size_t>(i)] =
+          sample_loss(*train_[static_cast<std::size_t>(s.scene)], s, &g, scale, omp_get_thread_num());
+    } catch (...) {
+#pragma omp critical(surfsup_trainer_error)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+  // Sum in sample order: the result does not depend on which thread ran which sample.
+  auto& total = sample_grads_[0];
+  for (int i = 1; i < b; ++i) total.values() += sample_grads_[static_cast<std::size_t>(i)].values();
+  double loss = 0;
+  for (double l : losses) loss += l;
+  loss /= b;
+  if (!std::isfinite(loss) || !total.values().allFinite())
+    fail("training step {}: the loss or its gradient is not finite (loss {})", adam_.steps(), loss);
+  last_grad_norm_ = adam_.step(model_.params().values(), total.values());
+  return loss;
+}
+
+double Trainer::validation_loss() {
+  if (valid_samples_.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const int n = static_cast<int>(valid_samples_.size());
+  std::vector<double> losses(static_cast<std::size_t>(n), 0.0);
+  std::exception_ptr error;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    try {
+      const Sample& s = valid_samples_[static_cast<std::size_t>(i)];
+      losses[static_cast<std::size_t>(i)] =
+          sample_loss(*valid_[static_cast<std::size_t>(s.scene)], s, nullptr, 1.0f, omp_get_thread_num());
+    } catch (...) {
+#pragma omp critical(surfsup_trainer_error)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+  double sum = 0;
+  for (double l : losses) sum += l;
+  return sum / n;
+}
+
+void Trainer::save_state(TrainingState& state) const {
+  state.step = adam_.steps();
+  state.seed = settings_.seed;
+  std::ostringstream out;
+  out << rng_;
+  state.rng = out.str();
+  state.adam_m = adam_.m();
+  state.adam_v = adam_.v();
+}
+
+void Trainer::restore_state(const TrainingState& state) {
+  if (state.seed != settings_.seed)
+    fail("resume: the checkpoint was trained with seed {}, the recipe says {}", state.seed, settings_.seed);
+  std::istringstream in(state.rng);
+  in >> rng_;
+  if (in.fail()) fail("resume: the checkpoint's random-number state is unreadable");
+  if (state.adam_m.size() == 0 && state.step == 0) return;
+  adam_.restore(state.step, state.adam_m, state.adam_v);
+}
+
+}  // namespace surfsup::model

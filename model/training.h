@@ -1,0 +1,123 @@
+#pragma once
+// Training the learned simulator on SPH trajectories (DESIGN.md, model/; GNS training).
+//
+// One sample: a scene s and a frame t (num_velocities <= t <= frames - 2) drawn uniformly. Input:
+// the history p_{t-K..t} (K = num_velocities) with random-walk noise: velocity noise increments
+// n'_k ~ N(0, (sigma^2 / K) I) summed over time, position noise n_k their running sums (n at the
+// oldest frame is 0), so the last velocity carries noise of std sigma. Target: the acceleration
+// that takes the noisy current state to the true next position shifted by the current noise
+// (as GNS does: the velocity noise is corrected, the position offset kept),
+//   a* = (p_{t+1} + n_t) - 2 (p_t + n_t) + (p_{t-1} + n_{t-1}) = a_true - (n_t - n_{t-1}),
+// normalised with the model's acc_mean and acc_std. Loss of one sample: the mean over fluid
+// particles and the 3 dimensions of w_i |a_pred - a*|^2 (normalised units), w_i = lambda where
+// F(p_i) <= alpha at the noisy current position, else 1 (SURFSUP's near-surface weighting; the
+// baseline is weighted the same way so the two losses are comparable). A batch is B whole graphs;
+// its loss and gradient are the means over its samples.
+//
+// GNS baseline: the graph's nodes are the fluid particles followed by the scene's static surface
+// particles (zero velocities, not noised, no loss); edges between two surface particles are
+// dropped (model/radius_graph.h, remove_static_edges).
+//
+// Determinism: all random numbers of a step are drawn from one std::mt19937_64 in a fixed order
+// (uniforms from the top 53 bits, normals by Box-Muller, no std::*_distribution whose state
+// would escape a checkpoint); samples run in parallel on OpenMP threads, one whole graph each
+// (each single-threaded inside), and their gradients are summed in sample order. So a run does
+// not depend on the thread count, and resuming from a checkpoint continues it bit for bit.
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "io/hdf5.h"
+#include "model/adam.h"
+#include "model/checkpoint.h"
+#include "model/model.h"
+#include "sdf/sdf.h"
+
+namespace surfsup::model {
+
+// One trajectory held in memory.
+struct TrainingScene {
+  std::string name;                           // for messages (e.g. the file)
+  io::Tensor3f positions;                     // [frames, N, 3], metres
+  std::shared_ptr<const sdf::Sdf> surface;    // not null: every scene has a surface
+  Positions surface_particles;                // GNS baseline: K x 3 static particles
+};
+
+struct TrainingSettings {
+  double noise_std = 3e-4;  // sigma, m per frame, of the last input velocity
+  double lambda = 5.0;      // loss weight near the surface
+  double alpha = 0.0;       // m; "near" is F <= alpha; 0 means alpha = R
+  int batch_size = 2;       // whole graphs per step
+  std::uint64_t seed = 1;
+  AdamSettings adam;
+  int validation_samples = 32;  // fixed (scene, frame) pairs, no noise
+
+  void validate() const;  // Throws Error naming the field.
+};
+
+// Per-dimension mean and std of velocities and accelerations (frame differences of fluid
+// particles, m per frame and m per frame^2), e.g. from a dataset's index.json.
+struct DatasetStatistics {
+  Eigen::Vector3d vel_mean = Eigen::Vector3d::Zero(), vel_std = Eigen::Vector3d::Ones();
+  Eigen::Vector3d acc_mean = Eigen::Vector3d::Zero(), acc_std = Eigen::Vector3d::Ones();
+};
+
+// Folds the statistics and the noise into the model's normalisation: vel_std and acc_std become
+// sqrt(std^2 + sigma^2).
+void set_normalization(ModelConfig& config, const DatasetStatistics& stats, double noise_std);
+
+class Trainer {
+ public:
+  // The model's weights are updated in place; scenes are shared read-only. Throws Error on bad
+  // settings, an empty training set, a scene too short for one sample (num_velocities + 2
+  // frames), a missing surface, or baseline scenes without surface particles.
+  Trainer(Model<float>& model, std::vector<std::shared_ptr<const TrainingScene>> train,
+          std::vector<std::shared_ptr<const TrainingScene>> valid, const TrainingSettings& settings);
+  ~Trainer();
+
+  // One optimiser step on a fresh batch; returns the batch's mean loss (before the update).
+  double step();
+  // Mean loss over the fixed validation samples (no noise; the same samples every call).
+  // Returns NaN if there is no validation set.
+  double validation_loss();
+
+  std::int64_t steps() const { return adam_.steps(); }
+  double last_gradient_norm() const { return last_grad_norm_; }
+  // The optimiser and sampler state (weights are the model's); fills step, seed, rng and Adam.
+  void save_state(TrainingState& state) const;
+  // Restores what save_state wrote (same model layout). Throws Error on a mismatch.
+  void restore_state(const TrainingState& state);
+
+  struct Sample {
+    int scene = 0;
+    int frame = 0;                 // t, the current frame
+    std::vector<Positions> noise;  // K + 1 frames of position noise (empty: none)
+  };
+  // Loss of one sample; adds its gradient times `grad_scale` into dL_dparams if not null.
+  // Public for tests (gradient checks of the loss); `scenes` is the train or validation set.
+  double sample_loss(const TrainingScene& scene, const Sample& sample, ad::ParamBuffer<float>* dL_dparams,
+                     float grad_scale, int worker);
+
+ private:
+  struct Worker;
+  Sample draw_sample(std::mt19937_64& rng, const std::vector<std::shared_ptr<const TrainingScene>>& scenes,
+                     bool with_noise) const;
+  Worker& worker(int i);
+
+  Model<float>& model_;
+  std::vector<std::shared_ptr<const TrainingScene>> train_, valid_;
+  TrainingSettings settings_;
+  double alpha_;
+  Adam adam_;
+  std::mt19937_64 rng_;
+  std::vector<Sample> valid_samples_;
+  std::vector<std::unique_ptr<Worker>> workers_;
+  std::vector<ad::ParamBuffer<float>> sample_grads_;
+  double last_grad_norm_ = 0.0;
+};
+
+}  // namespace surfsup::model

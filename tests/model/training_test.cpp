@@ -1,0 +1,293 @@
+// Trainer, Adam and checkpoints (model/training.h, model/adam.h, model/checkpoint.h).
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <filesystem>
+
+#include "core/error.h"
+#include "io/hdf5.h"
+#include "model/checkpoint.h"
+#include "model/training.h"
+#include "sdf/primitives.h"
+
+namespace surfsup::model {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A scene of n particles on a jittered lattice above a sphere, falling with a constant
+// acceleration g per frame^2 plus a per-particle constant velocity (a ballistic trajectory,
+// so the target acceleration is the same everywhere): frames x n x 3.
+std::shared_ptr<TrainingScene> ballistic_scene(int side, int frames, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto s = std::make_shared<TrainingScene>();
+  s->name = "ballistic " + std::to_string(seed);
+  const int n = side * side * side;
+  s->positions.dims = {static_cast<std::size_t>(frames), static_cast<std::size_t>(n), 3};
+  s->positions.data.resize(s->positions.dims[0] * s->positions.dims[1] * 3);
+  const double g = -2e-4, h = 0.04;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d p0(0.35 + h * (i % side) + 0.005 * u(rng), 0.35 + h * ((i / side) % side) + 0.005 * u(rng),
+                             0.6 + h * (i / (side * side)) + 0.005 * u(rng));
+    const Eigen::Vector3d v0(1e-3 * u(rng), 1e-3 * u(rng), 0.0);
+    for (int f = 0; f < frames; ++f) {
+      Eigen::Vector3d p = p0 + f * v0;
+      p.z() += 0.5 * g * f * f;
+      for (int d = 0; d < 3; ++d)
+        s->positions.data[(static_cast<std::size_t>(f) * n + i) * 3 + d] = static_cast<float>(p[d]);
+    }
+  }
+  s->surface = std::make_shared<sdf::Sphere>(0.15);
+  return s;
+}
+
+ModelConfig tiny_config() {
+  ModelConfig c;
+  c.features.radius = 0.09;
+  c.features.container_lo = Eigen::Vector3d::Zero();
+  c.features.container_hi = Eigen::Vector3d::Ones();
+  const FeatureBuilder probe(c.features);
+  c.gnn = GnnConfig::small(probe.node_dim());
+  c.gnn.latent = 8;
+  c.gnn.message_passing = 1;
+  DatasetStatistics stats;
+  stats.vel_std = Eigen::Vector3d::Constant(2e-3);
+  stats.acc_mean = Eigen::Vector3d(0, 0, -1e-4);
+  stats.acc_std = Eigen::Vector3d::Constant(1e-4);
+  set_normalization(c, stats, 1e-4);
+  return c;
+}
+
+TrainingSettings tiny_settings() {
+  TrainingSettings s;
+  s.noise_std = 1e-4;
+  s.batch_size = 2;
+  s.seed = 11;
+  s.validation_samples = 4;
+  s.adam.lr_initial = 3e-3;
+  s.adam.lr_final = 1e-5;
+  s.adam.decay_steps = 1000;
+  return s;
+}
+
+std::vector<std::shared_ptr<const TrainingScene>> scenes(int count, std::uint64_t seed0) {
+  std::vector<std::shared_ptr<const TrainingScene>> out;
+  for (int i = 0; i < count; ++i) out.push_back(ballistic_scene(3, 12, seed0 + static_cast<std::uint64_t>(i)));
+  return out;
+}
+
+TEST(Adam, FirstStepMovesEachParameterByTheLearningRate) {
+  // With bias correction, step 1 gives m_hat = g and v_hat = g^2: x moves by lr * sign(g).
+  AdamSettings s;
+  s.lr_initial = 0.01;
+  s.lr_final = 0.0;
+  Adam adam(s, 3);
+  Eigen::VectorXf x = Eigen::VectorXf::Zero(3), g(3);
+  g << 2.0f, -0.5f, 1e-3f;
+  adam.step(x, g);
+  EXPECT_NEAR(x[0], -0.01f, 1e-6f);
+  EXPECT_NEAR(x[1], 0.01f, 1e-6f);
+  EXPECT_NEAR(x[2], -0.01f * 1e-3f / (1e-3f + 1e-8f), 1e-6f);
+}
+
+TEST(Adam, LearningRateScheduleAndClipping) {
+  AdamSettings s;
+  s.lr_initial = 1e-4;
+  s.lr_final = 1e-6;
+  s.decay = 0.1;
+  s.decay_steps = 100;
+  EXPECT_DOUBLE_EQ(s.learning_rate(0), 1e-4);
+  EXPECT_NEAR(s.learning_rate(100), (1e-4 - 1e-6) * 0.1 + 1e-6, 1e-18);
+  s.clip_norm = 1.0;
+  Adam adam(s, 2);
+  Eigen::VectorXf x = Eigen::VectorXf::Zero(2), g(2);
+  g << 3.0f, 4.0f;
+  EXPECT_DOUBLE_EQ(adam.step(x, g), 5.0);  // the norm before clipping
+  AdamSettings bad = s;
+  bad.lr_final = 1.0;
+  EXPECT_THROW(bad.validate(), Error);
+}
+
+TEST(Trainer, LossFallsBelowAFifthOfItsStart) {
+  omp_set_num_threads(1);
+  Model<float> m(tiny_config());
+  m.init(5);
+  Trainer t(m, scenes(3, 1), scenes(1, 100), tiny_settings());
+  const double v0 = t.validation_loss();
+  for (int i = 0; i < 300; ++i) t.step();
+  const double v1 = t.validation_loss();
+  EXPECT_GT(v0, 0);
+  EXPECT_LT(v1, 0.2 * v0) << "validation loss " << v0 << " -> " << v1;
+}
+
+TEST(Trainer, ValidationSamplesAreFixed) {
+  Model<float> m(tiny_config());
+  m.init(5);
+  Trainer t(m, scenes(2, 1), scenes(2, 100), tiny_settings());
+  EXPECT_EQ(t.validation_loss(), t.validation_loss());
+}
+
+Eigen::VectorXf train_steps(int threads, int steps) {
+  omp_set_num_threads(threads);
+  Model<float> m(tiny_config());
+  m.init(5);
+  Trainer t(m, scenes(3, 1), {}, tiny_settings());
+  for (int i = 0; i < steps; ++i) t.step();
+  omp_set_num_threads(1);
+  return m.params().values();
+}
+
+TEST(Trainer, OneAndTwoThreadsGiveTheSameParametersBitwise) {
+  const Eigen::VectorXf a = train_steps(1, 6), b = train_steps(2, 6);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_TRUE((a.array() == b.array()).all());
+}
+
+TEST(Trainer, ResumeFromACheckpointContinuesBitwise) {
+  omp_set_num_threads(1);
+  const Eigen::VectorXf straight = train_steps(1, 20);
+
+  const fs::path file = fs::temp_directory_path() / "surfsup_training_test_resume.h5";
+  {
+    Model<float> m(tiny_config());
+    m.init(5);
+    Trainer t(m, scenes(3, 1), {}, tiny_settings());
+    for (int i = 0; i < 10; ++i) t.step();
+    TrainingState st;
+    t.save_state(st);
+    st.recipe = "test";
+    save_checkpoint(file, m, &st);
+  }
+  Checkpoint c = load_checkpoint(file);
+  ASSERT_TRUE(c.training.has_value());
+  EXPECT_EQ(c.training->step, 10);
+  Trainer t(c.model, scenes(3, 1), {}, tiny_settings());
+  t.restore_state(*c.training);
+  for (int i = 0; i < 10; ++i) t.step();
+  const Eigen::VectorXf resumed = c.model.params().values();
+  EXPECT_TRUE((straight.array() == resumed.array()).all());
+  fs::remove(file);
+}
+
+TEST(Trainer, RejectsScenesTooShortOrWithoutSurface) {
+  Model<float> m(tiny_config());
+  auto short_scene = ballistic_scene(2, 6, 1);  // needs num_velocities + 2 = 7 frames
+  EXPECT_THROW(Trainer(m, {short_scene}, {}, tiny_settings()), Error);
+  auto bare = ballistic_scene(2, 10, 1);
+  bare->surface = nullptr;
+  EXPECT_THROW(Trainer(m, {bare}, {}, tiny_settings()), Error);
+}
+
+TEST(Trainer, NoiseChangesTheInputsButNotTheCleanTarget) {
+  // With noise, the target acceleration corrects the noisy last velocity; with a model that
+  // outputs exactly the clean normalised acceleration (zero weights but the decoder bias), the
+  // noise-free loss is zero.
+  ModelConfig c = tiny_config();
+  Model<float> m(c);
+  const Eigen::Vector3d a_norm = m.normalize_acceleration(Eigen::Vector3d(0, 0, -2e-4));
+  const Eigen::Index bias = m.params().index_of("decoder/linear_" + std::to_string(c.gnn.mlp_hidden_layers) + "/b");
+  for (int d = 0; d < 3; ++d) m.params().view(bias)(0, d) = static_cast<float>(a_norm[d]);
+  TrainingSettings s = tiny_settings();
+  Trainer t(m, scenes(1, 1), {}, s);
+  const auto scene = scenes(1, 1)[0];
+  Trainer::Sample clean{0, 6, {}};
+  // Only the float storage of the positions separates the prediction from the target.
+  EXPECT_LT(t.sample_loss(*scene, clean, nullptr, 1.0f, 0), 1e-5);
+  // With noise the target is a_true - (n_t - n_{t-1}): the last velocity's noise, of variance
+  // sigma^2 per dimension, against acc_std_eff^2 = acc_std^2 + sigma^2 = 2 sigma^2 here, so the
+  // expected loss is 0.5 (27 particles x 3 dims). Targets that also carried the position noise
+  // n_t (variance 11 sigma^2 for 5 velocities) would give about 6.
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const int K = c.features.num_velocities;
+  const Eigen::Index n = static_cast<Eigen::Index>(scene->positions.dims[1]);
+  Trainer::Sample noisy{0, 6, std::vector<Positions>(static_cast<std::size_t>(K + 1), Positions::Zero(n, 3))};
+  Positions nv = Positions::Zero(n, 3);
+  for (int k = 1; k <= K; ++k) {
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (int d = 0; d < 3; ++d) nv(i, d) += normal(rng) * s.noise_std / std::sqrt(double(K));
+    noisy.noise[static_cast<std::size_t>(k)] = noisy.noise[static_cast<std::size_t>(k - 1)] + nv;
+  }
+  const double loss = t.sample_loss(*scene, noisy, nullptr, 1.0f, 0);
+  EXPECT_GT(loss, 0.25);
+  EXPECT_LT(loss, 0.9);
+}
+
+// A model file written by hand from `config` attributes with a wrong value.
+void write_bad_checkpoint(const fs::path& file, const Model<float>& m, const std::string& attr, std::int64_t value) {
+  const fs::path good = file.string() + ".good.h5";
+  save_checkpoint(good, m);
+  io::H5File in = io::H5File::open(good, kModelSchema, kModelVersion);
+  io::H5File out = io::H5File::create(file, kModelSchema, kModelVersion);
+  io::Group ci = in.group("config");
+  io::Group co = out.create_group("config");
+  for (const char* a : {"mode", "container_lo", "container_hi", "vel_mean", "vel_std", "acc_mean", "acc_std"}) {
+    if (std::string(a) == "mode") co.set_attr(a, ci.get_attr<std::string>(a));
+    else co.set_attr(a, ci.get_attr<std::vector<double>>(a));
+  }
+  for (const char* a : {"radius", "dt", "particle_radius"}) co.set_attr(a, ci.get_attr<double>(a));
+  for (const char* a : {"num_velocities", "wall_features", "message_passing", "mlp_hidden_layers", "surface_particles"})
+    co.set_attr(a, attr == a ? static_cast<int>(value) : ci.get_attr<int>(a));
+  for (const char* a : {"latent", "node_in", "edge_in", "out_dim"})
+    co.set_attr(a, attr == a ? value : ci.get_attr<std::int64_t>(a));
+  io::Group pi = in.group("params"), po = out.create_group("params");
+  po.write("values", pi.read<Eigen::VectorXf>("values"));
+  io::Group si = pi.group("slices"), so = po.create_group("slices");
+  so.write_string("names", si.read_string("names"));
+  for (const char* a : {"rows", "cols", "offset"}) so.write(a, si.read<std::vector<std::int64_t>>(a));
+  out.commit();
+  fs::remove(good);
+}
+
+std::string load_error(const fs::path& file) {
+  try {
+    load_model(file);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Checkpoint, RoundTripKeepsConfigAndWeights) {
+  Model<float> m(tiny_config());
+  m.init(9);
+  const fs::path file = fs::temp_directory_path() / "surfsup_checkpoint_roundtrip.h5";
+  save_checkpoint(file, m);
+  const Checkpoint c = load_checkpoint(file);
+  EXPECT_FALSE(c.training.has_value());
+  EXPECT_TRUE((c.model.params().values().array() == m.params().values().array()).all());
+  EXPECT_EQ(c.model.config().features.vel_std, m.config().features.vel_std);
+  EXPECT_EQ(c.model.config().gnn.latent, m.config().gnn.latent);
+  fs::remove(file);
+}
+
+TEST(Checkpoint, MismatchedOrCorruptFilesGiveNamedErrors) {
+  Model<float> m(tiny_config());
+  m.init(9);
+  const fs::path dir = fs::temp_directory_path();
+  // A parameter table that the config does not build (latent changed).
+  const fs::path wrong_latent = dir / "surfsup_checkpoint_wrong_latent.h5";
+  write_bad_checkpoint(wrong_latent, m, "latent", 12);
+  EXPECT_NE(load_error(wrong_latent).find("parameter"), std::string::npos) << load_error(wrong_latent);
+  // A config that does not describe a valid model (node_in differs from the features).
+  const fs::path wrong_in = dir / "surfsup_checkpoint_wrong_node_in.h5";
+  write_bad_checkpoint(wrong_in, m, "node_in", 30);
+  EXPECT_NE(load_error(wrong_in).find("node_in"), std::string::npos) << load_error(wrong_in);
+  // Another schema.
+  const fs::path other = dir / "surfsup_checkpoint_other_schema.h5";
+  {
+    io::H5File f = io::H5File::create(other, "surfsup.trajectory", 1);
+    f.commit();
+  }
+  EXPECT_NE(load_error(other).find("schema"), std::string::npos) << load_error(other);
+  // Truncated file.
+  const fs::path cut = dir / "surfsup_checkpoint_truncated.h5";
+  save_checkpoint(cut, m);
+  fs::resize_file(cut, fs::file_size(cut) / 2);
+  EXPECT_NE(load_error(cut).find(cut.string()), std::string::npos) << load_error(cut);
+  for (const auto& f : {wrong_latent, wrong_in, other, cut}) fs::remove(f);
+}
+
+}  // namespace
+}  // namespace surfsup::model
