@@ -89,6 +89,7 @@ void Simulator<T>::evaluate(std::span<const Positions> history, ForwardMode mode
   }
   const Positions& nodes = in.history.back();
   graph_builder_.build(nodes, features.config().radius, graph_);
+  if (baseline_) remove_static_edges(graph_, static_cast<std::int32_t>(n));  // as in training
   node_feats_.resize(nodes.rows(), features.node_dim());
   edge_feats_.resize(graph_.num_edges(), kEdgeFeatureDim);
   features.forward<T>(in, graph_, node_feats_, edge_feats_);
