@@ -239,6 +239,22 @@ std::vector<int> picture_frames(int steps, int count) {
   return out;
 }
 
+// The region worth picturing: the surfaces and the fluid blocks down to the floor, padded.
+sdf::Aabb picture_box(const Problem& p, const sdf::Sdf& solid) {
+  sdf::Aabb b = solid.bounds();
+  if (!b.bounded()) return p.scene.container;
+  for (const auto& f : p.scene.fluid) {
+    b.lo = b.lo.cwiseMin(f.lo);
+    b.hi = b.hi.cwiseMax(f.hi);
+  }
+  b.lo.array() -= 0.1;
+  b.hi.array() += 0.1;
+  b.lo = b.lo.cwiseMax(p.scene.container.lo);
+  b.hi = b.hi.cwiseMin(p.scene.container.hi);
+  b.lo.z() = p.scene.container.lo.z();
+  return b;
+}
+
 void write_rollout_files(const fs::path& dir, const std::string& tag, const std::vector<Positions>& frames,
                          const sdf::SdfPtr& solid, const io::TriangleMesh& mesh, const Problem& p,
                          std::vector<std::string>& files) {
@@ -262,7 +278,7 @@ void write_rollout_files(const fs::path& dir, const std::string& tag, const std:
       sdf::RenderOptions ro;
       ro.width = 480;
       ro.height = 360;
-      ro.frame = p.scene.container;
+      ro.frame = picture_box(p, *solid);
       ro.shadows = false;
       ro.particles = &frames[static_cast<std::size_t>(f)];
       ro.particle_radius = p.scene.particle_radius;

@@ -228,3 +228,21 @@ TEST(LinearConstraint, Parses) {
 
 }  // namespace
 }  // namespace surfsup::design
+
+namespace surfsup::design {
+namespace {
+
+TEST(Problem, ShippedProblemsLoad) {
+  for (const char* f : {"problems/funnel.toml", "problems/bowl.toml", "problems/funnel_sweep.toml"}) {
+    SCOPED_TRACE(f);
+    const Problem p = load_problem(f);
+    EXPECT_EQ(p.checkpoint, std::filesystem::path("results/models/surfsup-small.h5"));
+    EXPECT_EQ(p.scene.container.hi.z(), 2.0);
+  }
+  const Problem sweep = load_problem("problems/funnel_sweep.toml");
+  ASSERT_TRUE(sweep.sweep.has_value());
+  EXPECT_EQ(sweep.sweep->starts, 8);
+}
+
+}  // namespace
+}  // namespace surfsup::design
