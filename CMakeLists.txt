@@ -56,3 +56,5 @@ if(SURFSUP_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+# Install rules and the CMake package (find_package(surfsup) -> surfsup::design).
+include(cmake/surfsup_install.cmake)

@@ -407,7 +407,7 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
     return options.progress ? options.progress(r) : true;
   });
 
-  const OptimizeResult res = optimizer->minimize(objective, space.to_x(s.theta_initial));
+  const OptimizeResult res = optimizer->minimize(objective, space.to_x(s.theta_initial));  // x0 exactly as below
   s.status = res.status;
   s.message = res.message;
   s.evaluations = objective.evaluations();
@@ -419,8 +419,9 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   // Initial and final designs: J of the start (its recorded evaluation if the start was
   // evaluated first, as every backend does) and the best recorded evaluation.
   s.J_initial = kNaN;
+  const Eigen::VectorXd x_initial = space.to_x(s.theta_initial);
   for (const auto& r : objective.history())
-    if (r.theta == s.theta_initial && r.status == EvalStatus::kOk) {
+    if (r.x == x_initial && r.status == EvalStatus::kOk) {
       s.J_initial = r.J;
       break;
     }

@@ -1,0 +1,201 @@
+// The C API (design/surfsup.h): handles wrap the C++ objects; every entry point catches every
+// exception and turns it into a status and a thread-local message.
+#include "design/surfsup.h"
+
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/version.h"
+#include "design/optimizers.h"
+#include "design/rollout_evaluator.h"
+#include "design/run.h"
+#include "io/mesh_io.h"
+#include "model/checkpoint.h"
+#include "sdf/marching_cubes.h"
+
+struct surfsup_model {
+  surfsup::model::Model<float> model;
+};
+
+struct surfsup_problem {
+  surfsup::design::Problem problem;
+  const surfsup_model* model = nullptr;
+  std::unique_ptr<surfsup::design::RolloutEvaluator<float>> evaluator;
+  Eigen::VectorXd current;
+};
+
+namespace {
+
+thread_local std::string g_error;
+
+surfsup_status fail_with(surfsup_status s, std::string message) {
+  g_error = std::move(message);
+  return s;
+}
+
+// Runs f, mapping exceptions to statuses.
+template <class F>
+surfsup_status guarded(F&& f) {
+  try {
+    return f();
+  } catch (const surfsup::Error& e) {
+    return fail_with(SURFSUP_INPUT_ERROR, e.what());
+  } catch (const std::exception& e) {
+    return fail_with(SURFSUP_INTERNAL_ERROR, e.what());
+  } catch (...) {
+    return fail_with(SURFSUP_INTERNAL_ERROR, "unknown exception");
+  }
+}
+
+surfsup_status finish_load(surfsup::design::Problem p, const surfsup_model* model, surfsup_problem** out) {
+  auto h = std::make_unique<surfsup_problem>();
+  h->problem = std::move(p);
+  h->model = model;
+  h->evaluator = std::make_unique<surfsup::design::RolloutEvaluator<float>>(h->problem, model->model);
+  h->current = h->problem.start();
+  *out = h.release();
+  return SURFSUP_OK;
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* surfsup_last_error(void) { return g_error.c_str(); }
+
+const char* surfsup_version(void) {
+  static const std::string v = std::string("surfsup ") + surfsup::kVersion;
+  return v.c_str();
+}
+
+surfsup_status surfsup_model_load(const char* path, surfsup_model** out) {
+  if (!path || !out) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_model_load: null argument");
+  *out = nullptr;
+  return guarded([&] {
+    *out = new surfsup_model{surfsup::model::load_model(path)};
+    return SURFSUP_OK;
+  });
+}
+
+void surfsup_model_free(surfsup_model* model) { delete model; }
+
+surfsup_status surfsup_problem_load_file(const char* path, const surfsup_model* model, surfsup_problem** out) {
+  if (!path || !model || !out) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_load_file: null argument");
+  *out = nullptr;
+  return guarded([&] { return finish_load(surfsup::design::load_problem(path), model, out); });
+}
+
+surfsup_status surfsup_problem_load_string(const char* text, const char* source, const surfsup_model* model,
+                                           surfsup_problem** out) {
+  if (!text || !model || !out) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_load_string: null argument");
+  *out = nullptr;
+  return guarded([&] {
+    return finish_load(surfsup::design::load_problem_text(text, source ? source : "problem string"), model, out);
+  });
+}
+
+void surfsup_problem_free(surfsup_problem* problem) { delete problem; }
+
+int surfsup_problem_dim(const surfsup_problem* problem) {
+  return problem ? static_cast<int>(problem->problem.design.parameters.size()) : -1;
+}
+
+surfsup_status surfsup_problem_parameter(const surfsup_problem* problem, int i, const char** name, double* start,
+                                         double* lower, double* upper) {
+  if (!problem) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_parameter: null problem");
+  if (i < 0 || i >= surfsup_problem_dim(problem))
+    return fail_with(SURFSUP_INVALID_ARGUMENT, fmt::format("surfsup_problem_parameter: index {} outside [0, {})", i,
+                                                           surfsup_problem_dim(problem)));
+  const auto& ps = problem->problem.design.parameters[static_cast<std::size_t>(i)];
+  if (name) *name = ps.name.c_str();
+  if (start) *start = ps.value;
+  if (lower) *lower = ps.lower;
+  if (upper) *upper = ps.upper;
+  return SURFSUP_OK;
+}
+
+surfsup_status surfsup_problem_evaluate(surfsup_problem* problem, const double* theta, double* J, double* grad) {
+  if (!problem || !theta || !J) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_evaluate: null argument");
+  *J = std::numeric_limits<double>::quiet_NaN();
+  return guarded([&] {
+    const int n = surfsup_problem_dim(problem);
+    const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(theta, n);
+    const surfsup::design::EvaluatorResult r = problem->evaluator->evaluate(t, grad != nullptr);
+    if (r.status != surfsup::design::EvalStatus::kOk)
+      return fail_with(SURFSUP_EVALUATION_FAILED,
+                       fmt::format("evaluation failed ({}): {}", surfsup::design::to_string(r.status), r.message));
+    *J = r.value;
+    if (grad) Eigen::Map<Eigen::VectorXd>(grad, n) = r.grad;
+    return SURFSUP_OK;
+  });
+}
+
+surfsup_status surfsup_problem_optimize(surfsup_problem* problem, const char* output_dir, surfsup_progress_fn progress,
+                                        void* user_data, double* theta_final, double* J_final) {
+  if (!problem) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_optimize: null problem");
+  return guarded([&] {
+    surfsup::design::RunOptions o;
+    o.verbose = false;
+    if (output_dir) o.dir = output_dir;
+    o.start = problem->current;
+    if (progress)
+      o.progress = [&](const surfsup::design::EvaluationRecord& r) {
+        return progress(r.index, r.J, r.theta.data(), static_cast<int>(r.theta.size()), user_data) == 0;
+      };
+    const surfsup::design::RunSummary s = surfsup::design::run_design(problem->problem, problem->model->model, o);
+    problem->current = s.theta_final;
+    if (theta_final) Eigen::Map<Eigen::VectorXd>(theta_final, s.theta_final.size()) = s.theta_final;
+    if (J_final) *J_final = s.J_final;
+    switch (s.status) {
+      case surfsup::design::OptimizeStatus::kConverged: return SURFSUP_OK;
+      case surfsup::design::OptimizeStatus::kStopped:
+        // Running out of the problem's own evaluation budget is a normal end.
+        if (s.message.find("max_evaluations") != std::string::npos || s.message.find("max_seconds") != std::string::npos)
+          return SURFSUP_OK;
+        return fail_with(SURFSUP_STOPPED, "stopped: " + s.message);
+      default:
+        return fail_with(SURFSUP_EVALUATION_FAILED,
+                         fmt::format("{}: {}", surfsup::design::to_string(s.status), s.message));
+    }
+  });
+}
+
+surfsup_status surfsup_problem_current_design(const surfsup_problem* problem, double* theta) {
+  if (!problem || !theta) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_current_design: null argument");
+  Eigen::Map<Eigen::VectorXd>(theta, problem->current.size()) = problem->current;
+  return SURFSUP_OK;
+}
+
+surfsup_status surfsup_problem_set_design(surfsup_problem* problem, const double* theta) {
+  if (!problem || !theta) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_set_design: null argument");
+  return guarded([&] {
+    const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(theta, surfsup_problem_dim(problem));
+    const double v = problem->evaluator->space().violation(t);
+    if (v > 0) surfsup::fail("surfsup_problem_set_design: the design violates its bounds or linear constraints by {}", v);
+    problem->evaluator->surface_at(t);  // throws if not a valid shape
+    problem->current = t;
+    return SURFSUP_OK;
+  });
+}
+
+surfsup_status surfsup_problem_export_mesh(const surfsup_problem* problem, const char* path, int resolution) {
+  if (!problem || !path) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_export_mesh: null argument");
+  if (resolution < 8 || resolution > 1024)
+    return fail_with(SURFSUP_INVALID_ARGUMENT, fmt::format("surfsup_problem_export_mesh: resolution {} outside [8, 1024]", resolution));
+  return guarded([&] {
+    const surfsup::sdf::SdfPtr s = problem->evaluator->surface_at(problem->current);
+    surfsup::sdf::Aabb b = s->bounds();
+    if (!b.bounded()) b = problem->problem.scene.container;
+    const double margin = 3.0 * (b.hi - b.lo).maxCoeff() / resolution;
+    surfsup::io::write_mesh(path, surfsup::sdf::mesh_sdf(*s, b.lo.array() - margin, b.hi.array() + margin, resolution));
+    return SURFSUP_OK;
+  });
+}
+
+}  // extern "C"
