@@ -9,6 +9,8 @@ void add_mesh_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
 void add_train_command(CLI::App& app);
+void add_rollout_command(CLI::App& app);
+void add_evaluate_command(CLI::App& app);
 void add_design_command(CLI::App& app);
 
 }  // namespace surfsup::apps

@@ -78,7 +78,7 @@ void write_trajectory(const std::filesystem::path& path, const Trajectory& t) {
   file.set_attr("num_surfaces", t.num_surfaces);
   file.set_attr("status", t.status);
   file.set_attr("software_version", t.software_version.empty() ? std::string(kVersion) : t.software_version);
-  file.set_attr("solver", std::string("DFSPH"));
+  file.set_attr("solver", t.solver);
   file.set_attr("boundary", std::string("volume maps: kernel-weighted solid volume from the SDF on a grid (sph/volume_map.h)"));
   file.set_attr("cfl", s.cfl);
   file.set_attr("viscosity_xsph", s.xsph);
@@ -116,6 +116,7 @@ Trajectory read_trajectory(const std::filesystem::path& path) {
   t.num_surfaces = file.get_attr<int>("num_surfaces");
   t.status = file.get_attr<std::string>("status");
   t.software_version = file.get_attr<std::string>("software_version");
+  if (file.has_attr("solver")) t.solver = file.get_attr<std::string>("solver");
   const std::size_t f = t.positions.dims[0];
   if (t.times.size() != f || t.steps.size() != f || t.avg_density_error.size() != f)
     fail("{}: {} frames of positions but {} times", path.string(), f, t.times.size());

@@ -36,6 +36,8 @@ struct Trajectory {
   std::int64_t seed = 0;
   std::string status = "ok";
   std::string software_version;
+  // Who made the positions: "DFSPH" (the ground truth) or a learned model's description.
+  std::string solver = "DFSPH";
 
   int num_frames() const { return static_cast<int>(positions.dims[0]); }
   int num_particles() const { return static_cast<int>(positions.dims[1]); }

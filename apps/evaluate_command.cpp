@@ -1,0 +1,248 @@
+// surfsup evaluate --models A.h5,B.h5 --sets DIR:split,... [--scenes N] [--steps N] [--projection]
+// [-o results/eval/table1]: learned rollouts of every test scene with every model, compared with
+// the SPH ground truth (model/metrics.h), tabulated as Table 1 of SURFSUP: one row per test set,
+// one column group per model (and, with --projection, a column for each SURFSUP model with the
+// zero-penetration projection). Writes <output>.md and <output>.json.
+//
+// Per set and model: mean Chamfer (mean over scenes of each rollout's mean over frames), Chamfer
+// surface (mean over scenes of each rollout's sum over frames), inside (mean over scenes of the
+// particle-frames with F < 0), mean F inside (over all inside particle-frames of the set),
+// diverged (rollouts that ended early: a non-finite coordinate or a particle out of the
+// container), the mean wall time per step and graph size. Rollouts run two at a time, one per
+// core (each single-threaded), so the step times are comparable between models of one run.
+#include <atomic>
+#include <cmath>
+#include <functional>
+#include <mutex>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <omp.h>
+
+#include "apps/commands.h"
+#include "apps/learned_rollout.h"
+#include "apps/training_data.h"
+#include "core/atomic_path.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "model/checkpoint.h"
+
+namespace surfsup::apps {
+namespace fs = std::filesystem;
+namespace {
+
+struct Args {
+  std::string models, sets, output = "results/eval/table1";
+  int scenes = -1, steps = -1;
+  bool projection = false;
+};
+
+struct Column {
+  std::string name;
+  const model::Model<float>* model;
+  bool project;
+};
+
+struct Cell {
+  int scenes = 0, diverged = 0;
+  double chamfer = 0, chamfer_surface = 0, inside = 0, f_inside_sum = 0;
+  std::int64_t inside_count = 0;
+  double step_seconds = 0, nodes = 0, edges = 0;
+  std::vector<std::string> failures;
+};
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= s.size()) {
+    const std::size_t end = s.find(',', start);
+    const std::string item = s.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    if (!item.empty()) out.push_back(item);
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return out;
+}
+
+void run(const Args& a) {
+  const auto model_files = split_list(a.models);
+  const auto set_specs = split_list(a.sets);
+  if (model_files.empty()) fail("--models: no model given");
+  if (set_specs.empty()) fail("--sets: no test set given");
+  std::vector<std::unique_ptr<model::Model<float>>> models;
+  std::vector<Column> cols;
+  for (const auto& f : model_files) {
+    models.push_back(std::make_unique<model::Model<float>>(model::load_model(f)));
+    const std::string stem = fs::path(f).stem().string();
+    cols.push_back({stem, models.back().get(), false});
+  }
+  if (a.projection)
+    for (std::size_t i = 0; i < model_files.size(); ++i)
+      if (models[i]->config().features.mode == model::FeatureMode::kSurfsup)
+        cols.push_back({cols[i].name + " + projection", models[i].get(), true});
+
+  struct Set {
+    std::string label;
+    DatasetIndex index;
+    std::string split;
+  };
+  std::vector<Set> sets;
+  for (const auto& spec : set_specs) {
+    const auto colon = spec.rfind(':');
+    if (colon == std::string::npos) fail("--sets: '{}' is not DIR:split (e.g. data/prim_ood:test)", spec);
+    Set s{spec, read_dataset_index(spec.substr(0, colon)), spec.substr(colon + 1)};
+    s.label = s.index.name;
+    (void)s.index.split(s.split);  // Error for an unknown split
+    sets.push_back(std::move(s));
+  }
+
+  std::vector<std::vector<Cell>> table(sets.size(), std::vector<Cell>(cols.size()));
+  const int saved_levels = omp_get_max_active_levels();
+  omp_set_max_active_levels(1);
+  for (std::size_t si = 0; si < sets.size(); ++si) {
+    const Set& set = sets[si];
+    const auto& files = set.index.split(set.split);
+    const int n = a.scenes < 0 ? static_cast<int>(files.size()) : std::min<int>(a.scenes, static_cast<int>(files.size()));
+    std::vector<std::pair<int, std::size_t>> jobs;  // (scene, column)
+    for (int i = 0; i < n; ++i)
+      for (std::size_t c = 0; c < cols.size(); ++c) jobs.emplace_back(i, c);
+    Progress progress(fmt::format("evaluate {}", set.label), static_cast<std::int64_t>(jobs.size()));
+    std::mutex mutex;
+    std::atomic<int> done{0};
+    std::exception_ptr error;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(2)
+    for (std::size_t j = 0; j < jobs.size(); ++j) {
+      try {
+        const auto [scene, c] = jobs[j];
+        const fs::path file = set.index.dir / files[static_cast<std::size_t>(scene)];
+        const sph::Trajectory truth = sph::read_trajectory(file);
+        const Column& col = cols[c];
+        check_model_matches(col.model->config(), truth.settings.frame_dt, truth.settings.particle_radius,
+                            truth.container_min, truth.container_max, file.string());
+        model::RolloutOptions opt;
+        opt.simulator.project = col.project;
+        const LearnedRollout r = rollout_from_trajectory(*col.model, truth, a.steps, opt);
+        std::lock_guard lock(mutex);
+        Cell& cell = table[si][c];
+        ++cell.scenes;
+        if (!r.result.status.ok()) {
+          ++cell.diverged;
+          cell.failures.push_back(fmt::format("{}: {}", file.string(), r.result.status.describe()));
+        }
+        if (r.metrics) {
+          cell.chamfer += r.metrics->mean_chamfer;
+          cell.chamfer_surface += r.metrics->chamfer_surface;
+          cell.inside += static_cast<double>(r.metrics->inside);
+          cell.inside_count += r.metrics->inside;
+          cell.f_inside_sum += r.metrics->mean_f_inside * static_cast<double>(r.metrics->inside);
+        }
+        cell.step_seconds += r.mean_step_seconds;
+        cell.nodes += r.mean_nodes;
+        cell.edges += r.mean_edges;
+      } catch (...) {
+        std::lock_guard lock(mutex);
+        if (!error) error = std::current_exception();
+      }
+      const int d = ++done;
+      if (omp_get_thread_num() == 0) progress.update(d);
+    }
+    progress.finish();
+    if (error) {
+      omp_set_max_active_levels(saved_levels);
+      std::rethrow_exception(error);
+    }
+  }
+  omp_set_max_active_levels(saved_levels);
+
+  // Tables.
+  nlohmann::json json;
+  json["models"] = model_files;
+  json["steps"] = a.steps;
+  json["scenes_per_set"] = a.scenes;
+  std::string md = "# Table 1: learned rollouts against the SPH ground truth\n\n";
+  md += fmt::format("Command: `surfsup evaluate --models {} --sets {}{}{}{}`\n\n", a.models, a.sets,
+                    a.scenes >= 0 ? fmt::format(" --scenes {}", a.scenes) : "",
+                    a.steps >= 0 ? fmt::format(" --steps {}", a.steps) : "", a.projection ? " --projection" : "");
+  md += "Every metric is per rollout, averaged over the scenes of a set (model/metrics.h): Chamfer surface "
+        "restricts both clouds to particles with F < R; inside counts predicted particles with F < 0 over all "
+        "frames. Rollouts start from each trajectory's first 6 frames and run to its end; two run at a time, one "
+        "per core, so step times compare between columns of one run.\n\n";
+  struct Metric {
+    const char* title;
+    std::function<std::string(const Cell&)> value;
+  };
+  auto per_scene = [](const Cell& c, double v) { return v / std::max(1, c.scenes); };
+  const std::vector<Metric> metrics{
+      {"Mean Chamfer distance (m)", [&](const Cell& c) { return fmt::format("{:.4e}", per_scene(c, c.chamfer)); }},
+      {"Chamfer surface (m, summed over frames)",
+       [&](const Cell& c) { return fmt::format("{:.4e}", per_scene(c, c.chamfer_surface)); }},
+      {"Particles inside the surface (particle-frames per rollout)",
+       [&](const Cell& c) { return fmt::format("{:.1f}", per_scene(c, c.inside)); }},
+      {"Mean F of inside particles (m)",
+       [&](const Cell& c) {
+         return fmt::format("{:.3e}", c.inside_count > 0 ? c.f_inside_sum / static_cast<double>(c.inside_count) : 0.0);
+       }},
+      {"Diverged rollouts (of scenes)", [&](const Cell& c) { return fmt::format("{} / {}", c.diverged, c.scenes); }},
+      {"Wall time per step (ms)", [&](const Cell& c) { return fmt::format("{:.2f}", 1e3 * per_scene(c, c.step_seconds)); }},
+      {"Graph nodes per step", [&](const Cell& c) { return fmt::format("{:.0f}", per_scene(c, c.nodes)); }},
+      {"Graph edges per step", [&](const Cell& c) { return fmt::format("{:.0f}", per_scene(c, c.edges)); }},
+  };
+  for (const Metric& metric : metrics) {
+    md += fmt::format("## {}\n\n| set | scenes |", metric.title);
+    std::string rule = "|---|---:|";
+    for (const auto& c : cols) {
+      md += fmt::format(" {} |", c.name);
+      rule += "---:|";
+    }
+    md += "\n" + rule + "\n";
+    for (std::size_t si = 0; si < sets.size(); ++si) {
+      md += fmt::format("| {} ({}) | {} |", sets[si].label, sets[si].split, table[si].empty() ? 0 : table[si][0].scenes);
+      for (std::size_t c = 0; c < cols.size(); ++c) md += fmt::format(" {} |", metric.value(table[si][c]));
+      md += "\n";
+    }
+    md += "\n";
+  }
+  for (std::size_t si = 0; si < sets.size(); ++si) {
+    nlohmann::json row;
+    row["set"] = sets[si].label;
+    row["split"] = sets[si].split;
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      const Cell& cell = table[si][c];
+      const double k = std::max(1, cell.scenes);
+      const double f_inside = cell.inside_count > 0 ? cell.f_inside_sum / static_cast<double>(cell.inside_count) : 0.0;
+      row["columns"][cols[c].name] = {{"scenes", cell.scenes},
+                                      {"mean_chamfer", cell.chamfer / k},
+                                      {"chamfer_surface", cell.chamfer_surface / k},
+                                      {"inside", cell.inside / k},
+                                      {"mean_f_inside", f_inside},
+                                      {"diverged", cell.diverged},
+                                      {"failures", cell.failures},
+                                      {"ms_per_step", 1e3 * cell.step_seconds / k},
+                                      {"nodes", cell.nodes / k},
+                                      {"edges", cell.edges / k}};
+    }
+    json["rows"].push_back(row);
+  }
+  const fs::path out(a.output);
+  if (!out.parent_path().empty()) fs::create_directories(out.parent_path());
+  write_file_atomic(fs::path(a.output + ".md"), md);
+  write_file_atomic(fs::path(a.output + ".json"), json.dump(2) + "\n");
+  fmt::print("{}", md);
+  fmt::print("written: {}.md, {}.json\n", a.output, a.output);
+}
+
+}  // namespace
+
+void add_evaluate_command(CLI::App& app) {
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("evaluate", "Roll models out on test sets and tabulate the metrics (Table 1)");
+  cmd->add_option("--models", a->models, "comma-separated model checkpoints")->required();
+  cmd->add_option("--sets", a->sets, "comma-separated DIR:split test sets (e.g. data/prim_ood:test)")->required();
+  cmd->add_option("--scenes", a->scenes, "only the first N scenes of each set")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--steps", a->steps, "steps per rollout (default: to each trajectory's end)")->check(CLI::Range(1, 1000000));
+  cmd->add_flag("--projection", a->projection, "add a column per SURFSUP model with the zero-penetration projection");
+  cmd->add_option("-o,--output", a->output, "output path without extension (default results/eval/table1)");
+  cmd->callback([a] { run(*a); });
+}
+
+}  // namespace surfsup::apps

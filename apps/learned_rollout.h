@@ -1,0 +1,45 @@
+#pragma once
+// Learned rollouts from the CLI's inputs (trajectory files, scene files) and their comparison
+// with the ground truth: shared by `surfsup rollout` and `surfsup evaluate`.
+#include <optional>
+#include <string>
+
+#include "model/metrics.h"
+#include "model/model.h"
+#include "model/rollout.h"
+#include "sdf/sdf.h"
+#include "sph/scene.h"
+#include "sph/trajectory.h"
+
+namespace surfsup::apps {
+
+struct LearnedRollout {
+  model::RolloutResult result;      // frames[0] = the last history frame
+  int first_frame = 0;              // frame index of result.frames[0] in the output trajectory
+  std::vector<model::Positions> history;  // the initial history (num_velocities + 1 frames)
+  sdf::SdfPtr surface;              // may be null
+  std::optional<model::RolloutMetrics> metrics;  // against the ground truth, when known
+  double mean_step_seconds = 0.0;
+  double mean_nodes = 0.0, mean_edges = 0.0;
+};
+
+// Errors unless the model was trained for this frame spacing, particle radius and container.
+void check_model_matches(const model::ModelConfig& config, double dt, double particle_radius,
+                         const Eigen::Vector3d& container_lo, const Eigen::Vector3d& container_hi,
+                         const std::string& what);
+
+// From the first num_velocities + 1 frames of `truth`, `steps` steps (-1: to the trajectory's
+// end); metrics compare every predicted frame with the true one (alpha = the model's R).
+LearnedRollout rollout_from_trajectory(const model::Model<float>& model, const sph::Trajectory& truth, int steps,
+                                       const model::RolloutOptions& options);
+// From a scene's initial state (its velocities held constant over the history), `steps` steps
+// (-1: the scene's duration).
+LearnedRollout rollout_from_scene(const model::Model<float>& model, const sph::Scene& scene, int steps,
+                                  const model::RolloutOptions& options);
+
+// The rollout as a trajectory file (same layout as the SPH output): the history frames and then
+// the predicted ones; per-frame SPH diagnostics are zero. The container and surface are recorded.
+sph::Trajectory to_trajectory(const LearnedRollout& r, const model::ModelConfig& config, const std::string& solver,
+                              const Eigen::Vector3d& container_lo, const Eigen::Vector3d& container_hi);
+
+}  // namespace surfsup::apps

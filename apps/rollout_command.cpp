@@ -1,0 +1,129 @@
+// surfsup rollout --model M.h5 (--scene S.toml | --data T.h5) [--steps N] -o out.h5 [--vtk DIR]
+// [--png DIR] [--png-every K] [--project]: a learned rollout (model/rollout.h), written in the
+// trajectory layout of the SPH output (sph/trajectory.h; attribute solver names the model). From
+// a trajectory, the first num_velocities + 1 frames seed it and the metrics against the rest are
+// printed; PNG frames then show the prediction (left) next to the ground truth (right).
+#include <fmt/format.h>
+
+#include "apps/commands.h"
+#include "apps/learned_rollout.h"
+#include "core/error.h"
+#include "io/hdf5.h"
+#include "io/png.h"
+#include "io/vtk.h"
+#include "model/checkpoint.h"
+#include "sdf/primitives.h"
+#include "sdf/render.h"
+
+namespace surfsup::apps {
+namespace fs = std::filesystem;
+namespace {
+
+struct Args {
+  std::string model, scene, data, out, vtk, png;
+  int steps = -1, png_every = 10;
+  bool project = false;
+};
+
+model::Positions frame_positions(const io::Tensor3f& x, int f) {
+  const auto n = static_cast<Eigen::Index>(x.dims[1]);
+  model::Positions p(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (int d = 0; d < 3; ++d) p(i, d) = x.data[(static_cast<std::size_t>(f) * x.dims[1] + i) * 3 + d];
+  return p;
+}
+
+io::Image side_by_side(const io::Image& a, const io::Image& b) {
+  io::Image out(a.width + b.width, std::max(a.height, b.height), {255, 255, 255});
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) out.set(x, y, a.at(x, y));
+  for (int y = 0; y < b.height; ++y)
+    for (int x = 0; x < b.width; ++x) out.set(a.width + x, y, b.at(x, y));
+  return out;
+}
+
+void run(const Args& a) {
+  if (a.scene.empty() == a.data.empty()) fail("give exactly one of --scene and --data");
+  const model::Model<float> m = model::load_model(a.model);
+  model::RolloutOptions opt;
+  opt.simulator.project = a.project;
+  LearnedRollout r;
+  std::optional<sph::Trajectory> truth;
+  Eigen::Vector3d lo, hi;
+  if (!a.data.empty()) {
+    truth = sph::read_trajectory(a.data);
+    lo = truth->container_min;
+    hi = truth->container_max;
+    check_model_matches(m.config(), truth->settings.frame_dt, truth->settings.particle_radius, lo, hi, a.data);
+    r = rollout_from_trajectory(m, *truth, a.steps, opt);
+  } else {
+    const sph::Scene scene = sph::load_scene(a.scene);
+    lo = scene.container.lo;
+    hi = scene.container.hi;
+    check_model_matches(m.config(), scene.settings.frame_dt, scene.settings.particle_radius, lo, hi, a.scene);
+    r = rollout_from_scene(m, scene, a.steps, opt);
+  }
+  const std::string solver = fmt::format("learned: {} ({} L = {}, M = {}{})", fs::path(a.model).filename().string(),
+                                         to_string(m.config().features.mode), m.config().gnn.latent,
+                                         m.config().gnn.message_passing, a.project ? ", projected" : "");
+  const sph::Trajectory out = to_trajectory(r, m.config(), solver, lo, hi);
+  sph::write_trajectory(a.out, out);
+  fmt::print("{}: {} steps, status {}, {:.2f} ms per step, {:.0f} nodes and {:.0f} edges per step\n", a.out,
+             r.result.steps_run(), r.result.status.describe(), 1e3 * r.mean_step_seconds, r.mean_nodes, r.mean_edges);
+  if (r.metrics) {
+    const auto& mt = *r.metrics;
+    fmt::print("vs ground truth over {} frames: mean Chamfer {:.4e} m, Chamfer surface {:.4e} m, inside {} (mean F {:.3e} m)\n",
+               mt.frames, mt.mean_chamfer, mt.chamfer_surface, mt.inside, mt.mean_f_inside);
+  }
+
+  const int frames = out.num_frames();
+  if (!a.vtk.empty()) {
+    fs::create_directories(a.vtk);
+    std::vector<std::pair<double, std::string>> list;
+    for (int f = 0; f < frames; ++f) {
+      const std::string name = fmt::format("frame_{:05d}.vtp", f);
+      io::write_vtp_points(fs::path(a.vtk) / name, frame_positions(out.positions, f), {});
+      list.emplace_back(out.times[static_cast<std::size_t>(f)], name);
+    }
+    io::write_pvd(fs::path(a.vtk) / "rollout.pvd", list);
+  }
+  if (!a.png.empty()) {
+    fs::create_directories(a.png);
+    const sdf::SdfPtr shown = r.surface ? r.surface : std::make_shared<sdf::Plane>(Eigen::Vector3d::UnitZ(), lo.z() - 1e-3);
+    sdf::RenderOptions ro;
+    ro.width = 480;
+    ro.height = 400;
+    ro.frame = {lo, hi};
+    ro.particle_radius = m.config().particle_radius;
+    for (int f = 0; f < frames; f += a.png_every) {
+      const model::Positions p = frame_positions(out.positions, f);
+      ro.particles = &p;
+      io::Image img = sdf::render(*shown, ro);
+      if (truth && f < truth->num_frames()) {
+        const model::Positions q = frame_positions(truth->positions, f);
+        ro.particles = &q;
+        img = side_by_side(img, sdf::render(*shown, ro));
+      }
+      io::write_png(fs::path(a.png) / fmt::format("frame_{:05d}.png", f), img);
+    }
+  }
+}
+
+}  // namespace
+
+void add_rollout_command(CLI::App& app) {
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("rollout", "Roll a learned model out from a scene or from a trajectory's first frames");
+  cmd->add_option("--model", a->model, "model checkpoint (HDF5)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--scene", a->scene, "scene TOML (initial state)")->check(CLI::ExistingFile);
+  cmd->add_option("--data", a->data, "trajectory HDF5 (first frames; compared with the rest)")->check(CLI::ExistingFile);
+  cmd->add_option("--steps", a->steps, "steps (default: to the trajectory's end or the scene's duration)")->check(CLI::Range(0, 1000000));
+  cmd->add_option("-o,--output", a->out, "output trajectory (HDF5)")->required();
+  cmd->add_option("--vtk", a->vtk, "folder for ParaView files (frame_*.vtp + rollout.pvd)");
+  cmd->add_option("--png", a->png, "folder for PNG pictures (prediction | ground truth)");
+  cmd->add_option("--png-every", a->png_every, "frame stride of the pictures")->check(CLI::Range(1, 100000));
+  cmd->add_flag("--project", a->project, "zero-penetration projection after each step");
+  cmd->callback([a] { run(*a); });
+}
+
+}  // namespace surfsup::apps
