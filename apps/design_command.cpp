@@ -1,4 +1,4 @@
-// surfsup design <problem.toml> [--resume] [-o DIR] [--max-evaluations N]: solves a design
+// surfsup design <problem.toml> [--resume] [-o DIR] [--max-evaluations N] [--backend B]: solves a design
 // problem (design/problem.h) with the learned model, verifies the result with SPH and writes
 // results/<problem>/ (design/run.h). Ctrl-C stops after the evaluation under way, with every
 // output written; --resume continues from history.h5. A problem with a [sweep] runs every start
@@ -33,6 +33,7 @@ void add_design_command(CLI::App& app) {
     std::string problem, out;
     bool resume = false;
     int max_evaluations = -1;
+    std::string backend;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("design", "Optimise a shape for a design problem, verify it with SPH, write a report");
@@ -40,8 +41,20 @@ void add_design_command(CLI::App& app) {
   cmd->add_flag("--resume", a->resume, "continue the run recorded in <output>/history.h5");
   cmd->add_option("-o,--output", a->out, "output folder (default: the problem's [output] dir, results/<name>)");
   cmd->add_option("--max-evaluations", a->max_evaluations, "override [optimizer] max_evaluations")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--backend", a->backend,
+                  "override [optimizer] backend: nlopt:<ALGORITHM>, ipopt or ceres (the file's backend options are "
+                  "dropped: they belong to its own backend)");
   cmd->callback([a] {
     design::Problem p = design::load_problem(a->problem);
+    if (!a->backend.empty()) {
+      const auto colon = a->backend.find(':');
+      p.optimizer.backend = a->backend.substr(0, colon);
+      p.optimizer.algorithm = colon == std::string::npos ? (p.optimizer.backend == "nlopt" ? "LD_MMA" : "")
+                                                         : a->backend.substr(colon + 1);
+      p.optimizer.algorithm_where = p.optimizer.where = "--backend";
+      p.optimizer.options.clear();
+      design::make_optimizer(p.optimizer, static_cast<int>(p.design.linear.size()), design::rollout_rows(p));
+    }
     if (a->max_evaluations >= 0) p.optimizer.max_evaluations = a->max_evaluations;
     if (!a->out.empty()) p.output.dir = a->out;
     if (!std::filesystem::exists(p.checkpoint))

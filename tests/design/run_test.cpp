@@ -15,6 +15,7 @@
 #include "design/optimizers.h"
 #include "design/rollout_evaluator.h"
 #include "design/run.h"
+#include "design/sweep.h"
 #include "tests/design/problem_text.h"
 #include "tests/design/tiny_model.h"
 
@@ -75,6 +76,26 @@ lower = 0.1
   }
   // An invalid shape is a failed evaluation, not an exception.
   EXPECT_EQ(ev.evaluate(Eigen::Vector2d(0.1, 0.15), true).status, EvalStatus::kInvalidShape);
+}
+
+TEST(RolloutEvaluator, ObjectiveGradientInOptimiserUnitsMatchesFiniteDifferences) {
+  // Objective::evaluate: f = -J (maximised), x = theta / scale, df/dx = -scale dJ/dtheta.
+  const Problem p = load_problem_text(run_problem("unused"), "run.toml");
+  const model::Model<double> m = test::tiny_model<double>();
+  RolloutEvaluator<double> ev(p, m);
+  Objective obj(ev.space(), ev, {}, {});
+  const Eigen::VectorXd x = ev.space().to_x(Eigen::Vector2d(0.18, 0.07));
+  const Eigen::VectorXd g = obj.evaluate(x, true).grad;
+  for (int i = 0; i < 2; ++i) {
+    const double h = 1e-6;
+    Eigen::VectorXd a = x, b = x;
+    a[i] += h;
+    b[i] -= h;
+    const double fa = obj.evaluate(a, false).f, fb = obj.evaluate(b, false).f;
+    const double fd = (fa - fb) / (2 * h);
+    EXPECT_NEAR(g[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "df/dx_" << i;
+    EXPECT_GT(std::abs(g[i]), 1e-8);
+  }
 }
 
 TEST(DesignRun, WritesEveryOutputFile) {
@@ -151,6 +172,44 @@ TEST(DesignRun, ResumeContinuesFromTheHistory) {
   EXPECT_THROW(run_design(other, m, orr), Error);
   fs::remove_all(full_dir);
   fs::remove_all(cut_dir);
+}
+
+TEST(Sweep, ListStartsRunInParallelAndAreSummarised) {
+  const fs::path dir = temp_dir("sweep");
+  std::string t = run_problem(dir, "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 2\n");
+  t += "\n[sweep]\nmethod = \"list\"\ndesigns = [[0.12, 0.05], [0.2, 0.1]]\nparallel = 2\n";
+  Problem p = load_problem_text(t, "sweep.toml");
+  p.output.verify_sph = false;
+  const model::Model<float> m = test::tiny_model<float>();
+  RunOptions o;
+  o.verbose = false;
+  const SweepSummary s = run_sweep(p, m, o);
+  ASSERT_EQ(s.starts.size(), 2u);
+  for (const SweepStart& st : s.starts) {
+    EXPECT_EQ(st.run.evaluations, 2);
+    EXPECT_TRUE(fs::exists(dir / fmt::format("start_{}", st.index) / "history.h5"));
+  }
+  EXPECT_TRUE(s.starts[1].theta0.isApprox(Eigen::Vector2d(0.2, 0.1)));
+  EXPECT_GE(s.best_start, 0);
+  for (const char* f : {"sweep.md", "sweep.csv", "robustness.png", "parameters.png", "summary.json", "final_design.stl"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  fs::remove_all(dir);
+}
+
+TEST(Sweep, LatinHypercubeStartsCoverEveryStratum) {
+  std::string t = run_problem("unused");
+  t = test::edit(t, "linear = [\"r1 - r2 >= 0.02\"]\n", "");
+  t += "\n[sweep]\nmethod = \"lhs\"\nstarts = 6\n";
+  t = test::edit(t, "upper = 0.2\n", "upper = 0.05\n");  // r2 < r1 always: every draw is a funnel
+  const Problem p = load_problem_text(t, "lhs.toml");
+  const std::vector<Eigen::VectorXd> starts = sweep_starts(p);
+  ASSERT_EQ(starts.size(), 6u);
+  for (int i = 0; i < 2; ++i) {
+    const ParameterSpec& ps = p.design.parameters[static_cast<std::size_t>(i)];
+    std::vector<int> hits(6, 0);
+    for (const auto& s : starts) ++hits[static_cast<std::size_t>(std::min(5.0, std::floor(6 * (s[i] - ps.lower) / (ps.upper - ps.lower))))];
+    for (int k = 0; k < 6; ++k) EXPECT_EQ(hits[static_cast<std::size_t>(k)], 1) << "parameter " << i << " stratum " << k;
+  }
 }
 
 }  // namespace
