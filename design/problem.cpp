@@ -13,6 +13,7 @@
 #include "design/objectives.h"
 #include "model/model.h"
 #include "sdf/surface_toml.h"
+#include "sph/trajectory.h"
 
 namespace surfsup::design {
 namespace {
@@ -83,7 +84,7 @@ OptionValue read_option(const TomlReader& o, const std::string& key, const toml:
 
 void parse_scene(const TomlReader& root, Problem& p) {
   const TomlReader s = root.sub("scene");
-  s.allow_only({"container", "steps", "dt", "particle_radius", "fluid", "surfaces", "sph"});
+  s.allow_only({"container", "steps", "dt", "particle_radius", "fluid", "particles", "particles_frame", "surfaces", "sph"});
   SceneSpec& sc = p.scene;
   sc.where = loc_of(root, "scene");
   const TomlReader c = s.sub("container");
@@ -99,8 +100,42 @@ void parse_scene(const TomlReader& root, Problem& p) {
   sc.particle_radius = s.number_or("particle_radius", sc.particle_radius);
   s.check_range("particle_radius", sc.particle_radius, 1e-4, 1.0);
 
-  if (!s.has("fluid")) s.fail_at("fluid", "missing key: at least one [[scene.fluid]] block is required");
-  for (const TomlReader& b : s.subs("fluid")) {
+  if (s.has("fluid") == s.has("particles"))
+    s.fail_at(s.has("fluid") ? "particles" : "fluid",
+              "give either [[scene.fluid]] blocks or particles = \"<trajectory.h5>\", not both and not neither");
+  if (s.has("particles")) {
+    const std::string path = s.string("particles");
+    const std::int64_t frame = s.integer_or("particles_frame", 0);
+    sph::Trajectory tr;
+    try {
+      tr = sph::read_trajectory(path);
+    } catch (const Error& e) {
+      s.fail_at("particles", e.what());
+    }
+    if (frame < 0 || frame >= tr.num_frames())
+      s.fail_at("particles_frame", fmt::format("frame {} is outside the trajectory's 0..{}", frame, tr.num_frames() - 1));
+    if (std::abs(tr.settings.particle_radius - sc.particle_radius) > 1e-9)
+      s.fail_at("particles", fmt::format("the trajectory's particle radius {} m differs from scene.particle_radius {} m",
+                                         tr.settings.particle_radius, sc.particle_radius));
+    const auto n = static_cast<Eigen::Index>(tr.num_particles());
+    const auto at = [&](std::int64_t f) {
+      Positions x(n, 3);
+      const float* d = tr.positions.data.data() + static_cast<std::size_t>(f) * static_cast<std::size_t>(n) * 3;
+      for (Eigen::Index i = 0; i < n; ++i) x.row(i) << d[3 * i], d[3 * i + 1], d[3 * i + 2];
+      return x;
+    };
+    Positions x = at(frame);
+    Positions v = Positions::Zero(n, 3);
+    if (frame > 0) v = (x - at(frame - 1)) / (tr.times[static_cast<std::size_t>(frame)] - tr.times[static_cast<std::size_t>(frame - 1)]);
+    for (Eigen::Index i = 0; i < n; ++i)
+      if ((x.row(i).transpose().array() < sc.container.lo.array()).any() || (x.row(i).transpose().array() > sc.container.hi.array()).any())
+        s.fail_at("particles", fmt::format("particle {} of frame {} lies outside the container", i, frame));
+    sc.particles = x;
+    sc.particle_velocities = v;
+  } else if (s.has("particles_frame")) {
+    s.fail_at("particles_frame", "only with particles = \"<trajectory.h5>\"");
+  }
+  for (const TomlReader& b : s.has("fluid") ? s.subs("fluid") : std::vector<TomlReader>{}) {
     b.allow_only({"min", "max", "velocity"});
     FluidBlockSpec fb;
     fb.lo = vec3(b, "min");
@@ -513,6 +548,11 @@ SphSceneParts sph_scene_parts(const SceneSpec& scene, sdf::SdfPtr design_surface
 }
 
 void initial_state(const SceneSpec& scene, Positions& x, Positions& v) {
+  if (scene.particles) {
+    x = *scene.particles;
+    v = *scene.particle_velocities;
+    return;
+  }
   std::vector<Positions> parts;
   Eigen::Index n = 0;
   for (const auto& b : scene.fluid) {

@@ -20,6 +20,9 @@
 //   min = [0.35, 0.35, 0.75]
 //   max = [0.65, 0.65, 0.95]
 //   velocity = [0, 0, 0]                # optional, m/s
+//   particles = "data/x/test/0000.h5"   # instead of [[scene.fluid]]: the particles of an SPH
+//   particles_frame = 0                 # trajectory file (sph/trajectory.h) at this frame, with
+//                                       # velocities from the frame before (zero at frame 0)
 //   [[scene.surfaces]]                  # optional fixed surfaces (SDF trees, sdf/surface_toml.h)
 //   [scene.sph]                         # optional ground-truth settings used to verify designs
 //   viscosity = 0.01, cfl = 0.4, max_density_error = 1e-4, max_divergence_error = 1e-3,
@@ -106,6 +109,8 @@ struct SceneSpec {
   double dt = 0.005;
   double particle_radius = 0.025;
   std::vector<FluidBlockSpec> fluid;
+  // From a trajectory file (instead of fluid blocks): positions (m) and velocities (m/s).
+  std::optional<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> particles, particle_velocities;
   std::vector<std::string> fixed_surfaces_toml;  // "[surface]" text per fixed surface
   sph::SolverSettings sph;                       // ground truth for verification (radius, dt set)
   std::string where;                             // "file:line:col" of [scene]
@@ -232,7 +237,8 @@ struct SphSceneParts {
   std::vector<sdf::SdfPtr> surfaces;
 };
 SphSceneParts sph_scene_parts(const SceneSpec& scene, sdf::SdfPtr design_surface);
-// Initial particles of all blocks (sph::block_particles, ids = rows) and their velocities.
+// Initial particles: those of the trajectory file, or of all blocks (sph::block_particles,
+// ids = rows), and their velocities (m/s).
 void initial_state(const SceneSpec& scene, Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& x,
                    Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& v);
 

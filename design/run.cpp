@@ -247,6 +247,10 @@ sdf::Aabb picture_box(const Problem& p, const sdf::Sdf& solid) {
     b.lo = b.lo.cwiseMin(f.lo);
     b.hi = b.hi.cwiseMax(f.hi);
   }
+  if (p.scene.particles && p.scene.particles->rows() > 0) {
+    b.lo = b.lo.cwiseMin(p.scene.particles->colwise().minCoeff().transpose());
+    b.hi = b.hi.cwiseMax(p.scene.particles->colwise().maxCoeff().transpose());
+  }
   b.lo.array() -= 0.1;
   b.hi.array() += 0.1;
   b.lo = b.lo.cwiseMax(p.scene.container.lo);

@@ -5,7 +5,10 @@
 #include "core/error.h"
 #include "design/optimizers.h"
 #include "design/problem.h"
+#include "design/objectives.h"
 #include "model/model.h"
+#include "sph/trajectory.h"
+#include <unistd.h>
 #include "tests/design/problem_text.h"
 
 namespace surfsup::design {
@@ -231,6 +234,34 @@ TEST(LinearConstraint, Parses) {
 
 namespace surfsup::design {
 namespace {
+
+TEST(Problem, ParticlesFromATrajectoryFile) {
+  const std::filesystem::path f = std::filesystem::temp_directory_path() / fmt::format("surfsup_design_traj_{}.h5", ::getpid());
+  sph::Trajectory t;
+  t.positions.dims = {2, 2, 3};
+  t.positions.data = {0.5f, 0.5f, 0.7f, 0.55f, 0.5f, 0.7f, 0.5f, 0.5f, 0.69f, 0.55f, 0.5f, 0.68f};
+  t.times = {0.0, 0.005};
+  t.avg_density_error = t.max_density_error = {0.0, 0.0};
+  t.steps = t.pressure_iterations = t.divergence_iterations = t.pushed_out = {0, 1};
+  sph::write_trajectory(f, t);
+  const std::string blocks = "[[scene.fluid]]\nmin = [0.4, 0.4, 0.7]\nmax = [0.6, 0.6, 0.8]\n";
+  const std::string from_file = fmt::format("particles = \"{}\"\nparticles_frame = 1\n", f.string());
+  const Problem p = load_problem_text(edit(base_problem(), blocks, from_file), "p.toml");
+  ASSERT_TRUE(p.scene.particles.has_value());
+  Positions x, v;
+  initial_state(p.scene, x, v);
+  ASSERT_EQ(x.rows(), 2);
+  EXPECT_NEAR(x(1, 2), 0.68, 1e-6);
+  EXPECT_NEAR(v(1, 2), -0.02 / 0.005, 1e-3);  // m/s from the frame before
+  std::string m = error_of(edit(base_problem(), blocks, fmt::format("particles = \"{}\"\nparticles_frame = 2\n", f.string())));
+  EXPECT_HAS(m, "scene.particles_frame");
+  EXPECT_HAS(m, "outside the trajectory");
+  m = error_of(edit(base_problem(), "[[scene.fluid]]", from_file + "[[scene.fluid]]"));
+  EXPECT_HAS(m, "not both");
+  m = error_of(edit(base_problem(), blocks, "particles = \"/nonexistent.h5\"\n"));
+  EXPECT_HAS(m, "scene.particles");
+  std::filesystem::remove(f);
+}
 
 TEST(Problem, ShippedProblemsLoad) {
   for (const char* f : {"problems/funnel.toml", "problems/bowl.toml", "problems/funnel_sweep.toml"}) {
