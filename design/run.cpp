@@ -354,6 +354,9 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
     if (h.problem_text != problem.text)
       fail("--resume: {} was written for a different problem text than {} (start afresh without --resume)",
            h5.string(), problem.file);
+    if (h.backend != s.backend)
+      fail("--resume: {} was written by backend {}, this run uses {} (start afresh without --resume)", h5.string(),
+           h.backend, s.backend);
     s.replayed = static_cast<int>(h.records.size());
     objective.replay(std::move(h.records));
     if (options.verbose) fmt::print(stderr, "{}: resuming from {} recorded evaluations\n", options.log_prefix, s.replayed);

@@ -4,8 +4,8 @@
 // run_design(problem, model, options):
 //   1. builds the RolloutEvaluator, the Objective (limits, failure policy, interrupt flag) and the
 //      backend; with --resume, replays <dir>/history.h5 (design/objective.h: the run retraces the
-//      recorded evaluations without simulating, then continues); the stored problem text must
-//      equal the problem's, else Error;
+//      recorded evaluations without simulating, then continues); the stored problem text and
+//      backend must equal the run's, else Error;
 //   2. optional gradient check at the start: adjoint dJ/dtheta against central differences
 //      (h_i = 1e-3 (upper_i - lower_i)), printed and written to gradient_check.json;
 //   3. optimises, logging every evaluation on stderr and rewriting history.h5 / history.csv after
