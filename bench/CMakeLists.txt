@@ -9,3 +9,6 @@ target_link_libraries(gnn_bench PRIVATE surfsup_options surfsup_bench_support su
 
 add_executable(sph_bench sph_bench.cpp)
 target_link_libraries(sph_bench PRIVATE surfsup_options surfsup_bench_support surfsup::sph)
+
+add_executable(adjoint_bench adjoint_bench.cpp)
+target_link_libraries(adjoint_bench PRIVATE surfsup_options surfsup_bench_support surfsup::model)
