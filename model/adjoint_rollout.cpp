@@ -56,7 +56,7 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
                               std::span<const Positions> history, int num_steps, const TrajectoryObjective& objective,
                               const AdjointOptions& options, const Positions* surface_particles) {
   const int K = model.config().features.num_velocities;
-  const int num_frames = num_steps;  // the last frame index (frames 0 .. T)
+  const int last_frame = num_steps;  // frames 0 .. T
   if (num_steps < 1) fail("adjoint_rollout: num_steps {} must be at least 1", num_steps);
   if (options.checkpoint_every < 1) fail("adjoint_rollout: checkpoint_every {} must be at least 1", options.checkpoint_every);
   if (history.size() != static_cast<std::size_t>(K) + 1) {
@@ -80,10 +80,10 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
   }
   if (!objective.evaluate) fail("adjoint_rollout: the objective has no evaluate function");
   // Where each frame's objective gradient sits (-1: not read).
-  std::vector<int> objective_slot(static_cast<std::size_t>(num_frames) + 1, -1);
+  std::vector<int> objective_slot(static_cast<std::size_t>(last_frame) + 1, -1);
   for (std::size_t i = 0; i < objective.frames.size(); ++i) {
     const int f = objective.frames[i];
-    if (f < 0 || f > num_frames) fail("adjoint_rollout: objective frame {} outside [0, {}]", f, num_frames);
+    if (f < 0 || f > last_frame) fail("adjoint_rollout: objective frame {} outside [0, {}]", f, last_frame);
     int& slot = objective_slot[static_cast<std::size_t>(f)];
     if (slot >= 0) fail("adjoint_rollout: objective frame {} listed twice", f);
     slot = static_cast<int>(i);
