@@ -89,7 +89,11 @@ Objective::Point Objective::to_point(const EvaluationRecord& r) const {
 
 const Objective::Point& Objective::evaluate(const Eigen::VectorXd& x, bool gradient) {
   if (x.size() != dim()) fail("objective: x has {} entries, the design space {}", x.size(), dim());
-  if (cached_ && x == cached_x_ && (cached_grad_ || !gradient)) return cached_point_;
+  // Cache hit at the same x, up to a few ulps (Ipopt recomputes its iterate and may hand back the
+  // point it just evaluated with the last bit changed).
+  const bool same_x = cached_ && ((x - cached_x_).array().abs() <=
+                                  4 * std::numeric_limits<double>::epsilon() * x.array().abs().max(1e-300)).all();
+  if (same_x && (cached_grad_ || !gradient)) return cached_point_;
   check_stop();
 
   EvaluationRecord r;

@@ -11,7 +11,7 @@
 //   subject to   x_lower <= x <= x_upper
 //                A x >= b                 (linear constraints, design/design_space.h)
 //                c_j(x) <= 0              (rollout constraints: lower - g_j and/or g_j - upper)
-// evaluate(x, gradient) caches the last point: asking again at the same x (Ipopt and Ceres ask
+// evaluate(x, gradient) caches the last point: asking again at the same x (to 4 ulps; Ipopt and Ceres ask
 // for value and gradient separately; constraints after the objective) costs nothing, and asking
 // for the gradient where only the value was computed reruns with the adjoint.
 //

@@ -432,6 +432,11 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       s.J_initial = r.J;
       break;
     }
+  if (std::isnan(s.J_initial)) {
+    // The backend never evaluated the start exactly (Ceres nudges it inside the box): do it here.
+    const EvaluatorResult r0 = evaluator.evaluate(s.theta_initial, false);
+    if (r0.status == EvalStatus::kOk) s.J_initial = r0.value;
+  }
   const auto best = objective.best(1e-4);
   s.theta_final = best ? best->theta : s.theta_initial;
   s.J_final = best ? best->J : s.J_initial;
