@@ -364,9 +364,16 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   write_file_atomic(s.dir / "problem.toml", problem.text);
   s.files.push_back("problem.toml");
 
-  // Gradient check at the start.
+  // Gradient check at the start, in double: the model cast to double, the adjoint against central
+  // differences with h_i = 1e-6 (upper_i - lower_i). A rollout of a few hundred particles over
+  // tens of steps is rough on scales of 1e-4 (neighbour-list changes, CSG seams), so only small
+  // steps in double measure the derivative the adjoint computes; the float adjoint the optimiser
+  // uses is reported beside it.
   if (problem.optimizer.gradient_check && !(options.resume && fs::exists(s.dir / "gradient_check.json"))) {
-    const EvaluatorResult r0 = evaluator.evaluate(s.theta_initial, true);
+    const model::Model<double> model_d = model.template cast<double>();
+    RolloutEvaluator<double> check(problem, model_d);
+    const EvaluatorResult r0 = check.evaluate(s.theta_initial, true);
+    const EvaluatorResult rf = evaluator.evaluate(s.theta_initial, true);
     json gc;
     gc["theta"] = to_std(s.theta_initial);
     gc["names"] = names;
@@ -377,27 +384,32 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       const Eigen::VectorXd lo = space.theta_lower(), hi = space.theta_upper();
       bool ok = true;
       for (int i = 0; i < space.dim(); ++i) {
-        const double h = 1e-3 * std::max(hi[i] - lo[i], 1e-12);
+        const double h = 1e-6 * std::max(hi[i] - lo[i], 1e-12);
         Eigen::VectorXd a = s.theta_initial, b = s.theta_initial;
         a[i] += h;
         b[i] -= h;
-        const EvaluatorResult fa = evaluator.evaluate(a, false), fb = evaluator.evaluate(b, false);
+        const EvaluatorResult fa = check.evaluate(a, false), fb = check.evaluate(b, false);
         ok = ok && fa.status == EvalStatus::kOk && fb.status == EvalStatus::kOk;
         fd[i] = (fa.value - fb.value) / (2 * h);
       }
       const double err = ok ? (r0.grad - fd).cwiseAbs().maxCoeff() / std::max(fd.cwiseAbs().maxCoeff(), 1e-300) : kNaN;
       gc["status"] = ok ? "ok" : "a finite-difference evaluation failed";
-      gc["J"] = num(r0.value);
-      gc["adjoint"] = to_std(r0.grad);
-      gc["finite_differences"] = to_std(fd);
+      gc["J_double"] = num(r0.value);
+      gc["adjoint_double"] = to_std(r0.grad);
+      gc["finite_differences_double"] = to_std(fd);
       gc["max_rel_error"] = num(err);
-      gc["step"] = "h_i = 1e-3 (upper_i - lower_i), central";
+      gc["step"] = "central differences, h_i = 1e-6 (upper_i - lower_i), model cast to double";
+      if (rf.status == EvalStatus::kOk) {
+        gc["J_float"] = num(rf.value);
+        gc["adjoint_float"] = to_std(rf.grad);
+      }
       s.gradient_check_max_rel_error = err;
       if (options.verbose) {
-        fmt::print(stderr, "{}: gradient check at the start (J = {:.6g}):\n", options.log_prefix, r0.value);
+        fmt::print(stderr, "{}: gradient check at the start (double; J = {:.6g}):\n", options.log_prefix, r0.value);
         for (int i = 0; i < space.dim(); ++i)
-          fmt::print(stderr, "  dJ/d{:<12} adjoint {:+.6e}   central differences {:+.6e}\n", names[static_cast<std::size_t>(i)],
-                     r0.grad[i], fd[i]);
+          fmt::print(stderr, "  dJ/d{:<12} adjoint {:+.6e}   central differences {:+.6e}   (float adjoint {:+.6e})\n",
+                     names[static_cast<std::size_t>(i)], r0.grad[i], fd[i],
+                     rf.status == EvalStatus::kOk ? rf.grad[i] : kNaN);
         fmt::print(stderr, "  max relative error {:.3g}\n", err);
       }
     }

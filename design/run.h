@@ -6,8 +6,9 @@
 //      backend; with --resume, replays <dir>/history.h5 (design/objective.h: the run retraces the
 //      recorded evaluations without simulating, then continues); the stored problem text and
 //      backend must equal the run's, else Error;
-//   2. optional gradient check at the start: adjoint dJ/dtheta against central differences
-//      (h_i = 1e-3 (upper_i - lower_i)), printed and written to gradient_check.json;
+//   2. optional gradient check at the start, in double (the model cast): adjoint dJ/dtheta against
+//      central differences (h_i = 1e-6 (upper_i - lower_i)), with the float adjoint beside it,
+//      printed and written to gradient_check.json;
 //   3. optimises, logging every evaluation on stderr and rewriting history.h5 / history.csv after
 //      each (atomically), so an interrupted run (Ctrl-C, a limit) keeps every evaluation so far;
 //   4. writes the outputs for the initial and the best design (the best successful evaluation

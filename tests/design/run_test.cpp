@@ -100,14 +100,17 @@ TEST(RolloutEvaluator, ObjectiveGradientInOptimiserUnitsMatchesFiniteDifferences
 
 TEST(DesignRun, WritesEveryOutputFile) {
   const fs::path dir = temp_dir("run");
-  const Problem p = load_problem_text(run_problem(dir), "run.toml");
+  const Problem p = load_problem_text(
+      run_problem(dir, "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 3\ngradient_check = true\n"
+                       "[optimizer.options]\nxtol_rel = 1e-12\n"),
+      "run.toml");
   const model::Model<float> m = test::tiny_model<float>();
   RunOptions o;
   o.verbose = std::getenv("VERBOSE") != nullptr;
   const RunSummary s = run_design(p, m, o);
   EXPECT_EQ(s.status, OptimizeStatus::kStopped) << s.message;
   EXPECT_EQ(s.evaluations, 3);
-  for (const char* f : {"problem.toml", "summary.json", "history.h5", "history.csv", "final_design.toml",
+  for (const char* f : {"problem.toml", "summary.json", "gradient_check.json", "history.h5", "history.csv", "final_design.toml",
                         "final_design.stl", "initial_design.toml", "initial_design.stl", "convergence.png",
                         "report.md", "vtk/initial/rollout.pvd", "vtk/final/rollout.pvd", "vtk/final/surface.vtp",
                         "vtk/final/frame_0004.vtp", "png/initial_0000.png", "png/final_0004.png"})
@@ -119,6 +122,12 @@ TEST(DesignRun, WritesEveryOutputFile) {
   EXPECT_TRUE(j["sph_verification"]["J_initial"].is_number());
   EXPECT_TRUE(j["sph_verification"]["J_final"].is_number());
   EXPECT_TRUE(s.sph.done);
+  // The gradient check (double, small steps) agrees with the adjoint.
+  std::ifstream gin(dir / "gradient_check.json");
+  const nlohmann::json g = nlohmann::json::parse(gin);
+  EXPECT_EQ(g["status"], "ok");
+  EXPECT_LT(g["max_rel_error"].get<double>(), 1e-4);
+  ASSERT_TRUE(s.gradient_check_max_rel_error.has_value());
   EXPECT_TRUE(std::isfinite(s.sph.J_final));
   // The history on disk is the run's.
   const History h = read_history(dir / "history.h5");
