@@ -368,7 +368,7 @@ void parse_output(const TomlReader& root, Problem& p) {
   o.dir = std::filesystem::path("results") / p.name;
   if (!root.has("output")) return;
   const TomlReader t = root.sub("output");
-  t.allow_only({"dir", "vtk", "png", "verify_sph", "png_frames", "mesh_resolution"});
+  t.allow_only({"dir", "vtk", "png", "verify_sph", "png_frames", "mesh_resolution", "metrics"});
   if (t.has("dir")) o.dir = t.string("dir");
   o.vtk = t.boolean_or("vtk", o.vtk);
   o.png = t.boolean_or("png", o.png);
@@ -377,6 +377,14 @@ void parse_output(const TomlReader& root, Problem& p) {
   t.check_range("png_frames", o.png_frames, 1, 100);
   o.mesh_resolution = static_cast<int>(t.integer_or("mesh_resolution", o.mesh_resolution));
   t.check_range("mesh_resolution", o.mesh_resolution, 8, 1024);
+  if (t.has("metrics"))
+    for (const TomlReader& m : t.subs("metrics")) {
+      if (m.has("weight")) m.fail_at("weight", "a metric has no weight");
+      const std::string name = m.string("name");
+      for (const auto& [n, spec] : o.metrics)
+        if (n == name) m.fail_at("name", fmt::format("metric '{}' is listed twice", name));
+      o.metrics.emplace_back(name, read_term(m, p.scene.steps, {"name"}));
+    }
 }
 
 }  // namespace

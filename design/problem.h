@@ -73,6 +73,9 @@
 //   vtk = true, png = true, verify_sph = true
 //   png_frames = 4                      # frames pictured per rollout
 //   mesh_resolution = 96                # marching-cubes cells along the longest side
+//   [[output.metrics]]                  # optional: terms reported (not optimised) for the initial
+//   name = "held"                       # and final designs under the model and under SPH, e.g.
+//   type = "box_fraction", min = [..], max = [..], frames = [-1]   # the water a bowl holds
 //
 // Parsing builds everything that does not need the model or a backend: checks against the model
 // (radius, dt, container) are check_against_model(), and optimiser options are validated by the
@@ -200,6 +203,7 @@ struct OutputSpec {
   bool vtk = true, png = true, verify_sph = true;
   int png_frames = 4;
   int mesh_resolution = 96;
+  std::vector<std::pair<std::string, TermSpec>> metrics;  // name, term (weight 1)
 };
 
 struct Problem {

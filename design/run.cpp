@@ -223,6 +223,19 @@ SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface) 
 
 namespace {
 
+// The [[output.metrics]] of a trajectory (frames 0..steps), in order.
+std::vector<double> metric_values(const Problem& p, const std::vector<Positions>& frames) {
+  std::vector<double> out;
+  if (frames.size() != static_cast<std::size_t>(p.scene.steps) + 1)  // a failed run: no values
+    return std::vector<double>(p.output.metrics.size(), kNaN);
+  for (const auto& [name, spec] : p.output.metrics) {
+    TermSpec t = spec;
+    t.weight = 1.0;
+    out.push_back(TrajectoryObjective({t}, p.scene.steps).eval(frames, nullptr));
+  }
+  return out;
+}
+
 io::TriangleMesh mesh_of(const sdf::Sdf& s, const Problem& p) {
   sdf::Aabb b = s.bounds();
   if (!b.bounded()) b = p.scene.container;
@@ -481,6 +494,13 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
             std::tuple{std::string("final"), s.theta_final, final_surface, final_mesh}}) {
         const model::RolloutResult ro = evaluator.rollout_at(theta);
         write_rollout_files(s.dir, tag, ro.frames, solid_of(problem, surf), mesh, problem, s.files);
+        if (ro.frames.size() == static_cast<std::size_t>(problem.scene.steps) + 1) {
+          const std::vector<double> v = metric_values(problem, ro.frames);
+          for (std::size_t k = 0; k < v.size(); ++k) {
+            if (s.model_metrics.size() <= k) s.model_metrics.push_back({problem.output.metrics[k].first, {kNaN, kNaN}});
+            (tag == "initial" ? s.model_metrics[k].second.first : s.model_metrics[k].second.second) = v[k];
+          }
+        }
       }
     }
     if (problem.output.verify_sph) {
@@ -488,8 +508,11 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       if (options.verbose) fmt::print(stderr, "{}: verifying the initial and final designs with SPH ...\n", options.log_prefix);
       const SphEvaluation a = sph_objective(problem, evaluator.surface_at(s.theta_initial));
       const SphEvaluation b = sph_objective(problem, evaluator.surface_at(s.theta_final));
-      s.sph = {true, a.J, b.J, a.status, b.status,
+      s.sph = {true, a.J, b.J, {}, a.status, b.status,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count()};
+      const std::vector<double> ma = metric_values(problem, a.frames), mb = metric_values(problem, b.frames);
+      for (std::size_t k = 0; k < problem.output.metrics.size(); ++k)
+        s.sph.metrics.push_back({problem.output.metrics[k].first, {ma[k], mb[k]}});
       if (options.verbose)
         fmt::print(stderr, "{}: SPH objective: initial {:.6g} ({}), final {:.6g} ({})  [{:.1f} s]\n", options.log_prefix,
                    a.J, a.status, b.J, b.status, s.sph.seconds);
@@ -518,6 +541,8 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
                                                          (problem.objective.sense == Sense::kMaximize)},
                              {"seconds", s.sph.seconds}};
   if (s.gradient_check_max_rel_error) j["gradient_check_max_rel_error"] = num(*s.gradient_check_max_rel_error);
+  for (const auto& [name, v] : s.model_metrics) j["metrics_model"][name] = {{"initial", num(v.first)}, {"final", num(v.second)}};
+  for (const auto& [name, v] : s.sph.metrics) j["metrics_sph"][name] = {{"initial", num(v.first)}, {"final", num(v.second)}};
   j["seconds"] = s.seconds;
   s.files.push_back("summary.json");
   if (options.full_outputs) s.files.push_back("report.md");
@@ -550,6 +575,16 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
                         "({:.6g} vs {:.6g}; SPH runs: {} / {}).\n",
                         better ? "better" : "not better", s.sph.J_final, s.sph.J_initial, s.sph.status_initial,
                         s.sph.status_final);
+    }
+    if (!s.model_metrics.empty() || !s.sph.metrics.empty()) {
+      md += "\n| metric | initial (model) | final (model) | initial (SPH) | final (SPH) |\n|---|---|---|---|---|\n";
+      for (std::size_t k = 0; k < problem.output.metrics.size(); ++k) {
+        const auto cell = [](const auto& list, std::size_t i, bool fin) {
+          return i < list.size() ? fmt::format("{:.4g}", fin ? list[i].second.second : list[i].second.first) : std::string("-");
+        };
+        md += fmt::format("| {} | {} | {} | {} | {} |\n", problem.output.metrics[k].first, cell(s.model_metrics, k, false),
+                          cell(s.model_metrics, k, true), cell(s.sph.metrics, k, false), cell(s.sph.metrics, k, true));
+      }
     }
     if (s.gradient_check_max_rel_error)
       md += fmt::format("\nGradient check at the start: adjoint vs central differences, max relative error {:.3g} "

@@ -25,7 +25,8 @@
 //        report.md                       ties them together
 //   5. verification (output.verify_sph): the initial and the final design re-simulated with the
 //      ground-truth DFSPH (sph::Solver, the scene's [scene.sph] settings, same steps and frame dt),
-//      and the objective evaluated on those trajectories; both go into summary.json and report.md.
+//      and the objective evaluated on those trajectories; both go into summary.json and report.md,
+//      with the [[output.metrics]] of both designs under the model and under SPH.
 // Interrupts are checked between evaluations: the evaluation under way finishes, then the run
 // stops with status "stopped" and writes every output.
 //
@@ -63,6 +64,7 @@ struct RunOptions {
 struct SphCheck {
   bool done = false;
   double J_initial = 0.0, J_final = 0.0;
+  std::vector<std::pair<std::string, std::pair<double, double>>> metrics;  // name, (initial, final)
   std::string status_initial, status_final;
   double seconds = 0.0;
 };
@@ -77,6 +79,8 @@ struct RunSummary {
   int best_index = -1;
   SphCheck sph;
   std::optional<double> gradient_check_max_rel_error;
+  // [[output.metrics]] on the model's rollouts of the initial and final designs (full outputs).
+  std::vector<std::pair<std::string, std::pair<double, double>>> model_metrics;
   double seconds = 0.0;
   std::filesystem::path dir;
   std::vector<std::string> files;  // written, relative to dir

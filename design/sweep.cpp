@@ -240,7 +240,7 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
       sdf::SdfPtr ini_surface = problem.design.make_surface();
       space.apply(b.theta0, *ini_surface);
       const SphEvaluation a = sph_objective(problem, ini_surface), c = sph_objective(problem, fin_surface);
-      s.sph = {true, a.J, c.J, a.status, c.status, 0.0};
+      s.sph = {true, a.J, c.J, {}, a.status, c.status, 0.0};
       j["sph_verification_best_start"] = {{"J_initial", num(a.J)}, {"J_final", num(c.J)}, {"status_initial", a.status},
                                           {"status_final", c.status}};
       md += fmt::format("\nBest start {} under the SPH ground truth: J initial {:.6g}, final {:.6g}.\n", s.best_start, a.J, c.J);

@@ -206,6 +206,16 @@ TEST(Problem, ModelMismatch) {
   EXPECT_HAS(msg(b), "scene.container");
 }
 
+TEST(Problem, OutputMetrics) {
+  const std::string metric = "[output]\n[[output.metrics]]\nname = \"held\"\ntype = \"box_fraction\"\nmin = [0, 0, 0]\nmax = [1, 1, 0.5]\n";
+  const Problem p = load_problem_text(base_problem() + metric, "p.toml");
+  ASSERT_EQ(p.output.metrics.size(), 1u);
+  EXPECT_EQ(p.output.metrics[0].first, "held");
+  const std::string m = error_of(base_problem() + edit(metric, "max = [1, 1, 0.5]", "max = [1, 1, 0.5]\nsoftnes = 1"));
+  EXPECT_HAS(m, "output.metrics[0]");
+  EXPECT_HAS(m, "unknown key 'softnes'");
+}
+
 TEST(Problem, SweepValidation) {
   std::string m = error_of(base_problem() + "[sweep]\nmethod = \"lhs\"\n");
   EXPECT_HAS(m, "sweep");

@@ -32,7 +32,8 @@ std::string run_problem(const fs::path& dir, const std::string& optimizer =
   // the CSG bound is the flat top's distance, which does not).
   t = test::edit(t, "frames = [-1]", "frames = [2, -1]\nground = 0.3\nband = 0.05\nsoftness = 0.02");
   t = test::edit(t, "particle_radius = 0.025\n", "particle_radius = 0.025\n[scene.sph]\nmap_spacing = 0.05\n");
-  t += "\n[output]\ndir = \"" + dir.string() + "\"\npng_frames = 2\nmesh_resolution = 24\n";
+  t += "\n[output]\ndir = \"" + dir.string() + "\"\npng_frames = 2\nmesh_resolution = 24\n"
+       "[[output.metrics]]\nname = \"held\"\ntype = \"box_fraction\"\nmin = [0.2, 0.2, 0.2]\nmax = [0.8, 0.8, 0.45]\n";
   return t;
 }
 
@@ -104,6 +105,7 @@ TEST(DesignRun, WritesEveryOutputFile) {
       run_problem(dir, "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 3\ngradient_check = true\n"
                        "[optimizer.options]\nxtol_rel = 1e-12\n"),
       "run.toml");
+  ASSERT_EQ(p.output.metrics.size(), 1u);
   const model::Model<float> m = test::tiny_model<float>();
   RunOptions o;
   o.verbose = std::getenv("VERBOSE") != nullptr;
@@ -122,6 +124,11 @@ TEST(DesignRun, WritesEveryOutputFile) {
   EXPECT_TRUE(j["sph_verification"]["J_initial"].is_number());
   EXPECT_TRUE(j["sph_verification"]["J_final"].is_number());
   EXPECT_TRUE(s.sph.done);
+  // The metric under the model and under SPH, for both designs.
+  EXPECT_TRUE(j["metrics_sph"]["held"]["initial"].is_number());
+  EXPECT_TRUE(j["metrics_sph"]["held"]["final"].is_number());
+  EXPECT_TRUE(j["metrics_model"]["held"]["final"].is_number());
+  EXPECT_GT(j["metrics_sph"]["held"]["initial"].get<double>(), 0.5);  // the water starts in that box
   // The gradient check (double, small steps) agrees with the adjoint.
   std::ifstream gin(dir / "gradient_check.json");
   const nlohmann::json g = nlohmann::json::parse(gin);
