@@ -25,3 +25,9 @@ add_test(NAME design.install_find_package
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(design.install_find_package PROPERTIES FIXTURES_REQUIRED design_tiny_model LABELS slow
                      ENVIRONMENT "OMP_NUM_THREADS=1" TIMEOUT 600)
+# Ctrl-C (SIGINT) through the CLI, then --resume.
+add_test(NAME design.cli_interrupt_resume
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh $<TARGET_FILE:surfsup> ${tiny_model}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/c_example_problem.toml ${CMAKE_CURRENT_BINARY_DIR}/interrupt_test)
+set_tests_properties(design.cli_interrupt_resume PROPERTIES FIXTURES_REQUIRED design_tiny_model LABELS slow
+                     ENVIRONMENT "OMP_NUM_THREADS=1" TIMEOUT 300)
