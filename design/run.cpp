@@ -431,10 +431,20 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   if (fs::exists(s.dir / "gradient_check.json")) s.files.push_back("gradient_check.json");
 
   objective.set_callback([&](const EvaluationRecord& r) {
-    if (options.verbose)
-      fmt::print(stderr, "{}: eval {:>3}{} J = {:<12.6g} {}  [{}{}, {:.2f} s]\n", options.log_prefix, r.index,
+    if (options.verbose) {
+      // Progress against the evaluation limit: elapsed time and, from the mean so far, an ETA.
+      std::string eta;
+      const int limit = problem.optimizer.max_evaluations;
+      if (limit > 0) {
+        double busy = 0;  // the evaluations' own time (the elapsed time includes the gradient check)
+        for (const auto& h : objective.history()) busy += h.seconds;
+        const double per = busy / static_cast<double>(objective.history().size());
+        eta = fmt::format(" {}/{}, {:.0f} s, ETA {:.0f} s", r.index + 1, limit, r.elapsed, per * (limit - r.index - 1));
+      }
+      fmt::print(stderr, "{}: eval {:>3}{} J = {:<12.6g} {}  [{}{}, {:.2f} s;{}]\n", options.log_prefix, r.index,
                  r.replayed ? " (replayed)" : "", r.J, theta_text(names, r.theta), to_string(r.status),
-                 r.gradient ? ", with gradient" : "", r.seconds);
+                 r.gradient ? ", with gradient" : "", r.seconds, eta);
+    }
     write_history(s.dir, objective.history(), names, problem.text, s.backend);
     return options.progress ? options.progress(r) : true;
   });
