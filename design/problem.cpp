@@ -135,19 +135,8 @@ void parse_scene(const TomlReader& root, Problem& p) {
   } else if (s.has("particles_frame")) {
     s.fail_at("particles_frame", "only with particles = \"<trajectory.h5>\"");
   }
-  for (const TomlReader& b : s.has("fluid") ? s.subs("fluid") : std::vector<TomlReader>{}) {
-    b.allow_only({"min", "max", "velocity"});
-    FluidBlockSpec fb;
-    fb.lo = vec3(b, "min");
-    fb.hi = vec3(b, "max");
-    if (!((fb.hi - fb.lo).array() >= 2.0 * sc.particle_radius).all())
-      b.fail_at("max", fmt::format("the block must be at least one particle diameter ({} m) wide on every axis",
-                                   2.0 * sc.particle_radius));
-    if ((fb.lo.array() < sc.container.lo.array()).any() || (fb.hi.array() > sc.container.hi.array()).any())
-      b.fail_at("min", "the block must lie inside the container");
-    if (b.has("velocity")) fb.velocity = vec3(b, "velocity");
-    sc.fluid.push_back(fb);
-  }
+  for (const TomlReader& b : s.has("fluid") ? s.subs("fluid") : std::vector<TomlReader>{})
+    sc.fluid.push_back(sph::parse_fluid_block(b, sc.particle_radius, sc.container));
   if (s.has("surfaces"))
     for (const TomlReader& t : s.subs("surfaces")) sc.fixed_surfaces_toml.push_back(sdf::surface_to_toml(*sdf::parse_surface(t)));
 
@@ -561,20 +550,7 @@ void initial_state(const SceneSpec& scene, Positions& x, Positions& v) {
     v = *scene.particle_velocities;
     return;
   }
-  std::vector<Positions> parts;
-  Eigen::Index n = 0;
-  for (const auto& b : scene.fluid) {
-    parts.push_back(sph::block_particles(b.lo, b.hi, scene.particle_radius));
-    n += parts.back().rows();
-  }
-  x.resize(n, 3);
-  v.resize(n, 3);
-  Eigen::Index at = 0;
-  for (std::size_t k = 0; k < scene.fluid.size(); ++k) {
-    x.middleRows(at, parts[k].rows()) = parts[k];
-    v.middleRows(at, parts[k].rows()).rowwise() = scene.fluid[k].velocity.transpose();
-    at += parts[k].rows();
-  }
+  sph::blocks_initial_state(scene.fluid, scene.particle_radius, x, v);
 }
 
 }  // namespace surfsup::design

@@ -92,6 +92,7 @@
 
 #include "sdf/sdf.h"
 #include "sph/dfsph.h"
+#include "sph/scene.h"
 
 namespace surfsup::model {
 struct ModelConfig;
@@ -101,10 +102,7 @@ namespace surfsup::design {
 
 inline constexpr int kProblemSchemaVersion = 1;
 
-struct FluidBlockSpec {
-  Eigen::Vector3d lo, hi;
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
-};
+using FluidBlockSpec = sph::FluidBlock;  // min, max, velocity (m/s)
 
 struct SceneSpec {
   sdf::Aabb container;

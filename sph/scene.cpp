@@ -27,21 +27,39 @@ sdf::SdfPtr Scene::surface_union() const {
 
 int Scene::num_frames() const { return static_cast<int>(std::lround(duration / settings.frame_dt)); }
 
-void Scene::initial_state(Positions& x, Positions& v) const {
+FluidBlock parse_fluid_block(const TomlReader& b, double particle_radius, const sdf::Aabb& container) {
+  b.allow_only({"min", "max", "velocity"});
+  FluidBlock fb;
+  fb.lo = vec3(b, "min");
+  fb.hi = vec3(b, "max");
+  if (!((fb.hi - fb.lo).array() >= 2.0 * particle_radius).all())
+    b.fail_at("max", fmt::format("the block must be at least one particle diameter ({} m) wide on every axis",
+                                 2.0 * particle_radius));
+  if ((fb.lo.array() < container.lo.array()).any() || (fb.hi.array() > container.hi.array()).any())
+    b.fail_at("min", "the block must lie inside the container");
+  if (b.has("velocity")) fb.velocity = vec3(b, "velocity");
+  return fb;
+}
+
+void blocks_initial_state(const std::vector<FluidBlock>& blocks, double particle_radius, Positions& x, Positions& v) {
   std::vector<Positions> parts;
   Eigen::Index n = 0;
-  for (const auto& b : fluid) {
-    parts.push_back(block_particles(b.lo, b.hi, settings.particle_radius));
+  for (const auto& b : blocks) {
+    parts.push_back(block_particles(b.lo, b.hi, particle_radius));
     n += parts.back().rows();
   }
   x.resize(n, 3);
   v.resize(n, 3);
   Eigen::Index at = 0;
-  for (std::size_t k = 0; k < fluid.size(); ++k) {
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
     x.middleRows(at, parts[k].rows()) = parts[k];
-    v.middleRows(at, parts[k].rows()).rowwise() = fluid[k].velocity.transpose();
+    v.middleRows(at, parts[k].rows()).rowwise() = blocks[k].velocity.transpose();
     at += parts[k].rows();
   }
+}
+
+void Scene::initial_state(Positions& x, Positions& v) const {
+  blocks_initial_state(fluid, settings.particle_radius, x, v);
 }
 
 Scene parse_scene(const toml::table& doc, const std::string& file) {
@@ -84,19 +102,7 @@ Scene parse_scene(const toml::table& doc, const std::string& file) {
     c.fail_at("max", fmt::format("the container must be wider than {} m (two kernel supports) on every axis", span));
 
   if (!root.has("fluid")) root.fail_at("fluid", "missing key: at least one [[fluid]] block is required");
-  for (const TomlReader& b : root.subs("fluid")) {
-    b.allow_only({"min", "max", "velocity"});
-    FluidBlock fb;
-    fb.lo = vec3(b, "min");
-    fb.hi = vec3(b, "max");
-    if (!((fb.hi - fb.lo).array() >= 2.0 * st.particle_radius).all())
-      b.fail_at("max", fmt::format("the block must be at least one particle diameter ({} m) wide on every axis",
-                                   2.0 * st.particle_radius));
-    if ((fb.lo.array() < s.container.lo.array()).any() || (fb.hi.array() > s.container.hi.array()).any())
-      b.fail_at("min", "the block must lie inside the container");
-    if (b.has("velocity")) fb.velocity = vec3(b, "velocity");
-    s.fluid.push_back(fb);
-  }
+  for (const TomlReader& b : root.subs("fluid")) s.fluid.push_back(parse_fluid_block(b, st.particle_radius, s.container));
 
   if (root.has("surface") && root.has("surfaces")) root.fail_at("surfaces", "give either [surface] or [[surfaces]], not both");
   if (root.has("surface")) s.surfaces.push_back(sdf::parse_surface(root.sub("surface")));

@@ -40,6 +40,7 @@
 
 #include <toml++/toml.h>
 
+#include "core/toml_reader.h"
 #include "sdf/sdf.h"
 #include "sph/dfsph.h"
 
@@ -49,6 +50,14 @@ struct FluidBlock {
   Eigen::Vector3d lo, hi;
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
 };
+
+// Parses one fluid-block table (min, max, optional velocity in m/s; unknown keys are errors).
+// Error naming the key if the block is thinner than one particle diameter 2r on an axis or does
+// not lie inside the container.
+FluidBlock parse_fluid_block(const TomlReader& t, double particle_radius, const sdf::Aabb& container);
+// Particles of the blocks in order (lattices of spacing 2r; ids = row indices) and their
+// velocities (m/s). Overwrites x and v.
+void blocks_initial_state(const std::vector<FluidBlock>& blocks, double particle_radius, Positions& x, Positions& v);
 
 struct OutputOptions {
   int png_every = 10;
