@@ -149,19 +149,9 @@ void parse_scene(const TomlReader& root, Problem& p) {
     g.allow_only({"viscosity", "cfl", "max_density_error", "max_divergence_error", "gravity", "map_spacing"});
     st.map_spacing = g.number_or("map_spacing", st.map_spacing);
     g.check_range("map_spacing", st.map_spacing, 0.0, 1.0);
-    st.xsph = g.number_or("viscosity", st.xsph);
-    g.check_range("viscosity", st.xsph, 0.0, 1.0);
-    st.cfl = g.number_or("cfl", st.cfl);
-    g.check_range("cfl", st.cfl, 0.01, 1.0);
-    st.max_density_error = g.number_or("max_density_error", st.max_density_error);
-    g.check_range("max_density_error", st.max_density_error, 1e-7, 0.1);
-    st.max_divergence_error = g.number_or("max_divergence_error", st.max_divergence_error);
-    g.check_range("max_divergence_error", st.max_divergence_error, 1e-7, 0.1);
-    if (g.has("gravity")) st.gravity = vec3(g, "gravity");
+    sph::read_solver_tolerances(g, st);
   }
-  const double span = 2.0 * st.support();
-  if (!((sc.container.hi - sc.container.lo).array() > span).all())
-    c.fail_at("max", fmt::format("the container must be wider than {} m (two kernel supports) on every axis", span));
+  sph::check_container_width(c, sc.container, st);
 }
 
 void parse_design(const TomlReader& root, Problem& p) {

@@ -57,7 +57,7 @@ struct Trainer::Worker {
   GnnWorkspace<float> ws;
   std::vector<Positions> history;
   Eigen::VectorXd F;
-  Positions grad_F;
+  Positions grad_F, fluid_now;
   std::vector<ParticleType> types;
   ad::Mat<float> node, edge, out, d_out;
 };
@@ -147,8 +147,12 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
     if (ns > 0) h.bottomRows(ns) = scene.surface_particles;
   }
   const Positions& current = w.history.back();
-  const Positions fluid_now = current.topRows(n);
-  scene.surface->values_and_gradients(fluid_now, w.F, w.grad_F);
+  if (ns > 0) {
+    w.fluid_now = current.topRows(n);  // the baseline's nodes include the surface particles
+    scene.surface->values_and_gradients(w.fluid_now, w.F, w.grad_F);
+  } else {
+    scene.surface->values_and_gradients(current, w.F, w.grad_F);
+  }
 
   w.builder.build(current, cfg.features.radius, w.graph);
   if (baseline) remove_static_edges(w.graph, static_cast<std::int32_t>(n));

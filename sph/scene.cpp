@@ -41,6 +41,24 @@ FluidBlock parse_fluid_block(const TomlReader& b, double particle_radius, const 
   return fb;
 }
 
+void read_solver_tolerances(const TomlReader& t, SolverSettings& st) {
+  st.xsph = t.number_or("viscosity", st.xsph);
+  t.check_range("viscosity", st.xsph, 0.0, 1.0);
+  st.cfl = t.number_or("cfl", st.cfl);
+  t.check_range("cfl", st.cfl, 0.01, 1.0);
+  st.max_density_error = t.number_or("max_density_error", st.max_density_error);
+  t.check_range("max_density_error", st.max_density_error, 1e-7, 0.1);
+  st.max_divergence_error = t.number_or("max_divergence_error", st.max_divergence_error);
+  t.check_range("max_divergence_error", st.max_divergence_error, 1e-7, 0.1);
+  if (t.has("gravity")) st.gravity = vec3(t, "gravity");
+}
+
+void check_container_width(const TomlReader& c, const sdf::Aabb& container, const SolverSettings& st) {
+  const double span = 2.0 * st.support();
+  if (!((container.hi - container.lo).array() > span).all())
+    c.fail_at("max", fmt::format("the container must be wider than {} m (two kernel supports) on every axis", span));
+}
+
 void blocks_initial_state(const std::vector<FluidBlock>& blocks, double particle_radius, Positions& x, Positions& v) {
   std::vector<Positions> parts;
   Eigen::Index n = 0;
@@ -86,20 +104,10 @@ Scene parse_scene(const toml::table& doc, const std::string& file) {
     sim.fail_at("duration", fmt::format("{} s is not a whole number (>= 1) of frames of dt = {} s", s.duration, st.frame_dt));
   st.particle_radius = sim.number_or("particle_radius", st.particle_radius);
   sim.check_range("particle_radius", st.particle_radius, 1e-4, 1.0);
-  st.xsph = sim.number_or("viscosity", st.xsph);
-  sim.check_range("viscosity", st.xsph, 0.0, 1.0);
-  st.cfl = sim.number_or("cfl", st.cfl);
-  sim.check_range("cfl", st.cfl, 0.01, 1.0);
-  st.max_density_error = sim.number_or("max_density_error", st.max_density_error);
-  sim.check_range("max_density_error", st.max_density_error, 1e-7, 0.1);
-  st.max_divergence_error = sim.number_or("max_divergence_error", st.max_divergence_error);
-  sim.check_range("max_divergence_error", st.max_divergence_error, 1e-7, 0.1);
-  if (sim.has("gravity")) st.gravity = vec3(sim, "gravity");
+  read_solver_tolerances(sim, st);
   s.seed = sim.integer_or("seed", 0);
   st.min_dt = std::min(st.min_dt, 0.5 * st.frame_dt);
-  const double span = 2.0 * st.support();
-  if (!((s.container.hi - s.container.lo).array() > span).all())
-    c.fail_at("max", fmt::format("the container must be wider than {} m (two kernel supports) on every axis", span));
+  check_container_width(c, s.container, st);
 
   if (!root.has("fluid")) root.fail_at("fluid", "missing key: at least one [[fluid]] block is required");
   for (const TomlReader& b : root.subs("fluid")) s.fluid.push_back(parse_fluid_block(b, st.particle_radius, s.container));

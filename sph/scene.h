@@ -55,6 +55,12 @@ struct FluidBlock {
 // Error naming the key if the block is thinner than one particle diameter 2r on an axis or does
 // not lie inside the container.
 FluidBlock parse_fluid_block(const TomlReader& t, double particle_radius, const sdf::Aabb& container);
+// Reads the solver keys viscosity, cfl, max_density_error, max_divergence_error and gravity of
+// table t (each optional; range-checked, errors naming the key) into settings.
+void read_solver_tolerances(const TomlReader& t, SolverSettings& settings);
+// Error at container table c's "max" unless the container is wider than two kernel supports on
+// every axis (settings' particle radius).
+void check_container_width(const TomlReader& c, const sdf::Aabb& container, const SolverSettings& settings);
 // Particles of the blocks in order (lattices of spacing 2r; ids = row indices) and their
 // velocities (m/s). Overwrites x and v.
 void blocks_initial_state(const std::vector<FluidBlock>& blocks, double particle_radius, Positions& x, Positions& v);
