@@ -8,6 +8,7 @@ surfsup_add_module(ad
     mlp.cpp
     params.cpp
     relu.cpp
+    row_buffer.cpp
     row_index.cpp
     scatter_add.cpp
   PUBLIC_DEPS surfsup::core Eigen3::Eigen)

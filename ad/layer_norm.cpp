@@ -16,8 +16,8 @@ void layer_norm_forward(ConstMatRef<T> x, ConstMatRef<T> gain, ConstMatRef<T> bi
   detail::check_shape(kOp, "gain", gain, 1, c);
   detail::check_shape(kOp, "bias", bias, 1, c);
   detail::check_shape(kOp, "y", y, n, c);
-  saved.mean.resize(n);
-  saved.rstd.resize(n);
+  saved.mean.resize(static_cast<std::size_t>(n));
+  saved.rstd.resize(static_cast<std::size_t>(n));
   const T inv_c = T(1) / T(c);
   // One visit per row: the row stays in L1 while its mean, variance and output are computed.
   detail::for_each_row(n, 2 * c, [&](Index i) {
@@ -25,8 +25,8 @@ void layer_norm_forward(ConstMatRef<T> x, ConstMatRef<T> gain, ConstMatRef<T> bi
     const T mean = xi.sum() * inv_c;
     const T var = (xi - mean).square().sum() * inv_c;
     const T rstd = T(1) / std::sqrt(var + eps);
-    saved.mean[i] = mean;
-    saved.rstd[i] = rstd;
+    saved.mean[static_cast<std::size_t>(i)] = mean;
+    saved.rstd[static_cast<std::size_t>(i)] = rstd;
     y.row(i).array() = (xi - mean) * rstd * gain.row(0).array() + bias.row(0).array();
   });
 }
@@ -40,7 +40,7 @@ void layer_norm_vjp(ConstMatRef<T> x, ConstMatRef<T> gain, const LayerNormSaved<
   const Index c = x.cols();
   detail::check_shape(kOp, "gain", gain, 1, c);
   detail::check_shape(kOp, "dL_dy", dL_dy, n, c);
-  if (saved.mean.size() != n || saved.rstd.size() != n) {
+  if (static_cast<Index>(saved.mean.size()) != n || static_cast<Index>(saved.rstd.size()) != n) {
     fail("{}: saved statistics are for {} rows, x has {}", kOp, saved.mean.size(), n);
   }
   const T inv_c = T(1) / T(c);
@@ -49,8 +49,8 @@ void layer_norm_vjp(ConstMatRef<T> x, ConstMatRef<T> gain, const LayerNormSaved<
     MatRef<T>& dx = *dL_dx;
     // dL_dx = rstd (g - mean(g) - xhat mean(g xhat)), g = dL_dy * gain, xhat = (x - mean) rstd.
     detail::for_each_row(n, 3 * c, [&](Index i) {
-      const T mean = saved.mean[i];
-      const T rstd = saved.rstd[i];
+      const T mean = saved.mean[static_cast<std::size_t>(i)];
+      const T rstd = saved.rstd[static_cast<std::size_t>(i)];
       const auto xhat = (x.row(i).array() - mean) * rstd;
       const auto g = dL_dy.row(i).array() * gain.row(0).array();
       const T g_mean = g.sum() * inv_c;

@@ -2,17 +2,20 @@
 // layer_norm over the features of each row, with gain and bias:
 //   y = (x - mean) * rstd * gain + bias,  rstd = 1 / sqrt(var + eps),
 // mean and (biased) var taken over the row's columns. x, y: n x c; gain, bias: 1 x c.
+#include <vector>
+
 #include "ad/types.h"
 
 namespace surfsup::ad {
 
 inline constexpr double kLayerNormEps = 1e-5;
 
-// Per-row statistics the VJP needs; reused across calls (resized only when n changes).
+// Per-row statistics the VJP needs; reused across calls (std::vector keeps its capacity, so a
+// smaller n reallocates nothing).
 template <class T>
 struct LayerNormSaved {
-  Vec<T> mean;  // n
-  Vec<T> rstd;  // n
+  std::vector<T> mean;  // n
+  std::vector<T> rstd;  // n
 };
 
 // Overwrites y and saved. y may be x itself (in place), but the VJP needs the input x.

@@ -106,7 +106,7 @@ void Mlp<T>::forward_tail(const ParamBuffer<T>& params, MlpWorkspace<T>& ws, Mat
 }
 
 template <class T>
-const Mat<T>& Mlp<T>::vjp_tail(const ParamBuffer<T>& params, MlpWorkspace<T>& ws,
+const RowBuffer<T>& Mlp<T>::vjp_tail(const ParamBuffer<T>& params, MlpWorkspace<T>& ws,
                                ConstMatRef<T> dL_dy, ParamBuffer<T>* dL_dparams) const {
   const std::size_t n_hidden = config_.hidden.size();
   if (ws.hidden.size() != n_hidden) fail("Mlp '{}': workspace holds no forward pass", name_);
@@ -131,7 +131,7 @@ const Mat<T>& Mlp<T>::vjp_tail(const ParamBuffer<T>& params, MlpWorkspace<T>& ws
     const ConstMatRef<T> dL_dz = k < n_hidden ? ConstMatRef<T>(ws.d_hidden[k])
                                  : config_.layer_norm ? ConstMatRef<T>(ws.d_out_pre_norm)
                                                       : dL_dy;
-    Mat<T>& d_in = ws.d_hidden[k - 1];
+    RowBuffer<T>& d_in = ws.d_hidden[k - 1];
     detail::set_zero<T>(d_in);
     linear_vjp<T>(ws.hidden[k - 1], params.view(weights_[k]), dL_dz, d_in, grad(weights_[k]),
                   grad(biases_[k]));
@@ -147,7 +147,7 @@ void Mlp<T>::vjp(const ParamBuffer<T>& params, ConstMatRef<T> x, MlpWorkspace<T>
   if (ws.hidden.empty() || ws.hidden[0].rows() != x.rows()) {
     fail("Mlp '{}': workspace holds no forward pass for these {} rows", name_, x.rows());
   }
-  const Mat<T>& dL_dz0 = vjp_tail(params, ws, dL_dy, dL_dparams);
+  const RowBuffer<T>& dL_dz0 = vjp_tail(params, ws, dL_dy, dL_dparams);
   if (!dL_dx && !dL_dparams) return;
   linear_vjp<T>(x, params.view(weights_[0]), dL_dz0, dL_dx, grad_view(dL_dparams, weights_[0]),
                 grad_view(dL_dparams, biases_[0]));

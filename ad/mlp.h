@@ -8,7 +8,8 @@
 // "<name>/layer_norm/bias" (1 x out_dim).
 //
 // The forward keeps what the VJP needs in an MlpWorkspace, which the caller owns and reuses: its
-// buffers are resized only when the row count changes. The VJP reads the forward's x again.
+// buffers (ad::RowBuffer) reallocate only when the row count grows past their capacity. The VJP
+// reads the forward's x again.
 //
 // forward_tail / vjp_tail expose the network after its first linear layer, for callers that
 // compute z_0 = x W_0 + b_0 themselves (the GNS edge MLP splits W_0 over [edge, receiver, sender]
@@ -21,6 +22,7 @@
 
 #include "ad/layer_norm.h"
 #include "ad/params.h"
+#include "ad/row_buffer.h"
 #include "ad/types.h"
 
 namespace surfsup::ad {
@@ -38,11 +40,13 @@ struct MlpConfig {
 
 template <class T>
 struct MlpWorkspace {
-  std::vector<Mat<T>> hidden;    // hidden[k]: h_k, post-ReLU (n x hidden[k]); ReLU runs in place
-  Mat<T> out_pre_norm;           // z (n x out_dim), kept only with layer_norm
+  // RowBuffers keep their capacity, so a run over row counts that change (graphs' edges) stops
+  // allocating at its largest.
+  std::vector<RowBuffer<T>> hidden;    // hidden[k]: h_k, post-ReLU (n x hidden[k]); ReLU in place
+  RowBuffer<T> out_pre_norm;           // z (n x out_dim), kept only with layer_norm
   LayerNormSaved<T> norm;
-  std::vector<Mat<T>> d_hidden;  // VJP scratch: dL/d(pre-activation of hidden layer k)
-  Mat<T> d_out_pre_norm;         // VJP scratch: dL/dz, only with layer_norm
+  std::vector<RowBuffer<T>> d_hidden;  // VJP scratch: dL/d(pre-activation of hidden layer k)
+  RowBuffer<T> d_out_pre_norm;         // VJP scratch: dL/dz, only with layer_norm
 };
 
 template <class T>
@@ -79,7 +83,7 @@ class Mlp {
            ConstMatRef<T> dL_dy, OptMatRef<T> dL_dx, ParamBuffer<T>* dL_dparams) const;
   // As vjp, stopping at z_0: overwrites ws.d_hidden[0] with dL/dz_0 and returns it; adds the
   // gradients of every parameter but W_0 and b_0.
-  const Mat<T>& vjp_tail(const ParamBuffer<T>& params, MlpWorkspace<T>& ws, ConstMatRef<T> dL_dy,
+  const RowBuffer<T>& vjp_tail(const ParamBuffer<T>& params, MlpWorkspace<T>& ws, ConstMatRef<T> dL_dy,
                          ParamBuffer<T>* dL_dparams) const;
 
  private:

@@ -17,6 +17,9 @@ class RowIndex {
   RowIndex() = default;
   // Copies idx. Throws Error if an index lies outside [0, n_rows) or n_rows < 0.
   RowIndex(IndexSpan idx, Index n_rows);
+  // As the constructor, into this object's storage (kept capacity: no allocation when idx and
+  // n_rows are no larger than before). On a throw the index is left empty (n_rows 0).
+  void assign(IndexSpan idx, Index n_rows);
 
   Index size() const { return static_cast<Index>(idx_.size()); }  // m, the number of items
   Index n_rows() const { return n_rows_; }
@@ -24,6 +27,10 @@ class RowIndex {
   // Items e that land on row r: order()[offsets()[r] .. offsets()[r + 1]), ascending.
   std::span<const std::int32_t> offsets() const { return offsets_; }
   std::span<const std::int32_t> order() const { return order_; }
+  // Bytes allocated (at capacity).
+  std::size_t bytes() const {
+    return (idx_.capacity() + offsets_.capacity() + order_.capacity()) * sizeof(std::int32_t);
+  }
 
  private:
   std::vector<std::int32_t> idx_;

@@ -36,7 +36,7 @@ void for_rows(Index n, Index cols, F&& f) {
 }
 
 template <class T>
-void zero(Mat<T>& m, Index rows, Index cols) {
+void zero(ad::RowBuffer<T>& m, Index rows, Index cols) {
   m.resize(rows, cols);
   for_rows(rows, cols, [&](Index i) { m.row(i).setZero(); });
 }
@@ -77,25 +77,30 @@ template <class T>
 std::size_t mat_bytes(const Mat<T>& m) {
   return static_cast<std::size_t>(m.size()) * sizeof(T);
 }
+template <class T>
+std::size_t mat_bytes(const ad::RowBuffer<T>& m) {
+  return m.capacity_bytes();
+}
+template <class T>
+std::size_t vec_bytes(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
 
 template <class T>
 std::size_t mlp_bytes(const ad::MlpWorkspace<T>& ws) {
-  std::size_t b = mat_bytes(ws.out_pre_norm) + mat_bytes(ws.d_out_pre_norm) +
-                  static_cast<std::size_t>(ws.norm.mean.size() + ws.norm.rstd.size()) * sizeof(T);
-  for (const Mat<T>& m : ws.hidden) b += mat_bytes(m);
-  for (const Mat<T>& m : ws.d_hidden) b += mat_bytes(m);
+  std::size_t b = mat_bytes(ws.out_pre_norm) + mat_bytes(ws.d_out_pre_norm) + vec_bytes(ws.norm.mean) +
+                  vec_bytes(ws.norm.rstd);
+  for (const ad::RowBuffer<T>& m : ws.hidden) b += mat_bytes(m);
+  for (const ad::RowBuffer<T>& m : ws.d_hidden) b += mat_bytes(m);
   return b;
 }
 
-std::size_t index_bytes(const ad::RowIndex& idx) {
-  return (idx.indices().size() + idx.offsets().size() + idx.order().size()) * sizeof(std::int32_t);
-}
-
 // Tiles of whole receivers, each with about target_rows edges (a receiver with more edges gets a
-// tile of its own), covering every node. Needs receiver-sorted edges.
-std::vector<detail::EdgeTile> make_tiles(const ad::RowIndex& receivers, Index target_rows) {
+// tile of its own), covering every node, into tiles (overwritten, capacity kept). Needs
+// receiver-sorted edges.
+void make_tiles(const ad::RowIndex& receivers, Index target_rows, std::vector<detail::EdgeTile>& tiles) {
   const std::span<const std::int32_t> offsets = receivers.offsets();
-  std::vector<detail::EdgeTile> tiles;
+  tiles.clear();
   Index node = 0;
   while (node < receivers.n_rows()) {
     detail::EdgeTile t;
@@ -108,7 +113,6 @@ std::vector<detail::EdgeTile> make_tiles(const ad::RowIndex& receivers, Index ta
     t.edge_end = offsets[static_cast<std::size_t>(node)];
     tiles.push_back(t);
   }
-  return tiles;
 }
 
 // The edges of tile t that land on receiver i, as rows of the tile's buffers: [first, last).
@@ -136,8 +140,8 @@ void prepare_tile_scratch(std::vector<detail::EdgeTileScratch<T>>& scratch, Inde
   ensure_size(scratch, static_cast<std::size_t>(omp_get_max_threads()));
   for (detail::EdgeTileScratch<T>& s : scratch) {
     s.hidden.resize(H);
-    for (Mat<T>& h : s.hidden) h.resize(rows, L);
-    for (Mat<T>* b : {&s.pre_norm, &s.out, &s.d, &s.d_prev}) b->resize(rows, L);
+    for (ad::RowBuffer<T>& h : s.hidden) h.resize(rows, L);
+    for (ad::RowBuffer<T>* b : {&s.pre_norm, &s.out, &s.d, &s.d_prev}) b->resize(rows, L);
   }
 }
 
@@ -170,11 +174,11 @@ void GnnConfig::validate() const {
 
 template <class T>
 std::size_t GnnWorkspace<T>::bytes() const {
-  std::size_t b = index_bytes(senders) + index_bytes(receivers) + tiles.size() * sizeof(detail::EdgeTile);
+  std::size_t b = senders.bytes() + receivers.bytes() + tiles.capacity() * sizeof(detail::EdgeTile);
   for (const auto* mats : {&node_latents, &edge_latents, &node_inputs}) {
-    for (const Mat<T>& m : *mats) b += mat_bytes(m);
+    for (const ad::RowBuffer<T>& m : *mats) b += mat_bytes(m);
   }
-  for (const Mat<T>* m : {&from_receiver, &from_sender, &node_update, &d_node, &d_edge, &d_first_layer,
+  for (const ad::RowBuffer<T>* m : {&from_receiver, &from_sender, &node_update, &d_node, &d_edge, &d_first_layer,
                           &d_node_inputs, &d_from_receiver, &d_from_sender}) {
     b += mat_bytes(*m);
   }
@@ -183,12 +187,12 @@ std::size_t GnnWorkspace<T>::bytes() const {
   }
   for (const ad::MlpWorkspace<T>& w : node_blocks) b += mlp_bytes(w);
   for (const detail::EdgeBlockSaved<T>& s : edge_blocks) {
-    b += mat_bytes(s.pre_norm) + static_cast<std::size_t>(s.mean.size() + s.rstd.size()) * sizeof(T);
-    for (const Mat<T>& m : s.hidden) b += mat_bytes(m);
+    b += mat_bytes(s.pre_norm) + vec_bytes(s.mean) + vec_bytes(s.rstd);
+    for (const ad::RowBuffer<T>& m : s.hidden) b += mat_bytes(m);
   }
   for (const detail::EdgeTileScratch<T>& s : tile_scratch) {
     b += mat_bytes(s.pre_norm) + mat_bytes(s.out) + mat_bytes(s.d) + mat_bytes(s.d_prev);
-    for (const Mat<T>& m : s.hidden) b += mat_bytes(m);
+    for (const ad::RowBuffer<T>& m : s.hidden) b += mat_bytes(m);
   }
   for (const detail::EdgeBlockGrads<T>& g : grad_chunks) {
     b += mat_bytes(g.gain) + mat_bytes(g.bias);
@@ -236,8 +240,9 @@ void Gnn<T>::init(ad::ParamBuffer<T>& params, std::mt19937_64& rng) const {
 }
 
 template <class T>
-void Gnn<T>::edge_block_forward(const ad::ParamBuffer<T>& params, int m, const Mat<T>& e, Mat<T>& e_next,
-                                GnnWorkspace<T>& ws, Mat<T>& x, detail::EdgeBlockSaved<T>* saved) const {
+void Gnn<T>::edge_block_forward(const ad::ParamBuffer<T>& params, int m, const ad::RowBuffer<T>& e,
+                                ad::RowBuffer<T>& e_next, GnnWorkspace<T>& ws, ad::RowBuffer<T>& x,
+                                detail::EdgeBlockSaved<T>* saved) const {
   const ad::Mlp<T>& mlp = blocks_[static_cast<std::size_t>(m)].edge;
   const Index L = config_.latent;
   const auto H = static_cast<std::size_t>(config_.mlp_hidden_layers);
@@ -287,8 +292,8 @@ void Gnn<T>::edge_block_forward(const ad::ParamBuffer<T>& params, int m, const M
       const T mean = zr.sum() * inv_l;
       const T rstd = T(1) / std::sqrt((zr - mean).square().sum() * inv_l + eps);
       if (saved) {
-        saved->mean[k0 + r] = mean;
-        saved->rstd[k0 + r] = rstd;
+        saved->mean[static_cast<std::size_t>(k0 + r)] = mean;
+        saved->rstd[static_cast<std::size_t>(k0 + r)] = rstd;
       }
       msg.row(r).array() = (zr - mean) * rstd * gain.row(0).array() + beta.row(0).array();
       e_next.row(k0 + r) = e.row(k0 + r) + msg.row(r);
@@ -304,8 +309,8 @@ void Gnn<T>::edge_block_forward(const ad::ParamBuffer<T>& params, int m, const M
 }
 
 template <class T>
-void Gnn<T>::edge_block_backward(const ad::ParamBuffer<T>& params, int m, const Mat<T>& e, ConstMatRef<T> d_agg,
-                                 GnnWorkspace<T>& ws, ad::ParamBuffer<T>* dL_dparams) const {
+void Gnn<T>::edge_block_backward(const ad::ParamBuffer<T>& params, int m, const ad::RowBuffer<T>& e,
+                                 ConstMatRef<T> d_agg, GnnWorkspace<T>& ws, ad::ParamBuffer<T>* dL_dparams) const {
   const ad::Mlp<T>& mlp = blocks_[static_cast<std::size_t>(m)].edge;
   const detail::EdgeBlockSaved<T>& saved = ws.edge_blocks[static_cast<std::size_t>(m)];
   const Index L = config_.latent;
@@ -345,13 +350,13 @@ void Gnn<T>::edge_block_backward(const ad::ParamBuffer<T>& params, int m, const 
         d_msg.row(r) = ws.d_edge.row(k0 + r) + d_agg.row(receivers[static_cast<std::size_t>(k0 + r)]);
       }
       // Back through LayerNorm (as ad::layer_norm_vjp).
-      Mat<T>* cur = &s.d;
-      Mat<T>* prev = &s.d_prev;
+      ad::RowBuffer<T>* cur = &s.d;
+      ad::RowBuffer<T>* prev = &s.d_prev;
       {
         auto d = cur->topRows(n);
         for (Index r = 0; r < n; ++r) {
-          const T rstd = saved.rstd[k0 + r];
-          const auto xhat = (saved.pre_norm.row(k0 + r).array() - saved.mean[k0 + r]) * rstd;
+          const T rstd = saved.rstd[static_cast<std::size_t>(k0 + r)];
+          const auto xhat = (saved.pre_norm.row(k0 + r).array() - saved.mean[static_cast<std::size_t>(k0 + r)]) * rstd;
           const auto gx = d_msg.row(r).array() * gain.row(0).array();
           const T g_mean = gx.sum() * inv_l;
           const T gx_mean = (gx * xhat).sum() * inv_l;
@@ -432,12 +437,12 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
       !std::ranges::equal(ws.receivers.indices(), graph.receivers)) {
     check_graph(graph, n, "Gnn");
     if (!std::ranges::is_sorted(graph.receivers)) fail("Gnn: the graph's receivers are not sorted");
-    ws.senders = ad::RowIndex(graph.senders, n);
-    ws.receivers = ad::RowIndex(graph.receivers, n);
+    ws.senders.assign(graph.senders, n);
+    ws.receivers.assign(graph.receivers, n);
     ws.tile_target_rows = 0;
   }
   if (ws.tile_target_rows != tile_rows) {
-    ws.tiles = make_tiles(ws.receivers, tile_rows);
+    make_tiles(ws.receivers, tile_rows, ws.tiles);
     ws.tile_target_rows = tile_rows;
     ws.max_tile_rows = 0;
     for (const detail::EdgeTile& t : ws.tiles) ws.max_tile_rows = std::max(ws.max_tile_rows, t.edge_end - t.edge_begin);
@@ -460,25 +465,27 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
   edge_encoder_.forward(params, edge_feats, ws.edge_encoder, ws.edge_latents[0]);
 
   ws.node_update.resize(n, L);
+  ws.from_receiver.resize(n, L);  // RowBuffers are Maps: products do not resize them
+  ws.from_sender.resize(n, L);
   for (int m = 0; m < M; ++m) {
     const auto um = static_cast<std::size_t>(m);
     const std::size_t in = training ? um : 0;
     const std::size_t next = training ? um + 1 : 0;
-    const Mat<T>& v = ws.node_latents[in];
-    const Mat<T>& e = ws.edge_latents[in];
-    Mat<T>& v_next = ws.node_latents[next];
-    Mat<T>& e_next = ws.edge_latents[next];
+    const ad::RowBuffer<T>& v = ws.node_latents[in];
+    const ad::RowBuffer<T>& e = ws.edge_latents[in];
+    ad::RowBuffer<T>& v_next = ws.node_latents[next];
+    ad::RowBuffer<T>& e_next = ws.edge_latents[next];
     v_next.resize(n, L);
     e_next.resize(num_edges, L);
-    Mat<T>& x = ws.node_inputs[in];
+    ad::RowBuffer<T>& x = ws.node_inputs[in];
     x.resize(n, 2 * L);
     detail::EdgeBlockSaved<T>* saved = training ? &ws.edge_blocks[um] : nullptr;
     if (saved) {
       saved->hidden.resize(H);
-      for (Mat<T>& h : saved->hidden) h.resize(num_edges, L);
+      for (ad::RowBuffer<T>& h : saved->hidden) h.resize(num_edges, L);
       saved->pre_norm.resize(num_edges, L);
-      saved->mean.resize(num_edges);
-      saved->rstd.resize(num_edges);
+      saved->mean.resize(static_cast<std::size_t>(num_edges));
+      saved->rstd.resize(static_cast<std::size_t>(num_edges));
     }
 
     // The node halves of the split first edge layer, then the fused edge MLP, which also writes
@@ -528,7 +535,7 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   // Invariant at the top of iteration m: d_node = dL/dv_{m+1}, d_edge = dL/de_{m+1}.
   for (int m = M - 1; m >= 0; --m) {
     const auto um = static_cast<std::size_t>(m);
-    const Mat<T>& v = ws.node_latents[um];
+    const ad::RowBuffer<T>& v = ws.node_latents[um];
 
     // v_{m+1} = v_m + node_mlp([agg_m, v_m]).
     zero(ws.d_node_inputs, n, 2 * L);

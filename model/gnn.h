@@ -29,14 +29,16 @@
 //
 // Workspace: forward keeps its activations in a caller-owned GnnWorkspace. ForwardMode::kInference
 // keeps one block's worth and updates latents in place (a rollout step); kTraining keeps every
-// block's activations for backward(). Buffers are resized only when N or E change, so repeated
-// steps on graphs of one size allocate nothing. Float and double are both instantiated.
+// block's activations for backward(). Its buffers (ad::RowBuffer, std::vector) keep their
+// capacity: steps on graphs no larger than the largest seen allocate nothing, so a rollout whose
+// edge count changes every step does not fragment the heap. Float and double are instantiated.
 #include <random>
 #include <string_view>
 #include <vector>
 
 #include "ad/mlp.h"
 #include "ad/params.h"
+#include "ad/row_buffer.h"
 #include "ad/row_index.h"
 #include "ad/types.h"
 #include "model/features.h"
@@ -74,18 +76,18 @@ struct EdgeTile {
 // before LayerNorm and its row statistics, E rows each.
 template <class T>
 struct EdgeBlockSaved {
-  std::vector<ad::Mat<T>> hidden;
-  ad::Mat<T> pre_norm;
-  ad::Vec<T> mean, rstd;
+  std::vector<ad::RowBuffer<T>> hidden;
+  ad::RowBuffer<T> pre_norm;
+  std::vector<T> mean, rstd;
 };
 
 // One thread's tile buffers (max tile rows x L).
 template <class T>
 struct EdgeTileScratch {
-  std::vector<ad::Mat<T>> hidden;  // inference: the hidden layers
-  ad::Mat<T> pre_norm;             // inference: the output before LayerNorm
-  ad::Mat<T> out;                  // forward: the messages; backward: dL/d(messages)
-  ad::Mat<T> d, d_prev;            // backward: adjoints of consecutive pre-activations
+  std::vector<ad::RowBuffer<T>> hidden;  // inference: the hidden layers
+  ad::RowBuffer<T> pre_norm;             // inference: the output before LayerNorm
+  ad::RowBuffer<T> out;                  // forward: the messages; backward: dL/d(messages)
+  ad::RowBuffer<T> d, d_prev;            // backward: adjoints of consecutive pre-activations
 };
 
 // Weight gradients of one processor edge MLP summed over one chunk of tiles: w[0] and b[0] are
@@ -114,20 +116,20 @@ struct GnnWorkspace {
   ad::Index tile_target_rows = 0;  // edges per tile aimed at (0: tiles not built)
   ad::Index max_tile_rows = 0;
   // Latents: training v_0..v_M and e_0..e_M; inference one of each, updated in place.
-  std::vector<ad::Mat<T>> node_latents, edge_latents;
-  std::vector<ad::Mat<T>> node_inputs;  // [agg_m, v_m], N x 2L, per block (training) or one
-  ad::Mat<T> from_receiver, from_sender;  // v_m W_r and v_m W_s, N x L
-  ad::Mat<T> node_update;                 // node_mlp_m output, N x L
+  std::vector<ad::RowBuffer<T>> node_latents, edge_latents;
+  std::vector<ad::RowBuffer<T>> node_inputs;  // [agg_m, v_m], N x 2L, per block (training) or one
+  ad::RowBuffer<T> from_receiver, from_sender;  // v_m W_r and v_m W_s, N x L
+  ad::RowBuffer<T> node_update;                 // node_mlp_m output, N x L
   ad::MlpWorkspace<T> node_encoder, edge_encoder, decoder;
   std::vector<ad::MlpWorkspace<T>> node_blocks;         // per block (training) or one
   std::vector<detail::EdgeBlockSaved<T>> edge_blocks;   // per block (training only)
   std::vector<detail::EdgeTileScratch<T>> tile_scratch;  // per OpenMP thread
   std::vector<detail::EdgeBlockGrads<T>> grad_chunks;    // per chunk of tiles
   // Backward scratch.
-  ad::Mat<T> d_node, d_edge, d_first_layer, d_node_inputs, d_from_receiver, d_from_sender;
+  ad::RowBuffer<T> d_node, d_edge, d_first_layer, d_node_inputs, d_from_receiver, d_from_sender;
   ad::MlpWorkspace<T> edge_vjp_scratch, node_vjp_scratch;  // shared VJP buffers of the MLPs
 
-  // Bytes held by all of the above (matrix and index storage).
+  // Bytes held by all of the above (matrix and index storage, at capacity).
   std::size_t bytes() const;
 };
 
@@ -169,13 +171,14 @@ class Gnn {
   static std::vector<Block> make_blocks(ad::ParamBuffer<T>& params, const GnnConfig& config);
   // Processor edge MLP of block m over all tiles: e_next = e + msg, agg (x's first L columns) =
   // msg summed per receiver; saved (training) keeps the activations. e_next may be e.
-  void edge_block_forward(const ad::ParamBuffer<T>& params, int m, const ad::Mat<T>& e, ad::Mat<T>& e_next,
-                          GnnWorkspace<T>& ws, ad::Mat<T>& x, detail::EdgeBlockSaved<T>* saved) const;
+  void edge_block_forward(const ad::ParamBuffer<T>& params, int m, const ad::RowBuffer<T>& e,
+                          ad::RowBuffer<T>& e_next, GnnWorkspace<T>& ws, ad::RowBuffer<T>& x,
+                          detail::EdgeBlockSaved<T>* saved) const;
   // Its backward: ws.d_edge holds dL/de_{m+1} and becomes dL/de_m; d_agg is dL/d(agg).
   // Overwrites ws.d_from_receiver and ws.d_from_sender with dL/d(v W_r) and dL/d(v W_s); adds the
   // MLP's parameter gradients into dL_dparams if given, all but the W_r and W_s rows of its first
   // weight (the caller's, through the node products).
-  void edge_block_backward(const ad::ParamBuffer<T>& params, int m, const ad::Mat<T>& e,
+  void edge_block_backward(const ad::ParamBuffer<T>& params, int m, const ad::RowBuffer<T>& e,
                            ad::ConstMatRef<T> d_agg, GnnWorkspace<T>& ws, ad::ParamBuffer<T>* dL_dparams) const;
 
   // Declaration order is construction order, and so the order of the parameter slices.

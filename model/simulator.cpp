@@ -231,10 +231,10 @@ std::size_t Simulator<T>::workspace_bytes() const {
   b += (graph_.senders.capacity() + graph_.receivers.capacity()) * sizeof(std::int32_t);
   for (const Positions& p : node_history_) b += mat(p);
   for (const Positions& p : dL_dnode_history_) b += mat(p);
-  b += mat(sdf_values_) + mat(sdf_gradients_) + mat(node_feats_) + mat(edge_feats_) + mat(out_);
+  b += mat(sdf_values_) + mat(sdf_gradients_) + mat(node_feats_) + edge_feats_.capacity_bytes() + mat(out_);
   b += mat(pre_projection_) + mat(proj_points_) + mat(proj_dL_dgrad_) + mat(proj_dL_dp_) + mat(g_);
   b += mat(proj_values_) + mat(proj_dL_dF_) + mat(proj_gradients_);
-  b += mat(dL_dout_) + mat(dL_dnode_) + mat(dL_dedge_) + mat(dL_dF_) + mat(dL_dgrad_);
+  b += mat(dL_dout_) + mat(dL_dnode_) + dL_dedge_.capacity_bytes() + mat(dL_dF_) + mat(dL_dgrad_);
   return b;
 }
 

@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 
+#include "ad/row_buffer.h"
 #include "ad/types.h"
 #include "model/gnn.h"
 #include "model/model.h"
@@ -114,7 +115,8 @@ class Simulator {
   std::vector<ParticleType> types_;      // baseline
   Eigen::VectorXd sdf_values_;           // F at x_t (SURFSUP)
   Positions sdf_gradients_;              // grad F at x_t
-  ad::Mat<T> node_feats_, edge_feats_, out_;
+  ad::Mat<T> node_feats_, out_;
+  ad::RowBuffer<T> edge_feats_;  // E changes every step: keeps its capacity
   GnnWorkspace<T> inference_ws_, training_ws_;
 
   // step_vjp scratch.
@@ -122,7 +124,8 @@ class Simulator {
   Eigen::VectorXd proj_values_, proj_dL_dF_;
   Positions proj_gradients_;
   std::vector<Eigen::Index> inside_;
-  ad::Mat<T> dL_dout_, dL_dnode_, dL_dedge_;
+  ad::Mat<T> dL_dout_, dL_dnode_;
+  ad::RowBuffer<T> dL_dedge_;
   Eigen::VectorXd dL_dF_;
   Positions dL_dgrad_;
   std::vector<Positions> dL_dnode_history_;  // baseline: all nodes

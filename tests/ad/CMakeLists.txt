@@ -8,4 +8,5 @@ surfsup_add_test(surfsup_ad_tests
     mlp_test.cpp
     params_test.cpp
     relu_test.cpp
+    row_buffer_test.cpp
   DEPS surfsup::ad)

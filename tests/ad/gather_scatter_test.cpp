@@ -1,5 +1,6 @@
 #include <omp.h>
 
+#include <algorithm>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -29,6 +30,24 @@ TEST(RowIndex, CsrListsEachRowsItemsInAscendingOrder) {
   const std::vector<std::int32_t> order(idx.order().begin(), idx.order().end());
   EXPECT_EQ(offsets, (std::vector<std::int32_t>{0, 2, 5, 6, 6, 8}));
   EXPECT_EQ(order, (std::vector<std::int32_t>{2, 7, 0, 3, 6, 4, 1, 5}));
+}
+
+TEST(RowIndex, AssignEqualsConstructionAndReusesStorage) {
+  RowIndex idx(kIdx, kNodes);
+  const std::int32_t* order_storage = idx.order().data();
+  // A smaller index into the same object: same content as a fresh one, no new storage.
+  const std::vector<std::int32_t> smaller = {3, 0, 3, 1};
+  idx.assign(smaller, 4);
+  const RowIndex fresh(smaller, 4);
+  EXPECT_EQ(idx.n_rows(), 4);
+  EXPECT_TRUE(std::ranges::equal(idx.indices(), fresh.indices()));
+  EXPECT_TRUE(std::ranges::equal(idx.offsets(), fresh.offsets()));
+  EXPECT_TRUE(std::ranges::equal(idx.order(), fresh.order()));
+  EXPECT_EQ(idx.order().data(), order_storage);
+  // A bad index throws and leaves it empty rather than half built.
+  EXPECT_THROW(idx.assign(std::vector<std::int32_t>{0, 9}, 4), Error);
+  EXPECT_EQ(idx.size(), 0);
+  EXPECT_EQ(idx.n_rows(), 0);
 }
 
 TEST(RowIndex, RejectsIndicesOutsideTheTable) {

@@ -228,7 +228,7 @@ TEST(Mlp, SplitFirstLayerMatchesConcatenatedInput) {
   EXPECT_LT(test::max_rel_diff(y, y_ref), 1e-14);
 
   ParamBuffer<double> g = p.zeros_like();
-  const Mat<double>& dz0 = mlp.vjp_tail(p, ws, dy, &g);
+  const RowBuffer<double>& dz0 = mlp.vjp_tail(p, ws, dy, &g);
   auto dw0 = g.view(mlp.weight_slice(0));
   Mat<double> de = Mat<double>::Zero(kEdges, kDe), dv = Mat<double>::Zero(kNodes, kDv);
   Mat<double> dpr = Mat<double>::Zero(kNodes, 5), dps = Mat<double>::Zero(kNodes, 5);

@@ -258,6 +258,33 @@ TEST(Gnn, InferenceAndTrainingForwardsAgreeAndWorkspacesAreReused) {
   EXPECT_GT(after_backward, training_bytes);
 }
 
+TEST(Gnn, ASmallerGraphReusesTheWorkspaceOfALargerOne) {
+  // As in a rollout, where the edge count changes every step: after the largest graph, smaller ones
+  // allocate nothing (no buffer moves, the bytes held stay) and give a fresh workspace's results.
+  const NetworkCase large(9, 80), small(9, 50);
+  ASSERT_LT(small.in.graph.num_edges(), large.in.graph.num_edges());
+  const Mat<double> dL_dout_large = Mat<double>::Ones(large.n(), 3);
+  const Mat<double> dL_dout_small = Mat<double>::Ones(small.n(), 3);
+  GnnWorkspace<double> ws;
+  all_gradients(large, ws, dL_dout_large);
+  const std::size_t bytes = ws.bytes();
+  const double* edge_latent = ws.edge_latents[1].data();
+  const double* saved_hidden = ws.edge_blocks[0].hidden[0].data();
+  const double* d_edge = ws.d_edge.data();
+  const double* encoder_hidden = ws.edge_encoder.hidden[0].data();
+  const Eigen::VectorXd reused = all_gradients(small, ws, dL_dout_small);
+  EXPECT_EQ(ws.bytes(), bytes);
+  EXPECT_EQ(ws.edge_latents[1].data(), edge_latent);
+  EXPECT_EQ(ws.edge_blocks[0].hidden[0].data(), saved_hidden);
+  EXPECT_EQ(ws.d_edge.data(), d_edge);
+  EXPECT_EQ(ws.edge_encoder.hidden[0].data(), encoder_hidden);
+  GnnWorkspace<double> fresh;
+  EXPECT_LT(ad::test::max_rel_diff(reused, all_gradients(small, fresh, dL_dout_small)), 1e-13);
+  EXPECT_LT(ad::test::max_rel_diff(small.forward(small.at, ws, ForwardMode::kInference),
+                                   small.forward(small.at, fresh, ForwardMode::kInference)),
+            1e-13);
+}
+
 TEST(Gnn, BackwardNeedsATrainingForwardAndMatchingShapes) {
   const NetworkCase c(5);
   GnnWorkspace<double> ws;
