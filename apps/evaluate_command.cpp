@@ -7,7 +7,8 @@
 // Per set and model: mean Chamfer (mean over scenes of each rollout's mean over frames), Chamfer
 // surface (mean over scenes of each rollout's sum over frames), inside (mean over scenes of the
 // particle-frames with F < 0), mean F inside (over all inside particle-frames of the set),
-// diverged (rollouts that ended early: a non-finite coordinate or a particle out of the
+// free flight (model/free_flight.h: the acceleration of predicted particles that touch nothing,
+// against g, over all such particle-frames of the set), diverged (rollouts that ended early: a non-finite coordinate or a particle out of the
 // container), the mean wall time per step and graph size. The JSON also holds every rollout's
 // own metrics and status ("per_scene", in scene order). Rollouts run two at a time, one per
 // core (each single-threaded), so the step times are comparable between models of one run.
@@ -50,6 +51,8 @@ struct Cell {
   int scenes = 0, diverged = 0;
   double chamfer = 0, chamfer_surface = 0, inside = 0, f_inside_sum = 0;
   std::int64_t inside_count = 0;
+  std::int64_t free_samples = 0;
+  double free_along_sum = 0, free_error2_sum = 0;  // sums over the free particle-frames
   double step_seconds = 0, nodes = 0, edges = 0;
   std::vector<std::string> failures;
   std::map<int, nlohmann::json> per_scene;  // scene index -> that rollout's metrics
@@ -140,6 +143,10 @@ void run(const Args& a) {
           cell.inside_count += r.metrics->inside;
           cell.f_inside_sum += r.metrics->mean_f_inside * static_cast<double>(r.metrics->inside);
         }
+        const auto& ff = r.free_flight;
+        cell.free_samples += ff.samples;
+        cell.free_along_sum += ff.along_g * static_cast<double>(ff.samples);
+        cell.free_error2_sum += ff.rms_error * ff.rms_error * static_cast<double>(ff.samples);
         cell.step_seconds += r.mean_step_seconds;
         cell.nodes += r.mean_nodes;
         cell.edges += r.mean_edges;
@@ -149,7 +156,8 @@ void run(const Args& a) {
                {"steps", r.result.steps_run()},
                {"ms_per_step", 1e3 * r.mean_step_seconds},
                {"nodes", r.mean_nodes},
-               {"edges", r.mean_edges}};
+               {"edges", r.mean_edges},
+               {"free_flight", {{"samples", ff.samples}, {"along_g", ff.along_g}, {"rms_error", ff.rms_error}}}};
         if (r.metrics) {
           one["mean_chamfer"] = r.metrics->mean_chamfer;
           one["chamfer_surface"] = r.metrics->chamfer_surface;
@@ -200,6 +208,12 @@ void run(const Args& a) {
        [&](const Cell& c) {
          return fmt::format("{:.3e}", c.inside_count > 0 ? c.f_inside_sum / static_cast<double>(c.inside_count) : 0.0);
        }},
+      {"Free flight: acceleration along g of particles touching nothing, in g (rms error)",
+       [&](const Cell& c) {
+         if (c.free_samples == 0) return std::string("-");
+         const double k = static_cast<double>(c.free_samples);
+         return fmt::format("{:.3f} ({:.3f})", c.free_along_sum / k, std::sqrt(c.free_error2_sum / k));
+       }},
       {"Diverged rollouts (of scenes)", [&](const Cell& c) { return fmt::format("{} / {}", c.diverged, c.scenes); }},
       {"Wall time per step (ms)", [&](const Cell& c) { return fmt::format("{:.2f}", 1e3 * per_scene(c, c.step_seconds)); }},
       {"Graph nodes per step", [&](const Cell& c) { return fmt::format("{:.0f}", per_scene(c, c.nodes)); }},
@@ -241,6 +255,12 @@ void run(const Args& a) {
                                       {"ms_per_step", 1e3 * cell.step_seconds / k},
                                       {"nodes", cell.nodes / k},
                                       {"edges", cell.edges / k},
+                                      {"free_flight",
+                                       {{"samples", cell.free_samples},
+                                        {"along_g", cell.free_samples > 0 ? cell.free_along_sum / cell.free_samples : 0.0},
+                                        {"rms_error", cell.free_samples > 0
+                                                          ? std::sqrt(cell.free_error2_sum / cell.free_samples)
+                                                          : 0.0}}},
                                       {"per_scene", scenes}};
     }
     json["rows"].push_back(row);

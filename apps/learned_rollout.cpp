@@ -35,6 +35,14 @@ void summarize(LearnedRollout& r) {
   r.mean_edges /= n;
 }
 
+// Free fall of the predicted frames (model/free_flight.h).
+model::FreeFlightStats free_flight_of(const LearnedRollout& r, const model::ModelConfig& c, const Eigen::Vector3d& lo,
+                                      const Eigen::Vector3d& hi, const Eigen::Vector3d& gravity) {
+  model::FreeFlightAccumulator acc(r.surface.get(), lo, hi, c.features.radius, gravity * (c.dt * c.dt));
+  for (const auto& f : r.result.frames) acc.add_frame(f);
+  return acc.result();
+}
+
 // Baseline surface particles of a surface within the model's container.
 std::optional<model::Positions> baseline_particles(const model::Model<float>& m, const sdf::Sdf* surface) {
   if (m.config().features.mode != model::FeatureMode::kGnsBaseline) return std::nullopt;
@@ -76,6 +84,7 @@ LearnedRollout rollout_from_trajectory(const model::Model<float>& m, const sph::
   model::MetricsAccumulator acc(r.surface.get(), m.config().features.radius);
   for (int t = 1; t <= compared; ++t) acc.add_frame(r.result.frames[static_cast<std::size_t>(t)], frame_of(truth.positions, K + t));
   if (compared > 0) r.metrics = acc.result();
+  r.free_flight = free_flight_of(r, m.config(), truth.container_min, truth.container_max, truth.settings.gravity);
   summarize(r);
   return r;
 }
@@ -91,6 +100,7 @@ LearnedRollout rollout_from_scene(const model::Model<float>& m, const sph::Scene
   r.first_frame = 0;
   const auto particles = baseline_particles(m, r.surface.get());
   r.result = model::rollout<float>(m, r.surface.get(), r.history, steps, options, particles ? &*particles : nullptr);
+  r.free_flight = free_flight_of(r, m.config(), scene.container.lo, scene.container.hi, scene.settings.gravity);
   summarize(r);
   return r;
 }

@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "model/free_flight.h"
 #include "model/metrics.h"
 #include "model/model.h"
 #include "model/rollout.h"
@@ -19,6 +20,7 @@ struct LearnedRollout {
   std::vector<model::Positions> history;  // the initial history (num_velocities + 1 frames)
   sdf::SdfPtr surface;              // may be null
   std::optional<model::RolloutMetrics> metrics;  // against the ground truth, when known
+  model::FreeFlightStats free_flight;              // of the predicted frames (radius: the model's R)
   double mean_step_seconds = 0.0;
   double mean_nodes = 0.0, mean_edges = 0.0;
 };

@@ -75,6 +75,9 @@ void run(const Args& a) {
     fmt::print("vs ground truth over {} frames: mean Chamfer {:.4e} m, Chamfer surface {:.4e} m, inside {} (mean F {:.3e} m)\n",
                mt.frames, mt.mean_chamfer, mt.chamfer_surface, mt.inside, mt.mean_f_inside);
   }
+  if (r.free_flight.samples > 0)
+    fmt::print("free flight ({} particle-frames touching nothing): acceleration along g {:.3f} g, rms error {:.3f} g\n",
+               r.free_flight.samples, r.free_flight.along_g, r.free_flight.rms_error);
 
   const int frames = out.num_frames();
   if (!a.vtk.empty()) {

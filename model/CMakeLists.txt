@@ -6,6 +6,7 @@ surfsup_add_module(model
     checkpoint.cpp
     training.cpp
     metrics.cpp
+    free_flight.cpp
     gnn.cpp
     radius_graph.cpp
     baseline_graph.cpp

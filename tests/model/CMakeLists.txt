@@ -6,6 +6,7 @@ surfsup_add_test(surfsup_model_tests
     baseline_graph_test.cpp
     training_test.cpp
     metrics_test.cpp
+    free_flight_test.cpp
   DEPS surfsup::model)
 
 surfsup_add_test(surfsup_model_slow_tests

@@ -1,0 +1,53 @@
+#pragma once
+// Free-flight check of a trajectory: a particle that touches nothing falls at exactly g. The SPH
+// ground truth does (mean a.g/|g|^2 = 1.000 with a spread of 2-4 % on 30 primshapes test scenes;
+// results/eval/README.md); a learned model need not, and spray that falls too slowly climbs to
+// the container lid.
+//
+// A particle is free at frame t when no other particle lies within `radius` of it, F(p) > radius
+// (when there is a surface), and it is farther than `radius` from every container wall. Its
+// acceleration is the second difference a_t = p_{t+1} - 2 p_t + p_{t-1} (m per frame^2), compared
+// with g_frame = g dt^2:
+//   along_g   = mean over samples of (a . g_frame) / |g_frame|^2      (1 for exact free fall)
+//   rms_error = sqrt(mean over samples of |a - g_frame|^2) / |g_frame|  (0 for exact free fall)
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "model/radius_graph.h"
+#include "sdf/sdf.h"
+
+namespace surfsup::model {
+
+struct FreeFlightStats {
+  std::int64_t samples = 0;  // (particle, frame) pairs that were free
+  double along_g = 0.0;      // 0 when samples == 0
+  double rms_error = 0.0;    // 0 when samples == 0
+};
+
+// Accumulates over consecutive frames of one trajectory (same particle count in every frame).
+class FreeFlightAccumulator {
+ public:
+  // surface may be null (no surface); lo < hi (m); radius > 0 (m); g_frame != 0 (m per frame^2).
+  // Throws Error otherwise.
+  FreeFlightAccumulator(const sdf::Sdf* surface, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double radius,
+                        const Eigen::Vector3d& g_frame);
+  // The next frame; samples the frame before it once three frames are known. Throws Error when
+  // the particle count changes.
+  void add_frame(const Positions& p);
+  FreeFlightStats result() const;
+
+ private:
+  const sdf::Sdf* surface_;
+  Eigen::Vector3d lo_, hi_, g_;
+  double radius_;
+  int frames_ = 0;
+  Positions prev_, curr_;  // frames t - 1 and t
+  RadiusGraphBuilder builder_;
+  Graph graph_;
+  Eigen::VectorXd F_;
+  std::int64_t samples_ = 0;
+  double along_sum_ = 0.0, error_sum_ = 0.0;
+};
+
+}  // namespace surfsup::model
