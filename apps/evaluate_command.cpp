@@ -13,11 +13,13 @@
 // own metrics and status ("per_scene", in scene order). Rollouts run two at a time, one per
 // core (each single-threaded), so the step times are comparable between models of one run.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <functional>
 #include <map>
 #include <mutex>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -46,6 +48,8 @@ struct Column {
   const model::Model<float>* model;
   bool project;
 };
+
+constexpr const char* kFreeFlightTitle = "Free flight: acceleration along g of particles touching nothing, in g (rms error)";
 
 struct Cell {
   int scenes = 0, diverged = 0;
@@ -104,6 +108,8 @@ void run(const Args& a) {
   }
 
   std::vector<std::vector<Cell>> table(sets.size(), std::vector<Cell>(cols.size()));
+  // The ground truth's free flight over the frames compared, per set (from the first column's rollouts).
+  std::vector<std::array<double, 3>> truth_free(sets.size(), {0.0, 0.0, 0.0});  // samples, along sum, error^2 sum
   const int saved_levels = omp_get_max_active_levels();
   omp_set_max_active_levels(1);
   for (std::size_t si = 0; si < sets.size(); ++si) {
@@ -142,6 +148,13 @@ void run(const Args& a) {
           cell.inside += static_cast<double>(r.metrics->inside);
           cell.inside_count += r.metrics->inside;
           cell.f_inside_sum += r.metrics->mean_f_inside * static_cast<double>(r.metrics->inside);
+        }
+        if (c == 0 && r.truth_free_flight) {
+          const auto& t = *r.truth_free_flight;
+          const double k = static_cast<double>(t.samples);
+          truth_free[si][0] += k;
+          truth_free[si][1] += t.along_g * k;
+          truth_free[si][2] += t.rms_error * t.rms_error * k;
         }
         const auto& ff = r.free_flight;
         cell.free_samples += ff.samples;
@@ -208,7 +221,7 @@ void run(const Args& a) {
        [&](const Cell& c) {
          return fmt::format("{:.3e}", c.inside_count > 0 ? c.f_inside_sum / static_cast<double>(c.inside_count) : 0.0);
        }},
-      {"Free flight: acceleration along g of particles touching nothing, in g (rms error)",
+      {kFreeFlightTitle,
        [&](const Cell& c) {
          if (c.free_samples == 0) return std::string("-");
          const double k = static_cast<double>(c.free_samples);
@@ -232,12 +245,26 @@ void run(const Args& a) {
       for (std::size_t c = 0; c < cols.size(); ++c) md += fmt::format(" {} |", metric.value(table[si][c]));
       md += "\n";
     }
+    if (std::string_view(metric.title) == kFreeFlightTitle) {
+      md += "\nThe SPH ground truth over the same frames (first column's rollout lengths):";
+      for (std::size_t si = 0; si < sets.size(); ++si) {
+        const auto& t = truth_free[si];
+        md += t[0] > 0 ? fmt::format(" {} {:.3f} ({:.3f});", sets[si].label, t[1] / t[0], std::sqrt(t[2] / t[0]))
+                       : fmt::format(" {} -;", sets[si].label);
+      }
+      md.back() = '.';
+      md += "\n";
+    }
     md += "\n";
   }
   for (std::size_t si = 0; si < sets.size(); ++si) {
     nlohmann::json row;
     row["set"] = sets[si].label;
     row["split"] = sets[si].split;
+    const auto& t = truth_free[si];
+    row["truth_free_flight"] = {{"samples", static_cast<std::int64_t>(t[0])},
+                                {"along_g", t[0] > 0 ? t[1] / t[0] : 0.0},
+                                {"rms_error", t[0] > 0 ? std::sqrt(t[2] / t[0]) : 0.0}};
     for (std::size_t c = 0; c < cols.size(); ++c) {
       Cell& cell = table[si][c];
       std::sort(cell.failures.begin(), cell.failures.end());

@@ -43,6 +43,15 @@ model::FreeFlightStats free_flight_of(const LearnedRollout& r, const model::Mode
   return acc.result();
 }
 
+// The same for the true frames first .. last of x.
+model::FreeFlightStats free_flight_of(const io::Tensor3f& x, int first, int last, const sdf::Sdf* surface,
+                                      const model::ModelConfig& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                                      const Eigen::Vector3d& gravity) {
+  model::FreeFlightAccumulator acc(surface, lo, hi, c.features.radius, gravity * (c.dt * c.dt));
+  for (int f = first; f <= last; ++f) acc.add_frame(frame_of(x, f));
+  return acc.result();
+}
+
 // Baseline surface particles of a surface within the model's container.
 std::optional<model::Positions> baseline_particles(const model::Model<float>& m, const sdf::Sdf* surface) {
   if (m.config().features.mode != model::FeatureMode::kGnsBaseline) return std::nullopt;
@@ -85,6 +94,8 @@ LearnedRollout rollout_from_trajectory(const model::Model<float>& m, const sph::
   for (int t = 1; t <= compared; ++t) acc.add_frame(r.result.frames[static_cast<std::size_t>(t)], frame_of(truth.positions, K + t));
   if (compared > 0) r.metrics = acc.result();
   r.free_flight = free_flight_of(r, m.config(), truth.container_min, truth.container_max, truth.settings.gravity);
+  r.truth_free_flight = free_flight_of(truth.positions, K, K + compared, r.surface.get(), m.config(), truth.container_min,
+                                       truth.container_max, truth.settings.gravity);
   summarize(r);
   return r;
 }

@@ -21,6 +21,7 @@ struct LearnedRollout {
   sdf::SdfPtr surface;              // may be null
   std::optional<model::RolloutMetrics> metrics;  // against the ground truth, when known
   model::FreeFlightStats free_flight;              // of the predicted frames (radius: the model's R)
+  std::optional<model::FreeFlightStats> truth_free_flight;  // of the true frames compared, when known
   double mean_step_seconds = 0.0;
   double mean_nodes = 0.0, mean_edges = 0.0;
 };

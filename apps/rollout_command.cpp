@@ -78,6 +78,9 @@ void run(const Args& a) {
   if (r.free_flight.samples > 0)
     fmt::print("free flight ({} particle-frames touching nothing): acceleration along g {:.3f} g, rms error {:.3f} g\n",
                r.free_flight.samples, r.free_flight.along_g, r.free_flight.rms_error);
+  if (r.truth_free_flight && r.truth_free_flight->samples > 0)
+    fmt::print("ground truth free flight ({} particle-frames): along g {:.3f} g, rms error {:.3f} g\n",
+               r.truth_free_flight->samples, r.truth_free_flight->along_g, r.truth_free_flight->rms_error);
 
   const int frames = out.num_frames();
   if (!a.vtk.empty()) {
