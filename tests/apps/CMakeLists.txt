@@ -15,3 +15,31 @@ add_test(NAME cli.simulate_small_scene
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.simulate_small_scene PROPERTIES LABELS fast ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "small.h5: 11 frames, .* status ok")
+
+# The learned-simulator pipeline end to end on the tiny dataset, in a scratch folder (relative
+# paths of the recipes resolve there): generate -> train -> rollout -> evaluate.
+set(pipeline ${cli_out}/pipeline)
+file(MAKE_DIRECTORY ${pipeline})
+add_test(NAME cli.tiny_clean COMMAND ${CMAKE_COMMAND} -E rm -rf data build ev rollout.h5 WORKING_DIRECTORY ${pipeline})
+add_test(NAME cli.tiny_generate COMMAND surfsup generate --workers 2 ${PROJECT_SOURCE_DIR}/problems/datasets/tiny.toml
+         WORKING_DIRECTORY ${pipeline})
+add_test(NAME cli.tiny_train COMMAND surfsup train ${PROJECT_SOURCE_DIR}/problems/training/tiny.toml
+         WORKING_DIRECTORY ${pipeline})
+add_test(NAME cli.tiny_rollout
+         COMMAND surfsup rollout --model build/tmp/tiny-model.h5 --data data/tiny/test/00000.h5 -o rollout.h5
+         WORKING_DIRECTORY ${pipeline})
+add_test(NAME cli.tiny_evaluate
+         COMMAND surfsup evaluate --models build/tmp/tiny-model.h5 --sets data/tiny:test --projection -o ev/table1
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.tiny_clean PROPERTIES LABELS fast FIXTURES_SETUP tiny_clean)
+set_tests_properties(cli.tiny_generate PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_clean FIXTURES_SETUP tiny_data
+                     PASS_REGULAR_EXPRESSION "6 scenes generated, 0 already there, 0 failed")
+set_tests_properties(cli.tiny_train PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_data FIXTURES_SETUP tiny_model
+                     ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "tiny-model.h5: 300 steps in .* validation loss .*curves build/tmp/tiny-model.png")
+set_tests_properties(cli.tiny_rollout PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
+                     ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "rollout.h5: [0-9]+ steps, status .*vs ground truth over [0-9]+ frames: mean Chamfer")
+set_tests_properties(cli.tiny_evaluate PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
+                     ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "Diverged rollouts.*tiny \\(test\\) \\| 1 \\| [01] / 1 \\| [01] / 1 \\|.*written: ev/table1.md, ev/table1.json")
