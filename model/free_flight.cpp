@@ -22,11 +22,11 @@ void FreeFlightAccumulator::add_frame(const Positions& p) {
     // Frame t = curr_: free particles have one incoming edge (their self-edge).
     builder_.build(curr_, radius_, graph_);
     if (surface_) surface_->values(curr_, F_);
-    std::vector<int> degree(static_cast<std::size_t>(curr_.rows()), 0);
-    for (const std::int32_t r : graph_.receivers) ++degree[static_cast<std::size_t>(r)];
+    degree_.assign(static_cast<std::size_t>(curr_.rows()), 0);
+    for (const std::int32_t r : graph_.receivers) ++degree_[static_cast<std::size_t>(r)];
     const double g2 = g_.squaredNorm();
     for (Eigen::Index i = 0; i < curr_.rows(); ++i) {
-      if (degree[static_cast<std::size_t>(i)] != 1) continue;
+      if (degree_[static_cast<std::size_t>(i)] != 1) continue;
       if (surface_ && !(F_[i] > radius_)) continue;
       const Eigen::Vector3d x = curr_.row(i).transpose();
       if (!((x - lo_).minCoeff() > radius_ && (hi_ - x).minCoeff() > radius_)) continue;

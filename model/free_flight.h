@@ -1,8 +1,8 @@
 #pragma once
 // Free-flight check of a trajectory: a particle that touches nothing falls at exactly g. The SPH
-// ground truth does (mean a.g/|g|^2 = 1.000 with a spread of 2-4 % on 30 primshapes test scenes;
-// results/eval/README.md); a learned model need not, and spray that falls too slowly climbs to
-// the container lid.
+// ground truth does (along_g 1.000, rms_error 0.03-0.06 g, from neighbours just beyond R;
+// `surfsup evaluate` prints it beside each model's); a learned model need not, and spray that
+// falls too slowly climbs to the container lid.
 //
 // A particle is free at frame t when no other particle lies within `radius` of it, F(p) > radius
 // (when there is a surface), and it is farther than `radius` from every container wall. Its
@@ -11,6 +11,7 @@
 //   along_g   = mean over samples of (a . g_frame) / |g_frame|^2      (1 for exact free fall)
 //   rms_error = sqrt(mean over samples of |a - g_frame|^2) / |g_frame|  (0 for exact free fall)
 #include <cstdint>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -46,6 +47,7 @@ class FreeFlightAccumulator {
   RadiusGraphBuilder builder_;
   Graph graph_;
   Eigen::VectorXd F_;
+  std::vector<int> degree_;  // incoming edges per particle of frame t
   std::int64_t samples_ = 0;
   double along_sum_ = 0.0, error_sum_ = 0.0;
 };
