@@ -13,7 +13,6 @@
 // own metrics and status ("per_scene", in scene order). Rollouts run two at a time, one per
 // core (each single-threaded), so the step times are comparable between models of one run.
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <cmath>
 #include <functional>
@@ -55,12 +54,20 @@ struct Cell {
   int scenes = 0, diverged = 0;
   double chamfer = 0, chamfer_surface = 0, inside = 0, f_inside_sum = 0;
   std::int64_t inside_count = 0;
-  std::int64_t free_samples = 0;
-  double free_along_sum = 0, free_error2_sum = 0;  // sums over the free particle-frames
+  model::FreeFlightStats free_flight;  // pooled over the set's rollouts
   double step_seconds = 0, nodes = 0, edges = 0;
   std::vector<std::string> failures;
   std::map<int, nlohmann::json> per_scene;  // scene index -> that rollout's metrics
 };
+
+nlohmann::json free_flight_json(const model::FreeFlightStats& s) {
+  return {{"samples", s.samples}, {"along_g", s.along_g}, {"rms_error", s.rms_error}};
+}
+
+// "along_g (rms_error)", or "-" without samples.
+std::string free_flight_text(const model::FreeFlightStats& s) {
+  return s.samples > 0 ? fmt::format("{:.3f} ({:.3f})", s.along_g, s.rms_error) : std::string("-");
+}
 
 std::vector<std::string> split_list(const std::string& s) {
   std::vector<std::string> out;
@@ -109,7 +116,7 @@ void run(const Args& a) {
 
   std::vector<std::vector<Cell>> table(sets.size(), std::vector<Cell>(cols.size()));
   // The ground truth's free flight over the frames compared, per set (from the first column's rollouts).
-  std::vector<std::array<double, 3>> truth_free(sets.size(), {0.0, 0.0, 0.0});  // samples, along sum, error^2 sum
+  std::vector<model::FreeFlightStats> truth_free(sets.size());
   const int saved_levels = omp_get_max_active_levels();
   omp_set_max_active_levels(1);
   for (std::size_t si = 0; si < sets.size(); ++si) {
@@ -149,17 +156,9 @@ void run(const Args& a) {
           cell.inside_count += r.metrics->inside;
           cell.f_inside_sum += r.metrics->mean_f_inside * static_cast<double>(r.metrics->inside);
         }
-        if (c == 0 && r.truth_free_flight) {
-          const auto& t = *r.truth_free_flight;
-          const double k = static_cast<double>(t.samples);
-          truth_free[si][0] += k;
-          truth_free[si][1] += t.along_g * k;
-          truth_free[si][2] += t.rms_error * t.rms_error * k;
-        }
+        if (c == 0 && r.truth_free_flight) truth_free[si] = model::pool(truth_free[si], *r.truth_free_flight);
         const auto& ff = r.free_flight;
-        cell.free_samples += ff.samples;
-        cell.free_along_sum += ff.along_g * static_cast<double>(ff.samples);
-        cell.free_error2_sum += ff.rms_error * ff.rms_error * static_cast<double>(ff.samples);
+        cell.free_flight = model::pool(cell.free_flight, ff);
         cell.step_seconds += r.mean_step_seconds;
         cell.nodes += r.mean_nodes;
         cell.edges += r.mean_edges;
@@ -170,7 +169,7 @@ void run(const Args& a) {
                {"ms_per_step", 1e3 * r.mean_step_seconds},
                {"nodes", r.mean_nodes},
                {"edges", r.mean_edges},
-               {"free_flight", {{"samples", ff.samples}, {"along_g", ff.along_g}, {"rms_error", ff.rms_error}}}};
+               {"free_flight", free_flight_json(ff)}};
         if (r.metrics) {
           one["mean_chamfer"] = r.metrics->mean_chamfer;
           one["chamfer_surface"] = r.metrics->chamfer_surface;
@@ -222,11 +221,7 @@ void run(const Args& a) {
          return fmt::format("{:.3e}", c.inside_count > 0 ? c.f_inside_sum / static_cast<double>(c.inside_count) : 0.0);
        }},
       {kFreeFlightTitle,
-       [&](const Cell& c) {
-         if (c.free_samples == 0) return std::string("-");
-         const double k = static_cast<double>(c.free_samples);
-         return fmt::format("{:.3f} ({:.3f})", c.free_along_sum / k, std::sqrt(c.free_error2_sum / k));
-       }},
+       [&](const Cell& c) { return free_flight_text(c.free_flight); }},
       {"Diverged rollouts (of scenes)", [&](const Cell& c) { return fmt::format("{} / {}", c.diverged, c.scenes); }},
       {"Wall time per step (ms)", [&](const Cell& c) { return fmt::format("{:.2f}", 1e3 * per_scene(c, c.step_seconds)); }},
       {"Graph nodes per step", [&](const Cell& c) { return fmt::format("{:.0f}", per_scene(c, c.nodes)); }},
@@ -247,11 +242,8 @@ void run(const Args& a) {
     }
     if (std::string_view(metric.title) == kFreeFlightTitle) {
       md += "\nThe SPH ground truth over the same frames (first column's rollout lengths):";
-      for (std::size_t si = 0; si < sets.size(); ++si) {
-        const auto& t = truth_free[si];
-        md += t[0] > 0 ? fmt::format(" {} {:.3f} ({:.3f});", sets[si].label, t[1] / t[0], std::sqrt(t[2] / t[0]))
-                       : fmt::format(" {} -;", sets[si].label);
-      }
+      for (std::size_t si = 0; si < sets.size(); ++si)
+        md += fmt::format(" {} {};", sets[si].label, free_flight_text(truth_free[si]));
       md.back() = '.';
       md += "\n";
     }
@@ -261,10 +253,7 @@ void run(const Args& a) {
     nlohmann::json row;
     row["set"] = sets[si].label;
     row["split"] = sets[si].split;
-    const auto& t = truth_free[si];
-    row["truth_free_flight"] = {{"samples", static_cast<std::int64_t>(t[0])},
-                                {"along_g", t[0] > 0 ? t[1] / t[0] : 0.0},
-                                {"rms_error", t[0] > 0 ? std::sqrt(t[2] / t[0]) : 0.0}};
+    row["truth_free_flight"] = free_flight_json(truth_free[si]);
     for (std::size_t c = 0; c < cols.size(); ++c) {
       Cell& cell = table[si][c];
       std::sort(cell.failures.begin(), cell.failures.end());
@@ -282,12 +271,7 @@ void run(const Args& a) {
                                       {"ms_per_step", 1e3 * cell.step_seconds / k},
                                       {"nodes", cell.nodes / k},
                                       {"edges", cell.edges / k},
-                                      {"free_flight",
-                                       {{"samples", cell.free_samples},
-                                        {"along_g", cell.free_samples > 0 ? cell.free_along_sum / cell.free_samples : 0.0},
-                                        {"rms_error", cell.free_samples > 0
-                                                          ? std::sqrt(cell.free_error2_sum / cell.free_samples)
-                                                          : 0.0}}},
+                                      {"free_flight", free_flight_json(cell.free_flight)},
                                       {"per_scene", scenes}};
     }
     json["rows"].push_back(row);

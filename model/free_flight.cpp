@@ -6,6 +6,17 @@
 
 namespace surfsup::model {
 
+FreeFlightStats pool(const FreeFlightStats& a, const FreeFlightStats& b) {
+  FreeFlightStats s;
+  s.samples = a.samples + b.samples;
+  if (s.samples == 0) return s;
+  const double na = static_cast<double>(a.samples), nb = static_cast<double>(b.samples);
+  const double n = na + nb;
+  s.along_g = (a.along_g * na + b.along_g * nb) / n;
+  s.rms_error = std::sqrt((a.rms_error * a.rms_error * na + b.rms_error * b.rms_error * nb) / n);
+  return s;
+}
+
 FreeFlightAccumulator::FreeFlightAccumulator(const sdf::Sdf* surface, const Eigen::Vector3d& lo,
                                              const Eigen::Vector3d& hi, double radius, const Eigen::Vector3d& g_frame)
     : surface_(surface), lo_(lo), hi_(hi), g_(g_frame), radius_(radius) {

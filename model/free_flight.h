@@ -26,6 +26,9 @@ struct FreeFlightStats {
   double rms_error = 0.0;    // 0 when samples == 0
 };
 
+// The statistics of the union of both sample sets (weighted by their counts).
+FreeFlightStats pool(const FreeFlightStats& a, const FreeFlightStats& b);
+
 // Accumulates over consecutive frames of one trajectory (same particle count in every frame).
 class FreeFlightAccumulator {
  public:

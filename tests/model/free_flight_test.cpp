@@ -1,4 +1,6 @@
 // Free-flight check on hand-made trajectories (model/free_flight.h).
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "core/error.h"
@@ -64,6 +66,18 @@ TEST(FreeFlight, ParticlesTouchingAnotherTheSurfaceOrAWallAreNotSamples) {
   for (int t = 0; t < 6; ++t) far.add_frame(thrown(y0, v0, 0.3 * kG, t));
   EXPECT_EQ(far.result().samples, 4 * 4);
   EXPECT_NEAR(far.result().along_g, 0.3, 1e-9);
+}
+
+TEST(FreeFlight, PoolingWeighsBySampleCount) {
+  const FreeFlightStats a{2, 1.0, 0.0}, b{6, 0.5, 0.5};
+  const FreeFlightStats p = pool(a, b);
+  EXPECT_EQ(p.samples, 8);
+  EXPECT_DOUBLE_EQ(p.along_g, (2 * 1.0 + 6 * 0.5) / 8);
+  EXPECT_DOUBLE_EQ(p.rms_error, std::sqrt(6 * 0.25 / 8));
+  const FreeFlightStats none = pool(FreeFlightStats{}, FreeFlightStats{});
+  EXPECT_EQ(none.samples, 0);
+  EXPECT_EQ(none.along_g, 0.0);
+  EXPECT_EQ(pool(FreeFlightStats{}, b).along_g, b.along_g);
 }
 
 TEST(FreeFlight, BadArgumentsAndChangingParticleCountsAreErrors) {
