@@ -1,5 +1,6 @@
 #include "model/training.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -38,6 +39,7 @@ Eigen::Vector3d frame_row(const io::Tensor3f& x, int frame, Eigen::Index i) {
 void TrainingSettings::validate() const {
   if (!(noise_std >= 0) || !std::isfinite(noise_std)) fail("training noise_std = {} must be >= 0", noise_std);
   if (!(lambda > 0) || !std::isfinite(lambda)) fail("training lambda = {} must be positive", lambda);
+  if (!(lid_lambda > 0) || !std::isfinite(lid_lambda)) fail("training lid_lambda = {} must be positive", lid_lambda);
   if (!(alpha >= 0) || !std::isfinite(alpha)) fail("training alpha = {} must be >= 0 (0: the radius)", alpha);
   if (batch_size < 1) fail("training batch_size = {} must be at least 1", batch_size);
   if (validation_samples < 0) fail("training validation_samples = {} must be >= 0", validation_samples);
@@ -178,6 +180,7 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
   if (dL_dparams) w.d_out.setZero(nodes, 3);
   double loss = 0;
   const Positions& prev = w.history[static_cast<std::size_t>(K - 1)];
+  const double lid_z = cfg.features.container_hi.z();
   for (Eigen::Index i = 0; i < n; ++i) {
     // The true next position shifted by the current position noise (GNS): the target corrects
     // the noisy last velocity and keeps the position offset.
@@ -185,7 +188,8 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
     if (!sample.noise.empty()) next += sample.noise.back().row(i).transpose();
     const Eigen::Vector3d a = next - 2.0 * current.row(i).transpose() + prev.row(i).transpose();
     const Eigen::Vector3d target = (a - cfg.acc_mean).cwiseProduct(inv_std);
-    const double weight = w.F[i] <= alpha_ ? settings_.lambda : 1.0;
+    double weight = w.F[i] <= alpha_ ? settings_.lambda : 1.0;
+    if (lid_z - current(i, 2) <= alpha_) weight = std::max(weight, settings_.lid_lambda);
     for (int d = 0; d < 3; ++d) {
       const double r = static_cast<double>(w.out(i, d)) - target[d];
       loss += weight * r * r * inv_count;

@@ -11,7 +11,10 @@
 // normalised with the model's acc_mean and acc_std. Loss of one sample: the mean over fluid
 // particles and the 3 dimensions of w_i |a_pred - a*|^2 (normalised units), w_i = lambda where
 // F(p_i) <= alpha at the noisy current position, else 1 (SURFSUP's near-surface weighting; the
-// baseline is weighted the same way so the two losses are comparable). A batch is B whole graphs;
+// baseline is weighted the same way so the two losses are comparable); beyond the paper, w_i is
+// at least lid_lambda where the particle is within alpha below the container's lid (its max-z
+// wall, the model's container_hi.z), which spray reaches in a few particle-frames in 10^4 of the
+// data (results/models/README.md). A batch is B whole graphs;
 // its loss and gradient are the means over its samples.
 //
 // GNS baseline: the graph's nodes are the fluid particles followed by the scene's static surface
@@ -51,6 +54,7 @@ struct TrainingSettings {
   double noise_std = 3e-4;  // sigma, m per frame, of the last input velocity
   double lambda = 5.0;      // loss weight near the surface
   double alpha = 0.0;       // m; "near" is F <= alpha; 0 means alpha = R
+  double lid_lambda = 1.0;  // loss weight within alpha of the container's lid (1: no extra weight)
   int batch_size = 2;       // whole graphs per step
   std::uint64_t seed = 1;
   AdamSettings adam;

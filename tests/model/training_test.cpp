@@ -214,6 +214,32 @@ TEST(Trainer, NoiseChangesTheInputsButNotTheCleanTarget) {
   EXPECT_LT(loss, 0.9);
 }
 
+TEST(Trainer, LidWeightScalesTheLossOfParticlesBelowTheLidOnly) {
+  // The lattice of ballistic_scene (z in [0.58, 0.70]) is far below the lid at z = 1 of
+  // tiny_config; squeezed to z in [0.92, 0.98] every particle is within alpha = R = 0.09 of it,
+  // and far from the sphere (F > R), so the weight is lid_lambda for all of them.
+  Model<float> m(tiny_config());
+  const auto low = scenes(1, 1)[0];
+  auto high = std::make_shared<TrainingScene>(*low);
+  for (std::size_t k = 2; k < high->positions.data.size(); k += 3)
+    high->positions.data[k] = static_cast<float>(0.92 + 0.5 * (high->positions.data[k] - 0.58));
+  const Trainer::Sample sample{0, 6, {}};
+  auto loss = [&](const TrainingScene& scene, double lid_lambda) {
+    TrainingSettings s = tiny_settings();
+    s.lid_lambda = lid_lambda;
+    Trainer t(m, {low}, {}, s);
+    return t.sample_loss(scene, sample, nullptr, 1.0f, 0);
+  };
+  const double low1 = loss(*low, 1.0), high1 = loss(*high, 1.0);
+  ASSERT_GT(low1, 0.0);
+  ASSERT_GT(high1, 0.0);
+  EXPECT_EQ(loss(*low, 7.0), low1);
+  EXPECT_NEAR(loss(*high, 7.0), 7.0 * high1, 1e-12 * high1);
+  TrainingSettings bad = tiny_settings();
+  bad.lid_lambda = 0.0;
+  EXPECT_THROW(Trainer(m, {low}, {}, bad), Error);
+}
+
 // A model file written by hand from `config` attributes with a wrong value.
 void write_bad_checkpoint(const fs::path& file, const Model<float>& m, const std::string& attr, std::int64_t value) {
   const fs::path good = file.string() + ".good.h5";
