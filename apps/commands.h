@@ -11,6 +11,7 @@ void add_generate_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_rollout_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
+void add_probe_command(CLI::App& app);
 void add_design_command(CLI::App& app);
 
 }  // namespace surfsup::apps

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   surfsup::apps::add_train_command(app);
   surfsup::apps::add_rollout_command(app);
   surfsup::apps::add_evaluate_command(app);
+  surfsup::apps::add_probe_command(app);
   surfsup::apps::add_design_command(app);
   try {
     app.parse(argc, argv);

@@ -43,3 +43,10 @@ set_tests_properties(cli.tiny_rollout PROPERTIES LABELS fast FIXTURES_REQUIRED "
 set_tests_properties(cli.tiny_evaluate PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
                      ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "Diverged rollouts.*tiny \\(test\\) \\| 1 \\| [01] / 1 \\| [01] / 1 \\|.*written: ev/table1.md, ev/table1.json")
+add_test(NAME cli.tiny_probe COMMAND surfsup probe --model build/tmp/tiny-model.h5 --speeds 1,5 --distances 0.1,0,-0.05
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.tiny_probe PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
+                     PASS_REGULAR_EXPRESSION "z\\+ wall \\(z = 1.5 m\\).*\\| 1 m/s \\| 5 m/s \\|\n\\|---:\\|---:\\|---:\\|\n\\| 0.1 \\| [-+][0-9.]+ \\| [-+][0-9.]+ \\|\n\\| 0 \\|.*\n\\| -0.05 \\|")
+add_test(NAME cli.probe_bad_wall COMMAND surfsup probe --model build/tmp/tiny-model.h5 --wall w+ WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.probe_bad_wall PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
+                     PASS_REGULAR_EXPRESSION "--wall: 'w\\+' is not one of x-, x\\+, y-, y\\+, z- or z\\+")
