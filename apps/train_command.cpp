@@ -241,12 +241,15 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
 
   const fs::path curves = fs::path(r.checkpoint).replace_extension(".png");
   if (!r.checkpoint.parent_path().empty()) fs::create_directories(r.checkpoint.parent_path());
+  auto draw = [&] {
+    write_curves(curves, state, fmt::format("{} ({} L = {}, M = {})", r.checkpoint.filename().string(),
+                                            to_string(r.mode), config.gnn.latent, config.gnn.message_passing));
+  };
   auto save = [&](double elapsed) {
     trainer.save_state(state);
     state.elapsed_s = elapsed;
     model::save_checkpoint(r.checkpoint, net, &state);
-    write_curves(curves, state, fmt::format("{} ({} L = {}, M = {})", r.checkpoint.filename().string(),
-                                            to_string(r.mode), config.gnn.latent, config.gnn.message_passing));
+    draw();
   };
 
   fmt::print(stderr, "training {} (L = {}, M = {}, {} parameters) on {} train / {} valid scenes of {}, step {} -> {}\n",
@@ -302,6 +305,7 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     return;
   }
   progress.finish();
+  if (trainer.steps() == first_step) draw();  // a finished run resumed: the checkpoint stays as it is
   fmt::print("{}: {} steps in {:.0f} s of training, last training loss {:.4e}, validation loss {:.4e}; curves {}\n",
              r.checkpoint.string(), trainer.steps(), state.elapsed_s,
              state.train_loss.empty() ? std::nan("") : state.train_loss.back(), last_valid, curves.string());
