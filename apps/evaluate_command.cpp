@@ -8,7 +8,8 @@
 // surface (mean over scenes of each rollout's sum over frames), inside (mean over scenes of the
 // particle-frames with F < 0), mean F inside (over all inside particle-frames of the set),
 // free flight (model/free_flight.h: the acceleration of predicted particles that touch nothing,
-// against g, over all such particle-frames of the set), diverged (rollouts that ended early: a non-finite coordinate or a particle out of the
+// against g, over all such particle-frames of the set, with the ground truth's beside it),
+// diverged (rollouts that ended early: a non-finite coordinate or a particle out of the
 // container), the mean wall time per step and graph size. The JSON also holds every rollout's
 // own metrics and status ("per_scene", in scene order). Rollouts run two at a time, one per
 // core (each single-threaded), so the step times are comparable between models of one run.
@@ -18,7 +19,6 @@
 #include <functional>
 #include <map>
 #include <mutex>
-#include <string_view>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -47,8 +47,6 @@ struct Column {
   const model::Model<float>* model;
   bool project;
 };
-
-constexpr const char* kFreeFlightTitle = "Free flight: acceleration along g of particles touching nothing, in g (rms error)";
 
 struct Cell {
   int scenes = 0, diverged = 0;
@@ -208,7 +206,11 @@ void run(const Args& a) {
   struct Metric {
     const char* title;
     std::function<std::string(const Cell&)> value;
+    std::string note = {};  // printed under the table when not empty
   };
+  std::string truth_note = "The SPH ground truth over the same frames (first column's rollout lengths):";
+  for (std::size_t si = 0; si < sets.size(); ++si)
+    truth_note += fmt::format(" {} {}{}", sets[si].label, free_flight_text(truth_free[si]), si + 1 < sets.size() ? ";" : ".");
   auto per_scene = [](const Cell& c, double v) { return v / std::max(1, c.scenes); };
   const std::vector<Metric> metrics{
       {"Mean Chamfer distance (m)", [&](const Cell& c) { return fmt::format("{:.4e}", per_scene(c, c.chamfer)); }},
@@ -220,8 +222,8 @@ void run(const Args& a) {
        [&](const Cell& c) {
          return fmt::format("{:.3e}", c.inside_count > 0 ? c.f_inside_sum / static_cast<double>(c.inside_count) : 0.0);
        }},
-      {kFreeFlightTitle,
-       [&](const Cell& c) { return free_flight_text(c.free_flight); }},
+      {"Free flight: acceleration along g of particles touching nothing, in g (rms error)",
+       [&](const Cell& c) { return free_flight_text(c.free_flight); }, truth_note},
       {"Diverged rollouts (of scenes)", [&](const Cell& c) { return fmt::format("{} / {}", c.diverged, c.scenes); }},
       {"Wall time per step (ms)", [&](const Cell& c) { return fmt::format("{:.2f}", 1e3 * per_scene(c, c.step_seconds)); }},
       {"Graph nodes per step", [&](const Cell& c) { return fmt::format("{:.0f}", per_scene(c, c.nodes)); }},
@@ -240,13 +242,7 @@ void run(const Args& a) {
       for (std::size_t c = 0; c < cols.size(); ++c) md += fmt::format(" {} |", metric.value(table[si][c]));
       md += "\n";
     }
-    if (std::string_view(metric.title) == kFreeFlightTitle) {
-      md += "\nThe SPH ground truth over the same frames (first column's rollout lengths):";
-      for (std::size_t si = 0; si < sets.size(); ++si)
-        md += fmt::format(" {} {};", sets[si].label, free_flight_text(truth_free[si]));
-      md.back() = '.';
-      md += "\n";
-    }
+    if (!metric.note.empty()) md += "\n" + metric.note + "\n";
     md += "\n";
   }
   for (std::size_t si = 0; si < sets.size(); ++si) {

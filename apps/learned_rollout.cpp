@@ -35,21 +35,24 @@ void summarize(LearnedRollout& r) {
   r.mean_edges /= n;
 }
 
-// Free fall of the predicted frames (model/free_flight.h).
-model::FreeFlightStats free_flight_of(const LearnedRollout& r, const model::ModelConfig& c, const Eigen::Vector3d& lo,
-                                      const Eigen::Vector3d& hi, const Eigen::Vector3d& gravity) {
-  model::FreeFlightAccumulator acc(r.surface.get(), lo, hi, c.features.radius, gravity * (c.dt * c.dt));
-  for (const auto& f : r.result.frames) acc.add_frame(f);
+// Free fall over `count` consecutive frames, frame(i) the i-th (model/free_flight.h).
+template <class FrameAt>
+model::FreeFlightStats free_flight_of(int count, FrameAt frame, const sdf::Sdf* surface, const model::ModelConfig& c,
+                                      const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                                      const Eigen::Vector3d& gravity) {
+  model::FreeFlightAccumulator acc(surface, lo, hi, c.features.radius, gravity * (c.dt * c.dt));
+  for (int i = 0; i < count; ++i) acc.add_frame(frame(i));
   return acc.result();
 }
 
-// The same for the true frames first .. last of x.
-model::FreeFlightStats free_flight_of(const io::Tensor3f& x, int first, int last, const sdf::Sdf* surface,
-                                      const model::ModelConfig& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
-                                      const Eigen::Vector3d& gravity) {
-  model::FreeFlightAccumulator acc(surface, lo, hi, c.features.radius, gravity * (c.dt * c.dt));
-  for (int f = first; f <= last; ++f) acc.add_frame(frame_of(x, f));
-  return acc.result();
+// Free fall of the predicted frames.
+model::FreeFlightStats predicted_free_flight(const LearnedRollout& r, const model::ModelConfig& c,
+                                             const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                                             const Eigen::Vector3d& gravity) {
+  const auto& f = r.result.frames;
+  return free_flight_of(
+      static_cast<int>(f.size()), [&](int i) -> const model::Positions& { return f[static_cast<std::size_t>(i)]; },
+      r.surface.get(), c, lo, hi, gravity);
 }
 
 // Baseline surface particles of a surface within the model's container.
@@ -93,9 +96,10 @@ LearnedRollout rollout_from_trajectory(const model::Model<float>& m, const sph::
   model::MetricsAccumulator acc(r.surface.get(), m.config().features.radius);
   for (int t = 1; t <= compared; ++t) acc.add_frame(r.result.frames[static_cast<std::size_t>(t)], frame_of(truth.positions, K + t));
   if (compared > 0) r.metrics = acc.result();
-  r.free_flight = free_flight_of(r, m.config(), truth.container_min, truth.container_max, truth.settings.gravity);
-  r.truth_free_flight = free_flight_of(truth.positions, K, K + compared, r.surface.get(), m.config(), truth.container_min,
-                                       truth.container_max, truth.settings.gravity);
+  r.free_flight = predicted_free_flight(r, m.config(), truth.container_min, truth.container_max, truth.settings.gravity);
+  r.truth_free_flight = free_flight_of(
+      compared + 1, [&](int i) { return frame_of(truth.positions, K + i); }, r.surface.get(), m.config(),
+      truth.container_min, truth.container_max, truth.settings.gravity);
   summarize(r);
   return r;
 }
@@ -111,7 +115,7 @@ LearnedRollout rollout_from_scene(const model::Model<float>& m, const sph::Scene
   r.first_frame = 0;
   const auto particles = baseline_particles(m, r.surface.get());
   r.result = model::rollout<float>(m, r.surface.get(), r.history, steps, options, particles ? &*particles : nullptr);
-  r.free_flight = free_flight_of(r, m.config(), scene.container.lo, scene.container.hi, scene.settings.gravity);
+  r.free_flight = predicted_free_flight(r, m.config(), scene.container.lo, scene.container.hi, scene.settings.gravity);
   summarize(r);
   return r;
 }
