@@ -58,6 +58,14 @@ std::vector<double> ticks(double lo, double hi) {
 
 }  // namespace
 
+std::string log_tick_label(double t) {
+  // Ticks between decades as values (0.631, not 1e-0.2); decades far from 1 as 1eN.
+  const bool decade = std::abs(t - std::round(t)) < 1e-9;
+  if (decade && std::abs(std::round(t)) > 3) return fmt::format("1e{:g}", std::round(t));
+  if (decade) return fmt::format("{:g}", std::pow(10.0, std::round(t)));
+  return fmt::format("{:.3g}", std::pow(10.0, t));
+}
+
 Image line_plot(const std::vector<PlotSeries>& series, const PlotOptions& o) {
   double xlo = INFINITY, xhi = -INFINITY, ylo = INFINITY, yhi = -INFINITY;
   auto ty = [&](double y) { return o.log_y ? std::log10(y) : y; };
@@ -91,11 +99,7 @@ Image line_plot(const std::vector<PlotSeries>& series, const PlotOptions& o) {
   }
   for (double t : ticks(ylo, yhi)) {
     line(img, left, py_raw(t), right, py_raw(t), kGrid, 1);
-    // Log axes: integer exponents as 1eN, the ticks between them as values (0.631, not 1e-0.2).
-    const bool decade = std::abs(t - std::round(t)) < 1e-9;
-    const std::string l = !o.log_y ? fmt::format("{:g}", t)
-                          : decade ? fmt::format("1e{:g}", std::round(t))
-                                   : fmt::format("{:.3g}", std::pow(10.0, t));
+    const std::string l = o.log_y ? log_tick_label(t) : fmt::format("{:g}", t);
     text(img, left - 8 - text_width(l), static_cast<int>(py_raw(t)) - 7, l, kBlack);
   }
   line(img, left, bottom, right, bottom, kBlack, 2);

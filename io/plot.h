@@ -24,6 +24,10 @@ struct PlotOptions {
   bool log_y = false;  // log10 axis for y (values <= 0 skipped)
 };
 
+// The label of a log10 axis tick at exponent t: plain values from 0.001 to 1000 ("0.1", "1",
+// "1.78", "100"), powers of ten as 1eN outside that range ("1e-5"), other values to 3 digits.
+std::string log_tick_label(double t);
+
 // Throws Error if there is nothing finite to plot or a series' x and y differ in length.
 Image line_plot(const std::vector<PlotSeries>& series, const PlotOptions& options);
 

@@ -36,5 +36,17 @@ TEST(LinePlot, RejectsMismatchedOrEmptySeries) {
   EXPECT_THROW(line_plot({PlotSeries{"nan", {NAN}, {1}, {}, true, false}}, {}), Error);
 }
 
+TEST(LogTickLabel, WritesDecadesNearOneAsPlainValuesAndFarOnesAsPowers) {
+  EXPECT_EQ(log_tick_label(0.0), "1");  // not "1e0" beside "1.78"
+  EXPECT_EQ(log_tick_label(-1.0), "0.1");
+  EXPECT_EQ(log_tick_label(2.0), "100");
+  EXPECT_EQ(log_tick_label(-3.0), "0.001");
+  EXPECT_EQ(log_tick_label(3.0), "1000");
+  EXPECT_EQ(log_tick_label(-4.0), "1e-4");
+  EXPECT_EQ(log_tick_label(5.0), "1e5");
+  EXPECT_EQ(log_tick_label(0.25), "1.78");
+  EXPECT_EQ(log_tick_label(-0.2), "0.631");
+}
+
 }  // namespace
 }  // namespace surfsup::io
