@@ -56,7 +56,26 @@ struct Cell {
   double step_seconds = 0, nodes = 0, edges = 0;
   std::vector<std::string> failures;
   std::map<int, nlohmann::json> per_scene;  // scene index -> that rollout's metrics
+  // Rollouts that ran to the trajectory's end: scene index -> (Chamfer surface, inside).
+  std::map<int, std::pair<double, double>> complete;
+  // Over the scenes that every column of the set ran to the end (set after all rollouts).
+  int common_scenes = 0;
+  double common_chamfer_surface = 0, common_inside = 0;
 };
+
+// Fills each cell's common_* fields: the sums of a set's cells over the scenes complete in all.
+void pool_common_scenes(std::vector<Cell>& row) {
+  if (row.empty()) return;
+  for (const auto& [scene, first] : row[0].complete) {
+    if (!std::all_of(row.begin(), row.end(), [&, s = scene](const Cell& c) { return c.complete.count(s) > 0; })) continue;
+    for (Cell& c : row) {
+      const auto& [surface, inside] = c.complete.at(scene);
+      ++c.common_scenes;
+      c.common_chamfer_surface += surface;
+      c.common_inside += inside;
+    }
+  }
+}
 
 nlohmann::json free_flight_json(const model::FreeFlightStats& s) {
   return {{"samples", s.samples}, {"along_g", s.along_g}, {"rms_error", s.rms_error}};
@@ -153,6 +172,8 @@ void run(const Args& a) {
           cell.inside += static_cast<double>(r.metrics->inside);
           cell.inside_count += r.metrics->inside;
           cell.f_inside_sum += r.metrics->mean_f_inside * static_cast<double>(r.metrics->inside);
+          if (r.result.status.ok())
+            cell.complete[scene] = {r.metrics->chamfer_surface, static_cast<double>(r.metrics->inside)};
         }
         if (c == 0 && r.truth_free_flight) truth_free[si] = model::pool(truth_free[si], *r.truth_free_flight);
         const auto& ff = r.free_flight;
@@ -189,6 +210,7 @@ void run(const Args& a) {
     }
   }
   omp_set_max_active_levels(saved_levels);
+  for (auto& row : table) pool_common_scenes(row);
 
   // Tables.
   nlohmann::json json;
@@ -212,12 +234,22 @@ void run(const Args& a) {
   for (std::size_t si = 0; si < sets.size(); ++si)
     truth_note += fmt::format(" {} {}{}", sets[si].label, free_flight_text(truth_free[si]), si + 1 < sets.size() ? ";" : ".");
   auto per_scene = [](const Cell& c, double v) { return v / std::max(1, c.scenes); };
+  // A rollout that stops early sums fewer frames; these rows compare the columns on equal rollouts.
+  std::string common_note = "Scenes that every column ran to the trajectory's end:";
+  for (std::size_t si = 0; si < sets.size(); ++si)
+    common_note += fmt::format(" {} {} of {}{}", sets[si].label, table[si].empty() ? 0 : table[si][0].common_scenes,
+                               table[si].empty() ? 0 : table[si][0].scenes, si + 1 < sets.size() ? ";" : ".");
+  auto per_common = [](const Cell& c, double v) { return c.common_scenes > 0 ? v / c.common_scenes : 0.0; };
   const std::vector<Metric> metrics{
       {"Mean Chamfer distance (m)", [&](const Cell& c) { return fmt::format("{:.4e}", per_scene(c, c.chamfer)); }},
       {"Chamfer surface (m, summed over frames)",
        [&](const Cell& c) { return fmt::format("{:.4e}", per_scene(c, c.chamfer_surface)); }},
       {"Particles inside the surface (particle-frames per rollout)",
        [&](const Cell& c) { return fmt::format("{:.1f}", per_scene(c, c.inside)); }},
+      {"Chamfer surface on the scenes every column ran to the end (m, summed over frames)",
+       [&](const Cell& c) { return fmt::format("{:.4e}", per_common(c, c.common_chamfer_surface)); }, common_note},
+      {"Particles inside on the scenes every column ran to the end (particle-frames per rollout)",
+       [&](const Cell& c) { return fmt::format("{:.1f}", per_common(c, c.common_inside)); }, common_note},
       {"Mean F of inside particles (m)",
        [&](const Cell& c) {
          return fmt::format("{:.3e}", c.inside_count > 0 ? c.f_inside_sum / static_cast<double>(c.inside_count) : 0.0);
@@ -250,6 +282,7 @@ void run(const Args& a) {
     row["set"] = sets[si].label;
     row["split"] = sets[si].split;
     row["truth_free_flight"] = free_flight_json(truth_free[si]);
+    row["scenes_complete_in_every_column"] = table[si].empty() ? 0 : table[si][0].common_scenes;
     for (std::size_t c = 0; c < cols.size(); ++c) {
       Cell& cell = table[si][c];
       std::sort(cell.failures.begin(), cell.failures.end());
@@ -261,6 +294,8 @@ void run(const Args& a) {
                                       {"mean_chamfer", cell.chamfer / k},
                                       {"chamfer_surface", cell.chamfer_surface / k},
                                       {"inside", cell.inside / k},
+                                      {"chamfer_surface_common", per_common(cell, cell.common_chamfer_surface)},
+                                      {"inside_common", per_common(cell, cell.common_inside)},
                                       {"mean_f_inside", f_inside},
                                       {"diverged", cell.diverged},
                                       {"failures", cell.failures},

@@ -42,7 +42,7 @@ set_tests_properties(cli.tiny_rollout PROPERTIES LABELS fast FIXTURES_REQUIRED "
                      PASS_REGULAR_EXPRESSION "rollout.h5: [0-9]+ steps, status .*vs ground truth over [0-9]+ frames: mean Chamfer")
 set_tests_properties(cli.tiny_evaluate PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
                      ENVIRONMENT "OMP_NUM_THREADS=1"
-                     PASS_REGULAR_EXPRESSION "Diverged rollouts.*tiny \\(test\\) \\| 1 \\| [01] / 1 \\| [01] / 1 \\|.*written: ev/table1.md, ev/table1.json")
+                     PASS_REGULAR_EXPRESSION "Chamfer surface on the scenes every column ran to the end.*Scenes that every column ran to the trajectory's end: tiny [01] of 1\\..*Diverged rollouts.*tiny \\(test\\) \\| 1 \\| [01] / 1 \\| [01] / 1 \\|.*written: ev/table1.md, ev/table1.json")
 add_test(NAME cli.tiny_probe COMMAND surfsup probe --model build/tmp/tiny-model.h5 --speeds 1,5 --distances 0.1,0,-0.05
          WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.tiny_probe PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
