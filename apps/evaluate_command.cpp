@@ -51,6 +51,7 @@ struct Column {
 struct Cell {
   int scenes = 0, diverged = 0;
   double chamfer = 0, chamfer_surface = 0, inside = 0, f_inside_sum = 0;
+  double surface_missed = 0, surface_extra = 0;  // frames, summed over the rollouts
   std::int64_t inside_count = 0;
   model::FreeFlightStats free_flight;  // pooled over the set's rollouts
   double step_seconds = 0, nodes = 0, edges = 0;
@@ -171,6 +172,8 @@ void run(const Args& a) {
           cell.chamfer_surface += r.metrics->chamfer_surface;
           cell.inside += static_cast<double>(r.metrics->inside);
           cell.inside_count += r.metrics->inside;
+          cell.surface_missed += r.metrics->surface_missed;
+          cell.surface_extra += r.metrics->surface_extra;
           cell.f_inside_sum += r.metrics->mean_f_inside * static_cast<double>(r.metrics->inside);
           if (r.result.status.ok())
             cell.complete[scene] = {r.metrics->chamfer_surface, static_cast<double>(r.metrics->inside)};
@@ -193,6 +196,8 @@ void run(const Args& a) {
           one["mean_chamfer"] = r.metrics->mean_chamfer;
           one["chamfer_surface"] = r.metrics->chamfer_surface;
           one["chamfer_surface_empty_frames"] = r.metrics->chamfer_surface_empty;
+          one["surface_missed_frames"] = r.metrics->surface_missed;
+          one["surface_extra_frames"] = r.metrics->surface_extra;
           one["inside"] = r.metrics->inside;
           one["mean_f_inside"] = r.metrics->mean_f_inside;
         }
@@ -246,6 +251,11 @@ void run(const Args& a) {
        [&](const Cell& c) { return fmt::format("{:.4e}", per_scene(c, c.chamfer_surface)); }},
       {"Particles inside the surface (particle-frames per rollout)",
        [&](const Cell& c) { return fmt::format("{:.1f}", per_scene(c, c.inside)); }},
+      {"Frames where only one cloud is near the surface, per rollout: only the truth / only the prediction",
+       [&](const Cell& c) {
+         return fmt::format("{:.1f} / {:.1f}", per_scene(c, c.surface_missed), per_scene(c, c.surface_extra));
+       },
+       "Chamfer surface adds 0 for such a frame, though the prediction is wrong there near the surface."},
       {"Chamfer surface on the scenes every column ran to the end (m, summed over frames)",
        [&](const Cell& c) { return fmt::format("{:.4e}", per_common(c, c.common_chamfer_surface)); }, common_note},
       {"Particles inside on the scenes every column ran to the end (particle-frames per rollout)",
@@ -294,6 +304,8 @@ void run(const Args& a) {
                                       {"mean_chamfer", cell.chamfer / k},
                                       {"chamfer_surface", cell.chamfer_surface / k},
                                       {"inside", cell.inside / k},
+                                      {"surface_missed_frames", cell.surface_missed / k},
+                                      {"surface_extra_frames", cell.surface_extra / k},
                                       {"chamfer_surface_common", per_common(cell, cell.common_chamfer_surface)},
                                       {"inside_common", per_common(cell, cell.common_inside)},
                                       {"mean_f_inside", f_inside},

@@ -72,8 +72,10 @@ void run(const Args& a) {
              r.result.steps_run(), r.result.status.describe(), 1e3 * r.mean_step_seconds, r.mean_nodes, r.mean_edges);
   if (r.metrics) {
     const auto& mt = *r.metrics;
-    fmt::print("vs ground truth over {} frames: mean Chamfer {:.4e} m, Chamfer surface {:.4e} m, inside {} (mean F {:.3e} m)\n",
-               mt.frames, mt.mean_chamfer, mt.chamfer_surface, mt.inside, mt.mean_f_inside);
+    fmt::print("vs ground truth over {} frames: mean Chamfer {:.4e} m, Chamfer surface {:.4e} m (0 added for {} frames "
+               "where only the truth and {} where only the prediction is near the surface), inside {} (mean F {:.3e} m)\n",
+               mt.frames, mt.mean_chamfer, mt.chamfer_surface, mt.surface_missed, mt.surface_extra, mt.inside,
+               mt.mean_f_inside);
   }
   if (r.free_flight.samples > 0)
     fmt::print("free flight ({} particle-frames touching nothing): acceleration along g {:.3f} g, rms error {:.3f} g\n",

@@ -54,6 +54,8 @@ void MetricsAccumulator::add_frame(const Positions& predicted, const Positions& 
   const Positions near_true = rows_where_below(truth, f_true_, alpha_);
   if (near_pred.rows() == 0 || near_true.rows() == 0) {
     ++m_.chamfer_surface_empty;
+    m_.surface_missed += near_pred.rows() == 0 && near_true.rows() > 0;
+    m_.surface_extra += near_true.rows() == 0 && near_pred.rows() > 0;
     return;
   }
   m_.chamfer_surface += chamfer_distance(near_pred, near_true);

@@ -8,7 +8,9 @@
 //   Chamfer surface        = the same distance restricted to the particles near the surface
 //                            (F < alpha) of each cloud, both directions, summed over the frames
 //                            (a frame where either restricted cloud is empty adds 0, and the
-//                            number of such frames is reported)
+//                            number of such frames is reported, with the frames where only the
+//                            predicted or only the true cloud is empty: there the prediction is
+//                            wrong near the surface and the sum does not see it)
 //   inside                 = number of predicted particles with F < 0, summed over the frames
 //   mean F inside          = mean of F over those (predicted particle, frame) pairs (m, <= 0;
 //                            0 when none is inside)
@@ -31,6 +33,8 @@ struct RolloutMetrics {
   double mean_chamfer = 0.0;       // m
   double chamfer_surface = 0.0;    // m, summed over frames
   int chamfer_surface_empty = 0;   // frames where a restricted cloud was empty
+  int surface_missed = 0;          // ... where only the predicted one was (the truth touches)
+  int surface_extra = 0;           // ... where only the true one was (the prediction touches)
   std::int64_t inside = 0;         // particle-frames
   double mean_f_inside = 0.0;      // m
 };

@@ -46,6 +46,8 @@ TEST(Metrics, CountsInsideParticlesAndTheirMeanF) {
   // {(0,0.8,0)} vs {(0,1.05,0)}: 2 * 0.25. The far particles at x = 3 take no part.
   EXPECT_NEAR(m.chamfer_surface, 2 * 0.55 + 2 * 0.25, 1e-12);
   EXPECT_EQ(m.chamfer_surface_empty, 0);
+  EXPECT_EQ(m.surface_missed, 0);
+  EXPECT_EQ(m.surface_extra, 0);
   // Mean Chamfer over frames: frame 1 (0.55 + 0) / 2 each way = 0.275 * 2; frame 2 0.125 * 2.
   EXPECT_NEAR(m.mean_chamfer, (0.55 + 0.25) / 2, 1e-12);
 }
@@ -53,10 +55,15 @@ TEST(Metrics, CountsInsideParticlesAndTheirMeanF) {
 TEST(Metrics, FramesWithoutNearSurfaceParticlesAreCountedApart) {
   const sdf::Sphere s(1.0);
   MetricsAccumulator acc(&s, 0.1);
+  acc.add_frame(cloud({{3, 0, 0}}), cloud({{0, 1.05, 0}}));  // only the truth touches: missed
   acc.add_frame(cloud({{3, 0, 0}}), cloud({{0, 1.05, 0}}));
+  acc.add_frame(cloud({{0, 1.05, 0}}), cloud({{3, 0, 0}}));  // only the prediction touches: extra
+  acc.add_frame(cloud({{3, 0, 0}}), cloud({{0, 3, 0}}));     // neither
   const RolloutMetrics m = acc.result();
   EXPECT_EQ(m.chamfer_surface, 0.0);
-  EXPECT_EQ(m.chamfer_surface_empty, 1);
+  EXPECT_EQ(m.chamfer_surface_empty, 4);
+  EXPECT_EQ(m.surface_missed, 2);
+  EXPECT_EQ(m.surface_extra, 1);
   EXPECT_EQ(m.inside, 0);
   EXPECT_EQ(m.mean_f_inside, 0.0);
 }
