@@ -6,6 +6,8 @@
 // flying freely has -1 along z, the ceiling's normal; the SPH ground truth stops spray at its
 // walls within 2-3 frames, about -50 g at 5 m/s). SURFSUP runs without a surface; the GNS
 // baseline gets one surface particle at the centre of the opposite wall, out of reach.
+// --height H (side walls only): the particle slides along the floor at H m above it instead (its
+// height constant over the history, as if the floor held it), into the corner of wall and floor.
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,6 +24,7 @@ namespace {
 
 struct Args {
   std::string model, wall = "z+";
+  double height = -1.0;  // m above the floor; < 0: the ballistic flight through the centre line
   std::vector<double> speeds{1.0, 3.0, 5.0};
   std::vector<double> distances{0.2, 0.1, 0.06, 0.03, 0.01, 0.0, -0.02, -0.05};
 };
@@ -37,6 +40,9 @@ void run(const Args& a) {
   const Eigen::Vector3d centre = 0.5 * (lo + hi);
   const double wall = side > 0 ? hi[axis] : lo[axis];
   const Eigen::Vector3d g_frame = Eigen::Vector3d(0, 0, -9.81) * (c.dt * c.dt);
+  const bool sliding = a.height >= 0.0;
+  if (sliding && axis == 2) fail("--height: only for a side wall (x-, x+, y- or y+), not '{}'", a.wall);
+  if (sliding && a.height > hi[2] - lo[2]) fail("--height: {} m is above the container ({} m high)", a.height, hi[2] - lo[2]);
   const int K = c.features.num_velocities;
 
   model::Positions far(1, 3);  // the baseline's one surface particle, at the opposite wall
@@ -45,9 +51,11 @@ void run(const Args& a) {
   const bool baseline = c.features.mode == model::FeatureMode::kGnsBaseline;
   model::Simulator<float> sim(m, nullptr, baseline ? &far : nullptr);
 
-  fmt::print("{}: a lone particle flying at the {} wall ({} = {} m) through the container's centre line; "
+  const std::string path = sliding ? fmt::format("sliding along the floor {} m above it", a.height)
+                                   : std::string("flying through the container's centre line");
+  fmt::print("{}: a lone particle {} at the {} wall ({} = {} m); "
              "predicted acceleration along the wall's outward normal, in g = 9.81 m/s^2\n",
-             a.model, a.wall, static_cast<char>('x' + axis), wall);
+             a.model, path, a.wall, static_cast<char>('x' + axis), wall);
   std::string head = "| distance to the wall (m) |";
   std::string rule = "|---:|";
   for (const double v : a.speeds) {
@@ -64,6 +72,7 @@ void run(const Args& a) {
       for (int k = 0; k <= K; ++k) {
         const double t = k - K;  // frames from now, <= 0
         Eigen::Vector3d p = centre + t * t * 0.5 * g_frame;
+        if (sliding) p[2] = lo[2] + a.height;
         p[axis] = wall - side * d + side * v_frame * t + 0.5 * g_frame[axis] * t * t;
         history[static_cast<std::size_t>(k)].row(0) = p.transpose();
       }
@@ -83,6 +92,8 @@ void add_probe_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("probe", "A model's acceleration of a lone particle flying at a container wall");
   cmd->add_option("--model", a->model, "model checkpoint (HDF5)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--wall", a->wall, "x-, x+, y-, y+, z- or z+ (default: z+, the lid)");
+  cmd->add_option("--height", a->height, "side walls: slide along the floor at this height (m) into the corner")
+      ->check(CLI::Range(0.0, 100.0));
   cmd->add_option("--speeds", a->speeds, "speeds toward the wall, m/s")->delimiter(',')->check(CLI::Range(0.0, 100.0));
   cmd->add_option("--distances", a->distances, "distances from the wall at the current frame, m (negative: beyond)")
       ->delimiter(',')

@@ -47,6 +47,14 @@ add_test(NAME cli.tiny_probe COMMAND surfsup probe --model build/tmp/tiny-model.
          WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.tiny_probe PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
                      PASS_REGULAR_EXPRESSION "z\\+ wall \\(z = 1.5 m\\).*\\| 1 m/s \\| 5 m/s \\|\n\\|---:\\|---:\\|---:\\|\n\\| 0.1 \\| [-+][0-9.]+ \\| [-+][0-9.]+ \\|\n\\| 0 \\|.*\n\\| -0.05 \\|")
+add_test(NAME cli.probe_corner COMMAND surfsup probe --model build/tmp/tiny-model.h5 --wall y- --height 0.04 --speeds 5
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.probe_corner PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
+                     PASS_REGULAR_EXPRESSION "sliding along the floor 0.04 m above it at the y- wall \\(y = 0 m\\).*\\| 5 m/s \\|\n\\|---:\\|---:\\|\n\\| 0.2 \\| [-+][0-9.]+ \\|")
+add_test(NAME cli.probe_height_at_lid COMMAND surfsup probe --model build/tmp/tiny-model.h5 --wall z+ --height 0.04
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.probe_height_at_lid PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
+                     PASS_REGULAR_EXPRESSION "--height: only for a side wall \\(x-, x\\+, y- or y\\+\\), not 'z\\+'")
 add_test(NAME cli.probe_bad_wall COMMAND surfsup probe --model build/tmp/tiny-model.h5 --wall w+ WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.probe_bad_wall PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
                      PASS_REGULAR_EXPRESSION "--wall: 'w\\+' is not one of x-, x\\+, y-, y\\+, z- or z\\+")
