@@ -67,8 +67,9 @@ struct Cell {
 // Fills each cell's common_* fields: the sums of a set's cells over the scenes complete in all.
 void pool_common_scenes(std::vector<Cell>& row) {
   if (row.empty()) return;
-  for (const auto& [scene, first] : row[0].complete) {
-    if (!std::all_of(row.begin(), row.end(), [&, s = scene](const Cell& c) { return c.complete.count(s) > 0; })) continue;
+  for (const auto& entry : row[0].complete) {
+    const int scene = entry.first;
+    if (!std::all_of(row.begin(), row.end(), [&](const Cell& c) { return c.complete.count(scene) > 0; })) continue;
     for (Cell& c : row) {
       const auto& [surface, inside] = c.complete.at(scene);
       ++c.common_scenes;
@@ -235,15 +236,19 @@ void run(const Args& a) {
     std::function<std::string(const Cell&)> value;
     std::string note = {};  // printed under the table when not empty
   };
-  std::string truth_note = "The SPH ground truth over the same frames (first column's rollout lengths):";
-  for (std::size_t si = 0; si < sets.size(); ++si)
-    truth_note += fmt::format(" {} {}{}", sets[si].label, free_flight_text(truth_free[si]), si + 1 < sets.size() ? ";" : ".");
+  // "<head> set1 value1; set2 value2." with value(si) per set.
+  auto per_set_note = [&](std::string note, const std::function<std::string(std::size_t)>& value) {
+    for (std::size_t si = 0; si < sets.size(); ++si)
+      note += fmt::format(" {} {}{}", sets[si].label, value(si), si + 1 < sets.size() ? ";" : ".");
+    return note;
+  };
+  const std::string truth_note = per_set_note("The SPH ground truth over the same frames (first column's rollout lengths):",
+                                              [&](std::size_t si) { return free_flight_text(truth_free[si]); });
   auto per_scene = [](const Cell& c, double v) { return v / std::max(1, c.scenes); };
   // A rollout that stops early sums fewer frames; these rows compare the columns on equal rollouts.
-  std::string common_note = "Scenes that every column ran to the trajectory's end:";
-  for (std::size_t si = 0; si < sets.size(); ++si)
-    common_note += fmt::format(" {} {} of {}{}", sets[si].label, table[si].empty() ? 0 : table[si][0].common_scenes,
-                               table[si].empty() ? 0 : table[si][0].scenes, si + 1 < sets.size() ? ";" : ".");
+  const std::string common_note = per_set_note("Scenes that every column ran to the trajectory's end:", [&](std::size_t si) {
+    return table[si].empty() ? std::string("0 of 0") : fmt::format("{} of {}", table[si][0].common_scenes, table[si][0].scenes);
+  });
   auto per_common = [](const Cell& c, double v) { return c.common_scenes > 0 ? v / c.common_scenes : 0.0; };
   const std::vector<Metric> metrics{
       {"Mean Chamfer distance (m)", [&](const Cell& c) { return fmt::format("{:.4e}", per_scene(c, c.chamfer)); }},
