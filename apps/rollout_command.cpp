@@ -12,6 +12,7 @@
 #include "io/png.h"
 #include "io/vtk.h"
 #include "model/checkpoint.h"
+#include "model/particle_track.h"
 #include "sdf/primitives.h"
 #include "sdf/render.h"
 
@@ -42,6 +43,42 @@ io::Image side_by_side(const io::Image& a, const io::Image& b) {
   return out;
 }
 
+// The last frames of the particle a failed rollout stopped on, beside the ground truth's when known.
+void print_failed_particle(const LearnedRollout& r, const model::ModelConfig& config,
+                           const std::optional<sph::Trajectory>& truth) {
+  const Eigen::Index i = r.result.status.particle;
+  const double g = 9.81;
+  // The history and the predicted frames as one sequence (frames[0] is the history's last frame),
+  // of which the last 12 give 10 rows with their differences.
+  std::vector<model::Positions> seq(r.history.begin(), r.history.end() - (r.history.empty() ? 0 : 1));
+  seq.insert(seq.end(), r.result.frames.begin(), r.result.frames.end());
+  const int count = 10, skip = std::max(0, static_cast<int>(seq.size()) - count - 2);
+  const int offset = r.first_frame - (static_cast<int>(r.history.size()) - 1) + skip;  // trajectory frame of seq[skip]
+  auto track = model::particle_track(std::span(seq).subspan(static_cast<std::size_t>(skip)), i, count, config.dt,
+                                     config.features.radius);
+  for (model::TrackPoint& p : track) p.frame += offset;
+  fmt::print("particle {} before it failed (frame: position m | velocity m/s | acceleration in g | neighbours within "
+             "R = {} m{}{}):\n",
+             i, config.features.radius, truth ? " | true position" : "",
+             offset < 0 ? "; frames before 0 are the history a scene's velocities imply" : "");
+  // "(x, y, z)" with each entry `width` wide, or dashes where a difference is not known.
+  auto vec = [](const Eigen::Vector3d& v, double scale, int width, int precision) {
+    if (!v.allFinite()) return fmt::format("({:>{}}, {:>{}}, {:>{}})", "-", width, "-", width, "-", width);
+    return fmt::format("({:{}.{}f}, {:{}.{}f}, {:{}.{}f})", v[0] * scale, width, precision, v[1] * scale, width,
+                       precision, v[2] * scale, width, precision);
+  };
+  for (const model::TrackPoint& p : track) {
+    fmt::print("  {:4d}: {} | {} | {} | {:2d}", p.frame, vec(p.position, 1.0, 7, 4), vec(p.velocity, 1.0, 6, 2),
+               vec(p.acceleration, 1.0 / g, 6, 1), p.neighbours);
+    if (truth && p.frame < truth->num_frames()) {
+      const auto& x = truth->positions;
+      const std::size_t base = (static_cast<std::size_t>(p.frame) * x.dims[1] + static_cast<std::size_t>(i)) * 3;
+      fmt::print(" | ({:6.3f}, {:6.3f}, {:6.3f})", x.data[base], x.data[base + 1], x.data[base + 2]);
+    }
+    fmt::print("\n");
+  }
+}
+
 void run(const Args& a) {
   if (a.scene.empty() == a.data.empty()) fail("give exactly one of --scene and --data");
   const model::Model<float> m = model::load_model(a.model);
@@ -70,6 +107,7 @@ void run(const Args& a) {
   sph::write_trajectory(a.out, out);
   fmt::print("{}: {} steps, status {}, {:.2f} ms per step, {:.0f} nodes and {:.0f} edges per step\n", a.out,
              r.result.steps_run(), r.result.status.describe(), 1e3 * r.mean_step_seconds, r.mean_nodes, r.mean_edges);
+  if (!r.result.status.ok() && r.result.status.particle >= 0) print_failed_particle(r, m.config(), truth);
   if (r.metrics) {
     const auto& mt = *r.metrics;
     fmt::print("vs ground truth over {} frames: mean Chamfer {:.4e} m, Chamfer surface {:.4e} m (0 added for {} frames "

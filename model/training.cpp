@@ -40,6 +40,10 @@ void TrainingSettings::validate() const {
   if (!(noise_std >= 0) || !std::isfinite(noise_std)) fail("training noise_std = {} must be >= 0", noise_std);
   if (!(lambda > 0) || !std::isfinite(lambda)) fail("training lambda = {} must be positive", lambda);
   if (!(lid_lambda > 0) || !std::isfinite(lid_lambda)) fail("training lid_lambda = {} must be positive", lid_lambda);
+  if (!(impact_lambda > 0) || !std::isfinite(impact_lambda))
+    fail("training impact_lambda = {} must be positive", impact_lambda);
+  if (!(impact_speed > 0) || !std::isfinite(impact_speed))
+    fail("training impact_speed = {} m/s must be positive", impact_speed);
   if (!(alpha >= 0) || !std::isfinite(alpha)) fail("training alpha = {} must be >= 0 (0: the radius)", alpha);
   if (batch_size < 1) fail("training batch_size = {} must be at least 1", batch_size);
   if (validation_samples < 0) fail("training validation_samples = {} must be >= 0", validation_samples);
@@ -181,6 +185,10 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
   double loss = 0;
   const Positions& prev = w.history[static_cast<std::size_t>(K - 1)];
   const double lid_z = cfg.features.container_hi.z();
+  const Eigen::Vector3d& lo = cfg.features.container_lo;
+  const Eigen::Vector3d& hi = cfg.features.container_hi;
+  const double impact_step = settings_.impact_speed * cfg.dt;  // m per frame
+  const bool impacts = settings_.impact_lambda != 1.0;
   for (Eigen::Index i = 0; i < n; ++i) {
     // The true next position shifted by the current position noise (GNS): the target corrects
     // the noisy last velocity and keeps the position offset.
@@ -190,6 +198,13 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
     const Eigen::Vector3d target = (a - cfg.acc_mean).cwiseProduct(inv_std);
     double weight = w.F[i] <= alpha_ ? settings_.lambda : 1.0;
     if (lid_z - current(i, 2) <= alpha_) weight = std::max(weight, settings_.lid_lambda);
+    if (impacts) {
+      for (int d = 0; d < 3; ++d) {
+        const double v = current(i, d) - prev(i, d);  // m per frame, noisy like the input
+        if ((current(i, d) - lo[d] <= alpha_ && -v > impact_step) || (hi[d] - current(i, d) <= alpha_ && v > impact_step))
+          weight = std::max(weight, settings_.impact_lambda);
+      }
+    }
     for (int d = 0; d < 3; ++d) {
       const double r = static_cast<double>(w.out(i, d)) - target[d];
       loss += weight * r * r * inv_count;

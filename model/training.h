@@ -14,7 +14,11 @@
 // baseline is weighted the same way so the two losses are comparable); beyond the paper, w_i is
 // at least lid_lambda where the particle is within alpha below the container's lid (its max-z
 // wall, the model's container_hi.z), which spray reaches in a few particle-frames in 10^4 of the
-// data (results/models/README.md). A batch is B whole graphs;
+// data (results/models/README.md); and at least impact_lambda where the particle is within alpha of
+// any of the container's six walls and its current (noisy) velocity toward that wall exceeds
+// impact_speed: water hitting the floor or a side wall fast, about 3 % of the particle-frames of
+// primshapes at 2 m/s, where unweighted models deflect a falling particle along the floor through
+// a side wall (results/eval/README.md). A batch is B whole graphs;
 // its loss and gradient are the means over its samples.
 //
 // GNS baseline: the graph's nodes are the fluid particles followed by the scene's static surface
@@ -55,6 +59,8 @@ struct TrainingSettings {
   double lambda = 5.0;      // loss weight near the surface
   double alpha = 0.0;       // m; "near" is F <= alpha; 0 means alpha = R
   double lid_lambda = 1.0;  // loss weight within alpha of the container's lid (1: no extra weight)
+  double impact_lambda = 1.0;  // loss weight within alpha of a container wall, moving toward it
+  double impact_speed = 2.0;   // m/s (> 0): ... faster than this (frames apart by the model's dt)
   int batch_size = 2;       // whole graphs per step
   std::uint64_t seed = 1;
   AdamSettings adam;

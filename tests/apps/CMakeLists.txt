@@ -20,7 +20,7 @@ set_tests_properties(cli.simulate_small_scene PROPERTIES LABELS fast ENVIRONMENT
 # paths of the recipes resolve there): generate -> train -> rollout -> evaluate.
 set(pipeline ${cli_out}/pipeline)
 file(MAKE_DIRECTORY ${pipeline})
-add_test(NAME cli.tiny_clean COMMAND ${CMAKE_COMMAND} -E rm -rf data build ev rollout.h5 WORKING_DIRECTORY ${pipeline})
+add_test(NAME cli.tiny_clean COMMAND ${CMAKE_COMMAND} -E rm -rf data build ev rollout.h5 fast_block.h5 WORKING_DIRECTORY ${pipeline})
 add_test(NAME cli.tiny_generate COMMAND surfsup generate --workers 2 ${PROJECT_SOURCE_DIR}/problems/datasets/tiny.toml
          WORKING_DIRECTORY ${pipeline})
 add_test(NAME cli.tiny_train COMMAND surfsup train ${PROJECT_SOURCE_DIR}/problems/training/tiny.toml
@@ -43,6 +43,13 @@ set_tests_properties(cli.tiny_rollout PROPERTIES LABELS fast FIXTURES_REQUIRED "
 set_tests_properties(cli.tiny_evaluate PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
                      ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "Chamfer surface on the scenes every column ran to the end.*Scenes that every column ran to the trajectory's end: tiny [01] of 1\\..*Diverged rollouts.*tiny \\(test\\) \\| 1 \\| [01] / 1 \\| [01] / 1 \\|.*written: ev/table1.md, ev/table1.json")
+add_test(NAME cli.rollout_prints_the_failed_particle
+         COMMAND surfsup rollout --model build/tmp/tiny-model.h5 --scene ${CMAKE_CURRENT_SOURCE_DIR}/fast_block_scene.toml
+                 -o fast_block.h5
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.rollout_prints_the_failed_particle PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
+                     ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "status left_container at step [0-9]+ \\(particle [0-9]+, .*\nparticle [0-9]+ before it failed \\(frame: position m \\| velocity m/s \\| acceleration in g \\| neighbours within R = 0.11 m; frames before 0 are the history a scene's velocities imply\\):\n +-5: \\( *0\\.[0-9]+, .*\\| \\( +-, +-, +-\\) \\|")
 add_test(NAME cli.tiny_probe COMMAND surfsup probe --model build/tmp/tiny-model.h5 --speeds 1,5 --distances 0.1,0,-0.05
          WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.tiny_probe PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model

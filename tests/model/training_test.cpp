@@ -240,6 +240,40 @@ TEST(Trainer, LidWeightScalesTheLossOfParticlesBelowTheLidOnly) {
   EXPECT_THROW(Trainer(m, {low}, {}, bad), Error);
 }
 
+TEST(Trainer, ImpactWeightScalesTheLossOfParticlesMovingFastIntoAWallOnly) {
+  // Squeezed to z in [0.02, 0.08], the lattice of ballistic_scene lies within alpha = R = 0.09 of
+  // the floor of tiny_config (and far from the sphere and the other walls), falling at about
+  // 0.5 * 5.5 * 2e-4 m per frame = 0.11 m/s at frame 6 (dt = 5 ms): every particle is weighted
+  // impact_lambda at impact_speed 0.05 m/s and none at 0.5 m/s. The unsqueezed lattice at
+  // z = 0.6 falls as fast but is far from every wall.
+  Model<float> m(tiny_config());
+  ASSERT_EQ(m.config().dt, 0.005);
+  const auto high = scenes(1, 1)[0];
+  auto low = std::make_shared<TrainingScene>(*high);
+  for (std::size_t k = 2; k < low->positions.data.size(); k += 3)
+    low->positions.data[k] = static_cast<float>(0.02 + 0.5 * (low->positions.data[k] - 0.58));
+  const Trainer::Sample sample{0, 6, {}};
+  auto loss = [&](const TrainingScene& scene, double impact_lambda, double impact_speed) {
+    TrainingSettings s = tiny_settings();
+    s.impact_lambda = impact_lambda;
+    s.impact_speed = impact_speed;
+    Trainer t(m, {high}, {}, s);
+    return t.sample_loss(scene, sample, nullptr, 1.0f, 0);
+  };
+  const double low1 = loss(*low, 1.0, 0.05), high1 = loss(*high, 1.0, 0.05);
+  ASSERT_GT(low1, 0.0);
+  ASSERT_GT(high1, 0.0);
+  EXPECT_NEAR(loss(*low, 7.0, 0.05), 7.0 * low1, 1e-12 * low1);
+  EXPECT_EQ(loss(*low, 7.0, 0.5), low1);
+  EXPECT_EQ(loss(*high, 7.0, 0.05), high1);
+  TrainingSettings bad = tiny_settings();
+  bad.impact_lambda = 0.0;
+  EXPECT_THROW(Trainer(m, {high}, {}, bad), Error);
+  bad = tiny_settings();
+  bad.impact_speed = -1.0;
+  EXPECT_THROW(Trainer(m, {high}, {}, bad), Error);
+}
+
 // A model file written by hand from `config` attributes with a wrong value.
 void write_bad_checkpoint(const fs::path& file, const Model<float>& m, const std::string& attr, std::int64_t value) {
   const fs::path good = file.string() + ".good.h5";
