@@ -18,7 +18,8 @@
 // any of the container's six walls and its current (noisy) velocity toward that wall exceeds
 // impact_speed: water hitting the floor or a side wall fast, about 3 % of the particle-frames of
 // primshapes at 2 m/s, where unweighted models deflect a falling particle along the floor through
-// a side wall (results/eval/README.md). A batch is B whole graphs;
+// a side wall (results/eval/README.md; the shipped recipes leave it at 1, results/models/README.md).
+// A batch is B whole graphs;
 // its loss and gradient are the means over its samples.
 //
 // GNS baseline: the graph's nodes are the fluid particles followed by the scene's static surface
