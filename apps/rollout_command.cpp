@@ -48,14 +48,18 @@ void print_failed_particle(const LearnedRollout& r, const model::ModelConfig& co
                            const std::optional<sph::Trajectory>& truth) {
   const Eigen::Index i = r.result.status.particle;
   const double g = 9.81;
-  // The history and the predicted frames as one sequence (frames[0] is the history's last frame),
-  // of which the last 12 give 10 rows with their differences.
-  std::vector<model::Positions> seq(r.history.begin(), r.history.end() - (r.history.empty() ? 0 : 1));
-  seq.insert(seq.end(), r.result.frames.begin(), r.result.frames.end());
-  const int count = 10, skip = std::max(0, static_cast<int>(seq.size()) - count - 2);
-  const int offset = r.first_frame - (static_cast<int>(r.history.size()) - 1) + skip;  // trajectory frame of seq[skip]
-  auto track = model::particle_track(std::span(seq).subspan(static_cast<std::size_t>(skip)), i, count, config.dt,
-                                     config.features.radius);
+  // The last count + 2 frames of the history followed by the predicted frames (frames[0] is the
+  // history's last frame): count rows with their differences.
+  const int count = 10;
+  const int n_history = std::max(0, static_cast<int>(r.history.size()) - 1);
+  const int n_total = n_history + static_cast<int>(r.result.frames.size());
+  const int skip = std::max(0, n_total - count - 2);
+  std::vector<model::Positions> seq;
+  for (int k = skip; k < n_total; ++k)
+    seq.push_back(k < n_history ? r.history[static_cast<std::size_t>(k)]
+                                : r.result.frames[static_cast<std::size_t>(k - n_history)]);
+  const int offset = r.first_frame - n_history + skip;  // trajectory frame of seq[0]
+  auto track = model::particle_track(seq, i, count, config.dt, config.features.radius);
   for (model::TrackPoint& p : track) p.frame += offset;
   fmt::print("particle {} before it failed (frame: position m | velocity m/s | acceleration in g | neighbours within "
              "R = {} m{}{}):\n",
