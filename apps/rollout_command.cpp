@@ -75,9 +75,8 @@ void print_failed_particle(const LearnedRollout& r, const model::ModelConfig& co
     fmt::print("  {:4d}: {} | {} | {} | {:2d}", p.frame, vec(p.position, 1.0, 7, 4), vec(p.velocity, 1.0, 6, 2),
                vec(p.acceleration, 1.0 / g, 6, 1), p.neighbours);
     if (truth && p.frame < truth->num_frames()) {
-      const auto& x = truth->positions;
-      const std::size_t base = (static_cast<std::size_t>(p.frame) * x.dims[1] + static_cast<std::size_t>(i)) * 3;
-      fmt::print(" | ({:6.3f}, {:6.3f}, {:6.3f})", x.data[base], x.data[base + 1], x.data[base + 2]);
+      const model::Positions x = frame_positions(truth->positions, p.frame);
+      fmt::print(" | ({:6.3f}, {:6.3f}, {:6.3f})", x(i, 0), x(i, 1), x(i, 2));
     }
     fmt::print("\n");
   }

@@ -21,6 +21,7 @@ std::vector<TrackPoint> particle_track(std::span<const Positions> frames, Eigen:
            frames[static_cast<std::size_t>(t)].rows());
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double r2 = radius * radius;
   auto at = [&](int t) -> Eigen::Vector3d { return frames[static_cast<std::size_t>(t)].row(particle).transpose(); };
   std::vector<TrackPoint> track;
   track.reserve(static_cast<std::size_t>(n_frames - first));
@@ -32,7 +33,6 @@ std::vector<TrackPoint> particle_track(std::span<const Positions> frames, Eigen:
     p.acceleration =
         t >= 2 ? Eigen::Vector3d((at(t) - 2.0 * at(t - 1) + at(t - 2)) / (dt * dt)) : Eigen::Vector3d::Constant(nan);
     const Positions& x = frames[static_cast<std::size_t>(t)];
-    const double r2 = radius * radius;
     for (Eigen::Index j = 0; j < x.rows(); ++j)
       if (j != particle && (x.row(j) - x.row(particle)).squaredNorm() <= r2) ++p.neighbours;
     track.push_back(p);
