@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "model/baseline_graph.h"
+#include "model/inward_loss.h"
 #include "model/radius_graph.h"
 
 namespace surfsup::model {
@@ -44,6 +45,8 @@ void TrainingSettings::validate() const {
     fail("training impact_lambda = {} must be positive", impact_lambda);
   if (!(impact_speed > 0) || !std::isfinite(impact_speed))
     fail("training impact_speed = {} m/s must be positive", impact_speed);
+  if (!(inward_lambda >= 1) || !std::isfinite(inward_lambda))
+    fail("training inward_lambda = {} must be at least 1 (1: off)", inward_lambda);
   if (!(alpha >= 0) || !std::isfinite(alpha)) fail("training alpha = {} must be >= 0 (0: the radius)", alpha);
   if (batch_size < 1) fail("training batch_size = {} must be at least 1", batch_size);
   if (validation_samples < 0) fail("training validation_samples = {} must be >= 0", validation_samples);
@@ -189,6 +192,7 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
   const Eigen::Vector3d& hi = cfg.features.container_hi;
   const double impact_step = settings_.impact_speed * cfg.dt;  // m per frame
   const bool impacts = settings_.impact_lambda != 1.0;
+  const double inward_extra = settings_.inward_lambda - 1.0;
   for (Eigen::Index i = 0; i < n; ++i) {
     // The true next position shifted by the current position noise (GNS): the target corrects
     // the noisy last velocity and keeps the position offset.
@@ -205,11 +209,14 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
           weight = std::max(weight, settings_.impact_lambda);
       }
     }
-    for (int d = 0; d < 3; ++d) {
-      const double r = static_cast<double>(w.out(i, d)) - target[d];
-      loss += weight * r * r * inv_count;
-      if (dL_dparams) w.d_out(i, d) = static_cast<float>(grad_scale * 2.0 * weight * r * inv_count);
-    }
+    Eigen::Vector3d r;
+    for (int d = 0; d < 3; ++d) r[d] = static_cast<double>(w.out(i, d)) - target[d];
+    const bool inward = inward_extra > 0 && w.F[i] <= alpha_;
+    const Eigen::Vector3d u =
+        inward ? inward_direction(w.grad_F.row(i).transpose(), cfg.acc_std) : Eigen::Vector3d::Zero();
+    Eigen::Vector3d g;
+    add_inward_weighted_loss(r, weight, u, inward ? inward_extra : 0.0, inv_count, &loss, dL_dparams ? &g : nullptr);
+    if (dL_dparams) w.d_out.row(i) = (static_cast<double>(grad_scale) * g).transpose().cast<float>();
   }
   if (dL_dparams) model_.gnn().backward(model_.params(), w.node, w.edge, w.ws, w.d_out, dL_dparams, nullptr, nullptr);
   return loss;

@@ -19,6 +19,10 @@
 // impact_speed: water hitting the floor or a side wall fast, about 3 % of the particle-frames of
 // primshapes at 2 m/s, where unweighted models deflect a falling particle along the floor through
 // a side wall (results/eval/README.md; the shipped recipes leave it at 1, results/models/README.md).
+// Also beyond the paper: with inward_lambda > 1, a particle with F <= alpha has the component of its
+// residual along the surface's outward normal (grad F at the noisy current position) weighted
+// inward_lambda times more where the prediction lies further into the surface than the target
+// (model/inward_loss.h), so that errors toward the surface cost more than errors away from it.
 // A batch is B whole graphs;
 // its loss and gradient are the means over its samples.
 //
@@ -62,6 +66,7 @@ struct TrainingSettings {
   double lid_lambda = 1.0;  // loss weight within alpha of the container's lid (1: no extra weight)
   double impact_lambda = 1.0;  // loss weight within alpha of a container wall, moving toward it
   double impact_speed = 2.0;   // m/s (> 0): ... faster than this (frames apart by the model's dt)
+  double inward_lambda = 1.0;  // >= 1: extra factor on the inward residual where F <= alpha (1: off)
   int batch_size = 2;       // whole graphs per step
   std::uint64_t seed = 1;
   AdamSettings adam;

@@ -274,6 +274,38 @@ TEST(Trainer, ImpactWeightScalesTheLossOfParticlesMovingFastIntoAWallOnly) {
   EXPECT_THROW(Trainer(m, {high}, {}, bad), Error);
 }
 
+TEST(Trainer, InwardWeightRaisesTheLossOfResidualsIntoTheSurfaceOnly) {
+  // The lattice of ballistic_scene (z in [0.58, 0.70]) falls at g = -2e-4 m per frame^2, a target
+  // of -0.71 in normalised units, and the untrained network predicts about 0: every residual points
+  // up. Under a ceiling (solid above z = 0.71, outward normal down) the residuals of the particles
+  // within alpha = 0.09 of it point into the surface, and the extra loss is (inward_lambda - 1)
+  // times a positive sum; above a floor (solid below z = 0.57) they point away from it, and far
+  // from any surface (the scene's sphere) nothing changes.
+  Model<float> m(tiny_config());
+  const auto far = scenes(1, 1)[0];
+  auto ceiling = std::make_shared<TrainingScene>(*far), floor = std::make_shared<TrainingScene>(*far);
+  ceiling->surface = std::make_shared<sdf::Plane>(Eigen::Vector3d(0, 0, -1), -0.71);
+  floor->surface = std::make_shared<sdf::Plane>(Eigen::Vector3d(0, 0, 1), 0.57);
+  const Trainer::Sample sample{0, 6, {}};
+  auto loss = [&](const TrainingScene& scene, double inward_lambda) {
+    TrainingSettings s = tiny_settings();
+    s.inward_lambda = inward_lambda;
+    Trainer t(m, {far}, {}, s);
+    return t.sample_loss(scene, sample, nullptr, 1.0f, 0);
+  };
+  const double ceiling1 = loss(*ceiling, 1.0);
+  ASSERT_GT(ceiling1, 0.0);
+  const double extra4 = loss(*ceiling, 4.0) - ceiling1, extra7 = loss(*ceiling, 7.0) - ceiling1;
+  EXPECT_GT(extra4, 0.1 * ceiling1);
+  EXPECT_NEAR(extra7, 2.0 * extra4, 1e-9 * ceiling1);
+  EXPECT_LT(extra7, 6.0 * ceiling1);  // at most every residual weighted 7 - 1 times more
+  EXPECT_EQ(loss(*floor, 7.0), loss(*floor, 1.0));
+  EXPECT_EQ(loss(*far, 7.0), loss(*far, 1.0));
+  TrainingSettings bad = tiny_settings();
+  bad.inward_lambda = 0.5;
+  EXPECT_THROW(Trainer(m, {far}, {}, bad), Error);
+}
+
 // A model file written by hand from `config` attributes with a wrong value.
 void write_bad_checkpoint(const fs::path& file, const Model<float>& m, const std::string& attr, std::int64_t value) {
   const fs::path good = file.string() + ".good.h5";
