@@ -18,11 +18,13 @@
 // any of the container's six walls and its current (noisy) velocity toward that wall exceeds
 // impact_speed: water hitting the floor or a side wall fast, about 3 % of the particle-frames of
 // primshapes at 2 m/s, where unweighted models deflect a falling particle along the floor through
-// a side wall (results/eval/README.md; the shipped recipes leave it at 1, results/models/README.md).
+// a side wall (results/eval/README.md; the shipped recipes use 20 since the eighth session,
+// results/models/README.md).
 // Also beyond the paper: with inward_lambda > 1, a particle with F <= alpha has the component of its
 // residual along the surface's outward normal (grad F at the noisy current position) weighted
 // inward_lambda times more where the prediction lies further into the surface than the target
-// (model/inward_loss.h), so that errors toward the surface cost more than errors away from it.
+// (model/inward_loss.h), so that errors toward the surface cost more than errors away from it
+// (the shipped recipes: 5).
 // A batch is B whole graphs;
 // its loss and gradient are the means over its samples.
 //
