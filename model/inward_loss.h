@@ -30,7 +30,7 @@ inline void add_inward_weighted_loss(const Eigen::Vector3d& r, double w, const E
   }
 }
 
-// u of inward_weighted_loss from the surface gradient grad_F (m/m) and acc_std; zero where the
+// u of add_inward_weighted_loss from the surface gradient grad_F (m/m) and acc_std; zero where the
 // gradient is (numerically) zero.
 inline Eigen::Vector3d inward_direction(const Eigen::Vector3d& grad_F, const Eigen::Vector3d& acc_std) {
   const Eigen::Vector3d v = acc_std.cwiseProduct(grad_F);

@@ -200,7 +200,8 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
     if (!sample.noise.empty()) next += sample.noise.back().row(i).transpose();
     const Eigen::Vector3d a = next - 2.0 * current.row(i).transpose() + prev.row(i).transpose();
     const Eigen::Vector3d target = (a - cfg.acc_mean).cwiseProduct(inv_std);
-    double weight = w.F[i] <= alpha_ ? settings_.lambda : 1.0;
+    const bool near_surface = w.F[i] <= alpha_;
+    double weight = near_surface ? settings_.lambda : 1.0;
     if (lid_z - current(i, 2) <= alpha_) weight = std::max(weight, settings_.lid_lambda);
     if (impacts) {
       for (int d = 0; d < 3; ++d) {
@@ -211,11 +212,12 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
     }
     Eigen::Vector3d r;
     for (int d = 0; d < 3; ++d) r[d] = static_cast<double>(w.out(i, d)) - target[d];
-    const bool inward = inward_extra > 0 && w.F[i] <= alpha_;
-    const Eigen::Vector3d u =
-        inward ? inward_direction(w.grad_F.row(i).transpose(), cfg.acc_std) : Eigen::Vector3d::Zero();
+    // No surface direction (far from the surface, or inward_lambda = 1): the plain weighted loss.
+    const Eigen::Vector3d u = near_surface && inward_extra > 0
+                                  ? inward_direction(w.grad_F.row(i).transpose(), cfg.acc_std)
+                                  : Eigen::Vector3d::Zero();
     Eigen::Vector3d g;
-    add_inward_weighted_loss(r, weight, u, inward ? inward_extra : 0.0, inv_count, &loss, dL_dparams ? &g : nullptr);
+    add_inward_weighted_loss(r, weight, u, inward_extra, inv_count, &loss, dL_dparams ? &g : nullptr);
     if (dL_dparams) w.d_out.row(i) = (static_cast<double>(grad_scale) * g).transpose().cast<float>();
   }
   if (dL_dparams) model_.gnn().backward(model_.params(), w.node, w.edge, w.ws, w.d_out, dL_dparams, nullptr, nullptr);
