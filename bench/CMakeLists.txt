@@ -12,3 +12,6 @@ target_link_libraries(sph_bench PRIVATE surfsup_options surfsup_bench_support su
 
 add_executable(adjoint_bench adjoint_bench.cpp)
 target_link_libraries(adjoint_bench PRIVATE surfsup_options surfsup_bench_support surfsup::model)
+
+add_executable(volume_map_bench volume_map_bench.cpp)
+target_link_libraries(volume_map_bench PRIVATE surfsup_options surfsup_bench_support surfsup::sph)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <mutex>
 #include <numbers>
@@ -61,7 +62,7 @@ double PlaneIntegral::dpsi(double d) const {
 }
 
 VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKernel& kernel, double spacing,
-                     double offset)
+                     double offset, Quadrature quadrature)
     : surface_(std::move(surface)), h_(kernel.support()), spacing_(spacing) {
   if (!surface_) fail("volume map: null surface");
   if (!domain.bounded()) fail("volume map: the domain must be bounded");
@@ -83,18 +84,21 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   if (n > (Eigen::Index(1) << 28)) fail("volume map: {} nodes is too many (spacing {} m)", n, spacing);
   psi_.assign(static_cast<std::size_t>(n), 0.0);
 
-  // Ball lattice: offsets and normalised kernel weights.
-  const double delta = h_ / 8.0;
+  // Ball lattice: offsets (and their integer coordinates) and normalised kernel weights.
+  constexpr int kHalf = 8;
+  const double delta = h_ / kHalf;
   std::vector<Eigen::Vector3d> offs;
+  std::vector<Eigen::Vector3i> lattice;
   std::vector<double> wts;
   double total = 0.0;
-  for (int i = -8; i <= 8; ++i)
-    for (int j = -8; j <= 8; ++j)
-      for (int k = -8; k <= 8; ++k) {
+  for (int i = -kHalf; i <= kHalf; ++i)
+    for (int j = -kHalf; j <= kHalf; ++j)
+      for (int k = -kHalf; k <= kHalf; ++k) {
         const Eigen::Vector3d s = delta * Eigen::Vector3d(i, j, k);
         const double w = kernel.w(s.norm());
         if (w <= 0.0) continue;
         offs.push_back(s);
+        lattice.emplace_back(i, j, k);
         wts.push_back(w);
         total += w;
       }
@@ -102,8 +106,37 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   const double band = h_ + 2.0 * spacing;
   const sdf::Sdf& f = *surface_;
   const PlaneIntegral plane(kernel);
+
+  // The shared fine lattice (header): node (i, j, k) sits at fine point m (i, j, k) + kHalf, and its
+  // ball point with lattice coordinates l at m (i, j, k) + kHalf + l, at origin + delta (fine - kHalf).
+  const double ratio = spacing / delta;
+  const int m = static_cast<int>(std::lround(ratio));
+  const Eigen::Vector3i fine_dims = (dims_.array() - 1) * m + 2 * kHalf + 1;
+  const double fine_count = static_cast<double>(fine_dims.x()) * fine_dims.y() * fine_dims.z();
+  shared_ = quadrature == Quadrature::kShared && m >= 1 && std::abs(ratio - m) <= 1e-12 * ratio &&
+            fine_count <= static_cast<double>(Eigen::Index(1) << 25);  // 256 MiB
+  // Per fine point: 1 where clamp(1/2 - F / delta, 0, 1) is surely 0, 2 where it is surely 1 (beyond
+  // the ramp by a margin of 1e-4 delta), 0 where F must be evaluated at the ball point itself.
+  std::vector<std::uint8_t> fine;
+  const Eigen::Index fy = fine_dims.x(), fz = static_cast<Eigen::Index>(fine_dims.x()) * fine_dims.y();
+  if (shared_) {
+    const double saturated = 0.5 * delta + 1e-4 * delta;
+    fine.resize(static_cast<std::size_t>(fine_count));
+#pragma omp parallel for schedule(static)
+    for (Eigen::Index c = 0; c < fine_dims.z(); ++c)
+      for (Eigen::Index b = 0; b < fine_dims.y(); ++b)
+        for (Eigen::Index a = 0; a < fine_dims.x(); ++a) {
+          const Eigen::Vector3d y = origin_ + delta * Eigen::Vector3d(static_cast<double>(a - kHalf), static_cast<double>(b - kHalf),
+                                                                      static_cast<double>(c - kHalf));
+          const double value = f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1) - offset;
+          fine[static_cast<std::size_t>(a + b * fy + c * fz)] = value >= saturated ? 1 : (value <= -saturated ? 2 : 0);
+        }
+  }
+  std::vector<Eigen::Index> fine_offset(lattice.size());
+  for (std::size_t s = 0; s < lattice.size(); ++s) fine_offset[s] = lattice[s].x() + lattice[s].y() * fy + lattice[s].z() * fz;
   int integrated = 0;
-#pragma omp parallel for schedule(dynamic, 64) reduction(+ : integrated)
+  long long evaluations = 0;
+#pragma omp parallel for schedule(dynamic, 64) reduction(+ : integrated, evaluations)
   for (Eigen::Index idx = 0; idx < n; ++idx) {
     const int i = static_cast<int>(idx % dims_.x());
     const int j = static_cast<int>((idx / dims_.x()) % dims_.y());
@@ -122,17 +155,27 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
     Eigen::Vector3d nrm(J.v[0], J.v[1], J.v[2]);
     const double len = nrm.norm();
     nrm = len > 0 ? Eigen::Vector3d(nrm / len) : Eigen::Vector3d::UnitZ();
+    const Eigen::Index centre = (m * i + kHalf) + (m * j + kHalf) * fy + (m * k + kHalf) * fz;
     // Exact tangent-plane value plus the quadrature's difference between the solid and that plane
     // (the lattice error is the same in both terms and cancels for locally flat walls).
     double sum = plane.psi(phi);
     for (std::size_t s = 0; s < offs.size(); ++s) {
       const Eigen::Vector3d y = x + offs[s];
-      const double fs = f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1) - offset;
-      sum += wts[s] * (std::clamp(0.5 - fs / delta, 0.0, 1.0) - std::clamp(0.5 - (phi + nrm.dot(offs[s])) / delta, 0.0, 1.0));
+      const std::uint8_t decided = shared_ ? fine[static_cast<std::size_t>(centre + fine_offset[s])] : 0;
+      double solid;  // clamp(1/2 - F(y) / delta, 0, 1)
+      if (decided != 0) {
+        solid = decided == 1 ? 0.0 : 1.0;
+      } else {
+        const double fs = f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1) - offset;
+        solid = std::clamp(0.5 - fs / delta, 0.0, 1.0);
+        ++evaluations;
+      }
+      sum += wts[s] * (solid - std::clamp(0.5 - (phi + nrm.dot(offs[s])) / delta, 0.0, 1.0));
     }
     out = std::clamp(sum, 0.0, 1.0);
     ++integrated;
   }
+  evaluations_ = evaluations;
   integrated_ = integrated;
 }
 
@@ -187,8 +230,14 @@ bool VolumeMap::sample(const Eigen::Vector3d& x, Sample& s) const {
 
 std::shared_ptr<const VolumeMap> cached_volume_map(const sdf::SdfPtr& surface, const sdf::Aabb& domain,
                                                    const CubicKernel& kernel, double spacing, double offset) {
+  struct Entry {
+    std::shared_ptr<const VolumeMap> map;
+    std::uint64_t used = 0;  // tick of the last lookup
+  };
   static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const VolumeMap>> cache;
+  static std::map<std::string, Entry> cache;
+  static std::uint64_t tick = 0;
+  constexpr std::size_t kCapacity = 16;
   std::string key;
   try {
     key = fmt::format("{}|{} {} {}|{} {} {}|{}|{}|{}", sdf::surface_to_toml(*surface), domain.lo.x(), domain.lo.y(),
@@ -198,12 +247,18 @@ std::shared_ptr<const VolumeMap> cached_volume_map(const sdf::SdfPtr& surface, c
   }
   {
     std::lock_guard<std::mutex> lock(mutex);
-    if (auto it = cache.find(key); it != cache.end()) return it->second;
+    if (auto it = cache.find(key); it != cache.end()) {
+      it->second.used = ++tick;
+      return it->second.map;
+    }
   }
   auto map = std::make_shared<const VolumeMap>(surface, domain, kernel, spacing, offset);
   std::lock_guard<std::mutex> lock(mutex);
-  if (cache.size() >= 16) cache.erase(cache.begin());
-  return cache.emplace(key, map).first->second;
+  if (auto it = cache.find(key); it != cache.end()) return it->second.map;  // built meanwhile by another thread
+  // Least recently used out: a dataset's container map, looked up by every scene, stays.
+  if (cache.size() >= kCapacity)
+    cache.erase(std::min_element(cache.begin(), cache.end(), [](const auto& a, const auto& b) { return a.second.used < b.second.used; }));
+  return cache.emplace(key, Entry{map, ++tick}).first->second.map;
 }
 
 }  // namespace surfsup::sph

@@ -22,6 +22,14 @@
 // lattice error cancels where the wall is locally flat, so nodes are exact for planes and the
 // spline's interpolation error is all that remains there. Nodes with F > h + 2 spacing get psi = 0
 // and nodes with F < -(h + 2 spacing) get psi = 1 without quadrature.
+//
+// Where the node spacing is a whole multiple of d (the solver's set-up: spacing r, d = h / 8 =
+// r / 2), the balls of all nodes sample one fine lattice. Quadrature::kShared tabulates F on it
+// once and evaluates F(x + s) itself only where the tabulated value lies within d / 2 (plus a
+// margin of 1e-4 d) of the indicator's ramp; elsewhere clamp(1/2 - F / d, 0, 1) is exactly 0 or 1,
+// as the direct evaluation gives, so the map is bitwise that of Quadrature::kDirect, which
+// evaluates F at every point of every ball (the reference, and the fallback for other spacings).
+// This assumes only that F is continuous over the rounding error of a coordinate (~1e-16 m).
 #include <Eigen/Core>
 #include <memory>
 #include <vector>
@@ -46,13 +54,15 @@ class PlaneIntegral {
 
 class VolumeMap {
  public:
+  enum class Quadrature { kShared, kDirect };
+
   // Map of `surface` for particles inside `domain` (bounded: the container box). `spacing`: node
   // spacing of the grid (m). `offset` (m, >= 0): the solid is grown by it for the density (F is
   // replaced by F - offset), which keeps particle centres off the true surface: a particle at the
   // wall sees more than half a kernel of solid and is pushed back before it reaches F = 0.
   // Throws Error for an unbounded domain or invalid sizes.
   VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKernel& kernel, double spacing,
-            double offset = 0.0);
+            double offset = 0.0, Quadrature quadrature = Quadrature::kShared);
 
   struct Sample {
     double psi = 0.0;                                    // boundary density contribution
@@ -65,6 +75,12 @@ class VolumeMap {
   const sdf::Sdf& surface() const { return *surface_; }
   double support() const { return h_; }
   int integrated_nodes() const { return integrated_; }
+  // Whether the shared fine lattice was used (kShared with a spacing that allows it), and how many
+  // quadrature points had F evaluated at them (kDirect: every point of every integrated node's ball;
+  // the fine lattice's own points not counted).
+  bool shared_lattice() const { return shared_; }
+  long long quadrature_evaluations() const { return evaluations_; }
+  const std::vector<double>& node_values() const { return psi_; }  // psi per node, x fastest
 
  private:
   sdf::SdfPtr surface_;
@@ -74,11 +90,13 @@ class VolumeMap {
   Eigen::Vector3i dims_;
   std::vector<double> psi_;  // per node, x fastest
   int integrated_ = 0;
+  bool shared_ = false;
+  long long evaluations_ = 0;
 };
 
 // The map for (surface, domain, kernel support, spacing), built once and kept in an in-memory
-// cache keyed by the surface's TOML text and the numbers (thread-safe). Surfaces whose TOML form
-// cannot be written (an unsaved grid) are not cached.
+// cache keyed by the surface's TOML text and the numbers (thread-safe) that keeps the 16 most
+// recently used maps. Surfaces whose TOML form cannot be written (an unsaved grid) are not cached.
 std::shared_ptr<const VolumeMap> cached_volume_map(const sdf::SdfPtr& surface, const sdf::Aabb& domain,
                                                    const CubicKernel& kernel, double spacing, double offset);
 

@@ -1,11 +1,13 @@
 // Volume maps: the boundary density psi of a plane equals the exact 1-D integral; psi and its
-// gradient agree (finite differences) near curved solids and container corners; the cache
+// gradient agree (finite differences) near curved solids and container corners; the shared fine
+// lattice gives bitwise the direct quadrature's map with far fewer evaluations of F; the cache
 // returns one map per surface.
 #include <gtest/gtest.h>
 
 #include <numbers>
 #include <random>
 
+#include "sdf/csg.h"
 #include "sdf/primitives.h"
 #include "sdf/transform.h"
 #include "sph/volume_map.h"
@@ -122,6 +124,62 @@ TEST(VolumeMap, ContainerCornerCountsBothWalls) {
   EXPECT_LT(edge.psi, 2.0 * face.psi);
 }
 
+// Rotated and moved, as the datasets place them.
+sdf::SdfPtr placed(sdf::SdfPtr s, const Eigen::Vector3d& at) {
+  return std::make_shared<sdf::Transform>(std::move(s), at, Eigen::Vector3d(0.3, -0.5, 0.8), 0.7, 1.0);
+}
+
+TEST(VolumeMap, SharedLatticeGivesBitwiseTheDirectQuadrature) {
+  const CubicKernel k(0.1);
+  const double offset = 0.0125;  // the solver's: half a particle radius of 0.025 m
+  const Eigen::Vector3d c(0.05, -0.03, 0.02);
+  struct Case {
+    const char* name;
+    sdf::SdfPtr surface;
+    double spacing;
+  };
+  const std::vector<Case> cases = {
+      {"box", placed(std::make_shared<sdf::Box>(Eigen::Vector3d(0.2, 0.15, 0.25)), c), 0.025},
+      {"cone", placed(std::make_shared<sdf::Cone>(0.15, 0.25), c), 0.025},
+      {"torus", placed(std::make_shared<sdf::Torus>(0.15, 0.05), c), 0.025},
+      {"union (a bound)",
+       std::make_shared<sdf::Csg>(sdf::CsgOp::kUnion,
+                                  std::vector<sdf::SdfPtr>{placed(std::make_shared<sdf::Sphere>(0.12), c),
+                                                           placed(std::make_shared<sdf::Cylinder>(0.06, 0.3), -c)}),
+       0.025},
+      {"funnel (a bound)", placed(std::make_shared<sdf::Funnel>(0.3, 0.3, 0.25, 0.06), c), 0.025},
+      {"container, spacing 4 lattice steps", std::make_shared<sdf::Container>(kDomain.lo, kDomain.hi), 0.05},
+  };
+  for (const Case& t : cases) {
+    const VolumeMap shared(t.surface, kDomain, k, t.spacing, offset);
+    const VolumeMap direct(t.surface, kDomain, k, t.spacing, offset, VolumeMap::Quadrature::kDirect);
+    ASSERT_TRUE(shared.shared_lattice()) << t.name;
+    EXPECT_FALSE(direct.shared_lattice()) << t.name;
+    ASSERT_GT(direct.integrated_nodes(), 100) << t.name;
+    EXPECT_EQ(shared.integrated_nodes(), direct.integrated_nodes()) << t.name;
+    ASSERT_EQ(shared.node_values().size(), direct.node_values().size()) << t.name;
+    std::size_t differ = 0, partial = 0;
+    for (std::size_t i = 0; i < direct.node_values().size(); ++i) {
+      differ += shared.node_values()[i] != direct.node_values()[i];
+      partial += direct.node_values()[i] > 0.0 && direct.node_values()[i] < 1.0;
+    }
+    EXPECT_EQ(differ, 0u) << t.name;
+    EXPECT_GT(partial, 100u) << t.name;  // the comparison covers the wall, not only 0 and 1
+    // The point: most of the ball's points are decided by the tabulated F.
+    EXPECT_LT(shared.quadrature_evaluations(), direct.quadrature_evaluations() / 4) << t.name;
+  }
+}
+
+TEST(VolumeMap, SpacingThatIsNoMultipleOfTheLatticeFallsBackToDirectQuadrature) {
+  const CubicKernel k(0.1);
+  auto sphere = std::make_shared<sdf::Sphere>(0.15);
+  const VolumeMap map(sphere, kDomain, k, 0.03);  // 2.4 lattice steps of h / 8
+  EXPECT_FALSE(map.shared_lattice());
+  const VolumeMap direct(sphere, kDomain, k, 0.03, 0.0, VolumeMap::Quadrature::kDirect);
+  EXPECT_EQ(map.node_values(), direct.node_values());
+  EXPECT_EQ(map.quadrature_evaluations(), direct.quadrature_evaluations());
+}
+
 TEST(VolumeMap, CacheReturnsOneMapPerSurface) {
   const CubicKernel k(0.1);
   auto a = std::make_shared<sdf::Sphere>(0.2);
@@ -131,6 +189,23 @@ TEST(VolumeMap, CacheReturnsOneMapPerSurface) {
   auto mc = cached_volume_map(std::make_shared<sdf::Sphere>(0.21), kDomain, k, 0.025, 0.0);
   EXPECT_EQ(ma.get(), mb.get());
   EXPECT_NE(ma.get(), mc.get());
+}
+
+TEST(VolumeMap, CacheKeepsTheMapEveryLookupUses) {
+  // A dataset's container map is looked up by every scene, between maps used once. The cylinder's
+  // TOML text ("height = ...") sorts before the spheres' ("radius = ..."), so evicting by key order
+  // would drop it.
+  const CubicKernel k(0.1);
+  auto cylinder = std::make_shared<sdf::Cylinder>(0.1, 0.2);
+  const auto first = cached_volume_map(cylinder, kDomain, k, 0.05, 0.0);
+  std::shared_ptr<const VolumeMap> sphere0;
+  for (int i = 0; i < 20; ++i) {
+    const auto m = cached_volume_map(std::make_shared<sdf::Sphere>(0.1 + 0.005 * i), kDomain, k, 0.05, 0.0);
+    if (i == 0) sphere0 = m;
+    EXPECT_EQ(cached_volume_map(cylinder, kDomain, k, 0.05, 0.0).get(), first.get()) << i;
+  }
+  // The least recently used, the first sphere's, is gone: its map is built anew.
+  EXPECT_NE(cached_volume_map(std::make_shared<sdf::Sphere>(0.1), kDomain, k, 0.05, 0.0).get(), sphere0.get());
 }
 
 }  // namespace
