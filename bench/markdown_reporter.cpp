@@ -8,6 +8,14 @@
 
 namespace surfsup::bench {
 
+CollectingReporter run_benchmarks(std::vector<char*>& args) {
+  int n = static_cast<int>(args.size());
+  benchmark::Initialize(&n, args.data());
+  CollectingReporter rep;
+  benchmark::RunSpecifiedBenchmarks(&rep);
+  return rep;
+}
+
 std::string take_md_option(int argc, char** argv, std::vector<char*>& rest) {
   std::string md;
   rest.clear();

@@ -25,6 +25,9 @@ class CollectingReporter : public benchmark::ConsoleReporter {
 // Removes "--md <file>" from the command line: returns <file> ("" if absent) and fills `rest` with
 // the other arguments (for benchmark::Initialize).
 std::string take_md_option(int argc, char** argv, std::vector<char*>& rest);
+// benchmark::Initialize on `args` (take_md_option's rest), then every registered benchmark with a
+// CollectingReporter, which is returned.
+CollectingReporter run_benchmarks(std::vector<char*>& args);
 // "surfsup_x_bench --flags" as typed, for the results file.
 std::string command_line(int argc, char** argv);
 // Machine facts for the results header: CPU model, cores, compiler, date (UTC).

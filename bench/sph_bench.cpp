@@ -82,10 +82,7 @@ int main(int argc, char** argv) {
         ->Unit(benchmark::kSecond)
         ->Iterations(3)
         ->UseRealTime();
-  int n = static_cast<int>(args.size());
-  benchmark::Initialize(&n, args.data());
-  bench::CollectingReporter rep;
-  benchmark::RunSpecifiedBenchmarks(&rep);
+  bench::run_benchmarks(args);
   if (!md.empty()) {
     std::string out = fmt::format(
         "# SPH (DFSPH) benchmark: water block falling on a sphere\n\n"

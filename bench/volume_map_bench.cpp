@@ -87,10 +87,7 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kSecond)
           ->Iterations(1)
           ->UseRealTime();
-  int n = static_cast<int>(args.size());
-  benchmark::Initialize(&n, args.data());
-  bench::CollectingReporter rep;
-  benchmark::RunSpecifiedBenchmarks(&rep);
+  bench::run_benchmarks(args);
   if (!md.empty()) {
     std::string out = fmt::format(
         "# Volume map build: shared fine lattice against direct quadrature\n\n"
