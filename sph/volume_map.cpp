@@ -84,11 +84,21 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   if (n > (Eigen::Index(1) << 28)) fail("volume map: {} nodes is too many (spacing {} m)", n, spacing);
   psi_.assign(static_cast<std::size_t>(n), 0.0);
 
-  // Ball lattice: offsets (and their integer coordinates) and normalised kernel weights.
+  // The shared fine lattice (header): node (i, j, k) sits at fine point m (i, j, k) + kHalf, and its
+  // ball point with lattice coordinates l at m (i, j, k) + kHalf + l, at origin + delta (fine - kHalf).
   constexpr int kHalf = 8;
   const double delta = h_ / kHalf;
+  const double ratio = spacing / delta;
+  const int m = static_cast<int>(std::lround(ratio));
+  const Eigen::Vector3i fine_dims = (dims_.array() - 1) * m + 2 * kHalf + 1;
+  const double fine_count = static_cast<double>(fine_dims.x()) * fine_dims.y() * fine_dims.z();
+  shared_ = quadrature == Quadrature::kShared && m >= 1 && std::abs(ratio - m) <= 1e-12 * ratio &&
+            fine_count <= static_cast<double>(Eigen::Index(1) << 25);  // 256 MiB
+  const Eigen::Index fy = fine_dims.x(), fz = static_cast<Eigen::Index>(fine_dims.x()) * fine_dims.y();
+
+  // Ball lattice: offsets (and their index offsets on the fine lattice) and normalised kernel weights.
   std::vector<Eigen::Vector3d> offs;
-  std::vector<Eigen::Vector3i> lattice;
+  std::vector<Eigen::Index> fine_offset;
   std::vector<double> wts;
   double total = 0.0;
   for (int i = -kHalf; i <= kHalf; ++i)
@@ -98,7 +108,7 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
         const double w = kernel.w(s.norm());
         if (w <= 0.0) continue;
         offs.push_back(s);
-        lattice.emplace_back(i, j, k);
+        fine_offset.push_back(i + j * fy + k * fz);
         wts.push_back(w);
         total += w;
       }
@@ -107,18 +117,9 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   const sdf::Sdf& f = *surface_;
   const PlaneIntegral plane(kernel);
 
-  // The shared fine lattice (header): node (i, j, k) sits at fine point m (i, j, k) + kHalf, and its
-  // ball point with lattice coordinates l at m (i, j, k) + kHalf + l, at origin + delta (fine - kHalf).
-  const double ratio = spacing / delta;
-  const int m = static_cast<int>(std::lround(ratio));
-  const Eigen::Vector3i fine_dims = (dims_.array() - 1) * m + 2 * kHalf + 1;
-  const double fine_count = static_cast<double>(fine_dims.x()) * fine_dims.y() * fine_dims.z();
-  shared_ = quadrature == Quadrature::kShared && m >= 1 && std::abs(ratio - m) <= 1e-12 * ratio &&
-            fine_count <= static_cast<double>(Eigen::Index(1) << 25);  // 256 MiB
   // Per fine point: 1 where clamp(1/2 - F / delta, 0, 1) is surely 0, 2 where it is surely 1 (beyond
   // the ramp by a margin of 1e-4 delta), 0 where F must be evaluated at the ball point itself.
   std::vector<std::uint8_t> fine;
-  const Eigen::Index fy = fine_dims.x(), fz = static_cast<Eigen::Index>(fine_dims.x()) * fine_dims.y();
   if (shared_) {
     const double saturated = 0.5 * delta + 1e-4 * delta;
     fine.resize(static_cast<std::size_t>(fine_count));
@@ -132,8 +133,6 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
           fine[static_cast<std::size_t>(a + b * fy + c * fz)] = value >= saturated ? 1 : (value <= -saturated ? 2 : 0);
         }
   }
-  std::vector<Eigen::Index> fine_offset(lattice.size());
-  for (std::size_t s = 0; s < lattice.size(); ++s) fine_offset[s] = lattice[s].x() + lattice[s].y() * fy + lattice[s].z() * fz;
   int integrated = 0;
   long long evaluations = 0;
 #pragma omp parallel for schedule(dynamic, 64) reduction(+ : integrated, evaluations)
@@ -160,12 +159,12 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
     // (the lattice error is the same in both terms and cancels for locally flat walls).
     double sum = plane.psi(phi);
     for (std::size_t s = 0; s < offs.size(); ++s) {
-      const Eigen::Vector3d y = x + offs[s];
       const std::uint8_t decided = shared_ ? fine[static_cast<std::size_t>(centre + fine_offset[s])] : 0;
       double solid;  // clamp(1/2 - F(y) / delta, 0, 1)
       if (decided != 0) {
         solid = decided == 1 ? 0.0 : 1.0;
       } else {
+        const Eigen::Vector3d y = x + offs[s];
         const double fs = f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1) - offset;
         solid = std::clamp(0.5 - fs / delta, 0.0, 1.0);
         ++evaluations;
