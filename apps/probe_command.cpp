@@ -4,8 +4,10 @@
 // normal, through the centre of the wall, ending at each given distance from it (negative:
 // beyond it); printed is the predicted acceleration along the normal, in units of |g| (a particle
 // flying freely has -1 along z, the ceiling's normal; the SPH ground truth stops spray at its
-// walls within 2-3 frames, about -50 g at 5 m/s). SURFSUP runs without a surface; the GNS
-// baseline gets one surface particle at the centre of the opposite wall, out of reach.
+// walls within 2-3 frames, about -50 g at 5 m/s). SURFSUP runs without a surface unless --surface
+// names one (a surface TOML file, sdf/surface_toml.h: its F and grad F at the particle become the
+// node's SDF features, e.g. to see whether a far obstacle changes free flight); the GNS baseline
+// gets one surface particle at the centre of the opposite wall, out of reach.
 // --height H (side walls only): the particle slides along the floor at H m above it instead (its
 // height constant over the history, as if the floor held it), into the corner of wall and floor.
 #include <memory>
@@ -18,12 +20,13 @@
 #include "core/error.h"
 #include "model/checkpoint.h"
 #include "model/simulator.h"
+#include "sdf/surface_toml.h"
 
 namespace surfsup::apps {
 namespace {
 
 struct Args {
-  std::string model, wall = "z+";
+  std::string model, wall = "z+", surface;
   double height = -1.0;  // m above the floor; < 0: the ballistic flight through the centre line
   std::vector<double> speeds{1.0, 3.0, 5.0};
   std::vector<double> distances{0.2, 0.1, 0.06, 0.03, 0.01, 0.0, -0.02, -0.05};
@@ -49,13 +52,16 @@ void run(const Args& a) {
   far.row(0) = centre.transpose();
   far(0, axis) = side > 0 ? lo[axis] : hi[axis];
   const bool baseline = c.features.mode == model::FeatureMode::kGnsBaseline;
-  model::Simulator<float> sim(m, nullptr, baseline ? &far : nullptr);
+  if (baseline && !a.surface.empty()) fail("--surface: only for a SURFSUP model; {} is a GNS baseline", a.model);
+  const sdf::SdfPtr surface = a.surface.empty() ? nullptr : sdf::load_surface_file(a.surface);
+  model::Simulator<float> sim(m, surface.get(), baseline ? &far : nullptr);
 
   const std::string path = sliding ? fmt::format("sliding along the floor {} m above it", a.height)
                                    : std::string("flying through the container's centre line");
-  fmt::print("{}: a lone particle {} at the {} wall ({} = {} m); "
+  fmt::print("{}: a lone particle {} at the {} wall ({} = {} m){}; "
              "predicted acceleration along the wall's outward normal, in g = 9.81 m/s^2\n",
-             a.model, path, a.wall, static_cast<char>('x' + axis), wall);
+             a.model, path, a.wall, static_cast<char>('x' + axis), wall,
+             a.surface.empty() ? std::string() : fmt::format(", surface {}", a.surface));
   std::string head = "| distance to the wall (m) |";
   std::string rule = "|---:|";
   for (const double v : a.speeds) {
@@ -92,6 +98,8 @@ void add_probe_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("probe", "A model's acceleration of a lone particle flying at a container wall");
   cmd->add_option("--model", a->model, "model checkpoint (HDF5)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--wall", a->wall, "x-, x+, y-, y+, z- or z+ (default: z+, the lid)");
+  cmd->add_option("--surface", a->surface, "SURFSUP: a surface TOML file whose F and grad F the particle sees")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--height", a->height, "side walls: slide along the floor at this height (m) into the corner")
       ->check(CLI::Range(0.0, 100.0));
   cmd->add_option("--speeds", a->speeds, "speeds toward the wall, m/s")->delimiter(',')->check(CLI::Range(0.0, 100.0));

@@ -14,6 +14,7 @@
 //   radius = 0.09                      # R (m)
 //   num_velocities = 5
 //   wall_features = true
+//   sdf_gradient_taper = false         # surfsup: grad F tapered to 0 at F = R (model/features.h)
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]
 //   steps = 60000                      # optimiser steps in all (a resumed run continues to it)
@@ -94,7 +95,7 @@ Recipe parse_recipe(const fs::path& path) {
 
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
-                "surface_particles"});
+                "sdf_gradient_taper", "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
   } catch (const Error& e) {
@@ -106,6 +107,9 @@ Recipe parse_recipe(const fs::path& path) {
   r.features.num_velocities = static_cast<int>(m.integer_or("num_velocities", 5));
   m.check_range("num_velocities", r.features.num_velocities, 1, 20);
   r.features.wall_features = m.boolean_or("wall_features", true);
+  r.features.sdf_gradient_taper = m.boolean_or("sdf_gradient_taper", false);
+  if (r.features.sdf_gradient_taper && r.mode != model::FeatureMode::kSurfsup)
+    m.fail_at("sdf_gradient_taper", "only the surfsup kind has SDF features");
   const model::FeatureBuilder probe(r.features);
   r.gnn = model::GnnConfig::small(probe.node_dim());
   r.gnn.latent = m.integer_or("latent", r.gnn.latent);
@@ -176,7 +180,7 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
   const auto& fa = a.features;
   const auto& fb = b.features;
   return fa.mode == fb.mode && fa.radius == fb.radius && fa.num_velocities == fb.num_velocities &&
-         fa.wall_features == fb.wall_features && fa.container_lo == fb.container_lo &&
+         fa.wall_features == fb.wall_features && fa.sdf_gradient_taper == fb.sdf_gradient_taper && fa.container_lo == fb.container_lo &&
          fa.container_hi == fb.container_hi && a.gnn.latent == b.gnn.latent &&
          a.gnn.message_passing == b.gnn.message_passing && a.gnn.mlp_hidden_layers == b.gnn.mlp_hidden_layers &&
          a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&

@@ -1,7 +1,8 @@
 #pragma once
 // Model checkpoints in HDF5 (DESIGN.md, model/), schema "surfsup.model", version 1:
 //   /config              attributes: every ModelConfig field (mode as its name, vectors as
-//                        3-element double arrays, wall_features as int 0/1)
+//                        3-element double arrays, wall_features and sdf_gradient_taper as
+//                        int 0/1; sdf_gradient_taper may be absent: 0)
 //   /params/values       float32 [P], the flat parameter vector
 //   /params/slices       names: string (one per line), rows, cols, offset: int64 [S]
 //   /training            optional; present in training checkpoints:

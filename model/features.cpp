@@ -17,6 +17,14 @@ double clip_unit(double x) { return std::clamp(x, -1.0, 1.0); }
 // d clip(x, -1, 1) / dx.
 double clip_unit_slope(double x) { return std::abs(x) <= 1 ? 1.0 : 0.0; }
 
+// The grad F taper s(x) of FeatureConfig::sdf_gradient_taper, x = F / R, and ds/dx.
+double taper(double x) {
+  if (x <= 0) return 1.0;
+  if (x >= 1) return 0.0;
+  return 1.0 - x * x * (3.0 - 2.0 * x);
+}
+double taper_slope(double x) { return x > 0 && x < 1 ? -6.0 * x * (1.0 - x) : 0.0; }
+
 }  // namespace
 
 std::string_view to_string(FeatureMode mode) {
@@ -119,8 +127,13 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
       }
     }
     if (layout_.sdf >= 0) {
-      row(layout_.sdf) = static_cast<T>(clip_unit((*in.sdf_values)[i] * inv_r));
-      row.template segment<3>(layout_.sdf + 1) = in.sdf_gradients->row(i).template cast<T>();
+      const double f = (*in.sdf_values)[i] * inv_r;
+      row(layout_.sdf) = static_cast<T>(clip_unit(f));
+      if (config_.sdf_gradient_taper) {
+        row.template segment<3>(layout_.sdf + 1) = (taper(f) * in.sdf_gradients->row(i)).template cast<T>();
+      } else {
+        row.template segment<3>(layout_.sdf + 1) = in.sdf_gradients->row(i).template cast<T>();
+      }
     }
     if (layout_.types >= 0) {
       row.segment(layout_.types, kNumParticleTypes).setZero();
@@ -193,11 +206,16 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
       }
     }
     if (want_sdf) {
+      const double f = (*in.sdf_values)[i] * inv_r;
+      const Eigen::RowVector3d g_grad = g.template segment<3>(layout_.sdf + 1);
       if (out.sdf_values) {
-        const double f = (*in.sdf_values)[i] * inv_r;
-        (*out.sdf_values)[i] += g(layout_.sdf) * clip_unit_slope(f) * inv_r;
+        double dF = g(layout_.sdf) * clip_unit_slope(f);
+        if (config_.sdf_gradient_taper) dF += g_grad.dot(in.sdf_gradients->row(i)) * taper_slope(f);
+        (*out.sdf_values)[i] += dF * inv_r;
       }
-      if (out.sdf_gradients) out.sdf_gradients->row(i) += g.template segment<3>(layout_.sdf + 1);
+      if (out.sdf_gradients) {
+        out.sdf_gradients->row(i) += config_.sdf_gradient_taper ? Eigen::RowVector3d(taper(f) * g_grad) : g_grad;
+      }
     }
   }
 

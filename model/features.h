@@ -11,7 +11,10 @@
 //   walls       6 (wall_features) clip((p - lo) / R, -1, 1) for x, y, z, then
 //                                 clip((hi - p) / R, -1, 1); p the current position, [lo, hi] the
 //                                 container
-//   SURFSUP:    sdf 4             clip(F / R, -1, 1), then grad F (3, as given)
+//   SURFSUP:    sdf 4             clip(F / R, -1, 1), then grad F (3, as given), or with
+//                                 sdf_gradient_taper s(F / R) grad F, s(x) = 1 for x <= 0,
+//                                 1 - 3x^2 + 2x^3 on [0, 1], 0 for x >= 1: the features then
+//                                 are the constant (1, 0, 0, 0) beyond R of the surface
 //   baseline:   types 2           one-hot particle type (fluid, surface)
 // Edge features, one row per edge in Graph order, 4 columns: d = (p_sender - p_receiver) / R at the
 // current positions (3), then |d|.
@@ -55,6 +58,11 @@ struct FeatureConfig {
   bool wall_features = true;
   Eigen::Vector3d container_lo = Eigen::Vector3d::Zero();  // m
   Eigen::Vector3d container_hi = Eigen::Vector3d::Ones();  // m, > lo when wall_features
+  // SURFSUP: taper grad F to zero at F = R (C1), so that a particle beyond R of the surface sees
+  // nothing of it, as the baseline sees surface particles only within R. Off reproduces the
+  // models trained before it (tenth session): their grad F reaches every particle, and a far
+  // obstacle's direction changes their free flight (results/models/README.md).
+  bool sdf_gradient_taper = false;
 
   // Throws Error naming the offending field.
   void validate() const;

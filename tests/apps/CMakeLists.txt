@@ -58,6 +58,12 @@ add_test(NAME cli.probe_corner COMMAND surfsup probe --model build/tmp/tiny-mode
          WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.probe_corner PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
                      PASS_REGULAR_EXPRESSION "sliding along the floor 0.04 m above it at the y- wall \\(y = 0 m\\).*\\| 5 m/s \\|\n\\|---:\\|---:\\|\n\\| 0.2 \\| [-+][0-9.]+ \\|")
+add_test(NAME cli.probe_surface
+         COMMAND surfsup probe --model build/tmp/tiny-model.h5 --wall z- --speeds 1 --distances 1
+                 --surface ${PROJECT_SOURCE_DIR}/problems/surfaces/sphere.toml
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.probe_surface PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
+                     PASS_REGULAR_EXPRESSION "z- wall \\(z = 0 m\\), surface .*sphere.toml;.*\n\\| 1 \\| [-+][0-9.]+ \\|")
 add_test(NAME cli.probe_height_at_lid COMMAND surfsup probe --model build/tmp/tiny-model.h5 --wall z+ --height 0.04
          WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.probe_height_at_lid PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model

@@ -12,8 +12,9 @@ namespace {
 using ad::Mat;
 using ad::ParamBuffer;
 
-FeatureConfig config(FeatureMode mode, bool walls) {
+FeatureConfig config(FeatureMode mode, bool walls, bool taper = false) {
   FeatureConfig c;
+  c.sdf_gradient_taper = taper;
   c.mode = mode;
   c.radius = 0.1;
   c.vel_mean = Eigen::Vector3d(1e-3, -2e-3, 0.5e-3);
@@ -101,6 +102,23 @@ TEST(Features, ForwardValuesByHand) {
   EXPECT_EQ(edge.row(1), Eigen::RowVector4d::Zero());
 }
 
+// sdf_gradient_taper: grad F times s(F / R) = 1 - 3x^2 + 2x^3 on [0, 1], 1 inside, 0 beyond R.
+TEST(Features, TaperScalesTheGradientByHand) {
+  const FeatureBuilder fb(config(FeatureMode::kSurfsup, true, true));
+  std::vector<Positions> history(6, Positions::Constant(3, 3, 0.2));
+  const Eigen::VectorXd F = (Eigen::VectorXd(3) << 0.03, -0.5, 0.1).finished();
+  const Positions grad = (Positions(3, 3) << 0, 0, 1, 1, 0, 0, 0, 0.6, 0.8).finished();
+  const Graph g{3, {0, 1, 2}, {0, 1, 2}};
+  Mat<double> node(3, fb.node_dim()), edge(3, kEdgeFeatureDim);
+  fb.forward<double>({history, &F, &grad, {}}, g, node, edge);
+  EXPECT_NEAR(node(0, 21), 0.3, 1e-12);
+  EXPECT_NEAR(node(0, 24), 1 - 0.09 * 2.4, 1e-12);  // x = 0.3
+  EXPECT_EQ(node.row(0).segment(22, 2), Eigen::RowVector2d::Zero());
+  EXPECT_EQ(node.row(1).tail(3), Eigen::RowVector3d(1, 0, 0));  // inside: untouched
+  EXPECT_EQ(node(2, 21), 1.0);
+  EXPECT_EQ(node.row(2).tail(3), Eigen::RowVector3d::Zero());  // at F = R: nothing of the surface
+}
+
 TEST(Features, BaselineWritesOneHotTypes) {
   const FeatureBuilder fb(config(FeatureMode::kGnsBaseline, false));
   const std::vector<Positions> history = test::random_history(3, 6, 0.1, 0.3, 1e-3, 1);
@@ -141,7 +159,7 @@ struct FeatureCase {
   Graph graph;
   ad::Index n = 0;
 
-  FeatureCase(FeatureMode mode, bool walls) : fb(config(mode, walls)) {
+  FeatureCase(FeatureMode mode, bool walls, bool taper = false) : fb(config(mode, walls, taper)) {
     // Particles in [-0.05, 0.55]^3 around a container of [0, 0.5] x [0, 0.6] x [0, 0.7] and R 0.1:
     // some wall features are clipped, some not; F / R spans beyond [-1, 1] as well.
     const std::vector<Positions> history = test::random_history(24, 6, -0.05, 0.6, 4e-3, 17);
@@ -155,7 +173,9 @@ struct FeatureCase {
       const test::SdfSample s = test::sphere_sdf(history.back());
       f = at.add("F", n, 1);
       grad = at.add("grad_F", n, 3);
-      at.view(f) = s.values;
+      // The features take F and grad F as independent inputs; with the taper F is scaled so that
+      // many particles fall in its range (0, R).
+      at.view(f) = taper ? Eigen::VectorXd(0.25 * s.values) : s.values;
       at.view(grad) = s.gradients;
     } else {
       for (ad::Index i = 0; i < n; ++i) types.push_back(i % 3 ? ParticleType::kFluid : ParticleType::kSurface);
@@ -235,6 +255,20 @@ INSTANTIATE_TEST_SUITE_P(Modes, FeatureVjpTest,
                            return std::string(to_string(std::get<0>(info.param))) +
                                   (std::get<1>(info.param) ? "_walls" : "_no_walls");
                          });
+
+TEST(Features, TaperedGradientVjpMatchesFiniteDifferences) {
+  const FeatureCase c(FeatureMode::kSurfsup, true, true);
+  const FeatureCase::Unpacked u = c.unpack(c.at);
+  const double r = c.fb.config().radius;
+  const auto tapered = (u.F.array() > 0 && u.F.array() < r).count();
+  ASSERT_GE(tapered, 3) << "too few particles in the taper's range for the check to mean anything";
+  ad::GradcheckOptions options;
+  options.rel_step = 1e-6;
+  ad::test::expect_vjp_matches_fd(
+      c.at, [&](const ParamBuffer<double>& p) { return c.forward(p); },
+      [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); },
+      options);
+}
 
 TEST(Features, FloatIsTheRoundedDouble) {
   const FeatureCase c(FeatureMode::kSurfsup, true);

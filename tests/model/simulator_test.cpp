@@ -177,10 +177,11 @@ TEST(Simulator, BaselineStepEqualsTheNetworkOverAllSurfaceParticles) {
 // step_vjp against finite differences of step(), as a function of [history (flattened); theta].
 // container_hi_x < 1 moves the container's x = hi wall into the particle cloud (x in [0.4, 0.6]),
 // so that the projection clamps some particles to it.
-void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0) {
-  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}", to_string(mode), project, container_hi_x));
+void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false) {
+  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}", to_string(mode), project, container_hi_x, taper));
   ModelConfig config = small_config(mode);
   config.features.container_hi.x() = container_hi_x;
+  config.features.sdf_gradient_taper = taper;
   Model<double> model(config);
   model.init(4);
   const sdf::SdfPtr surface = sphere();
@@ -261,6 +262,45 @@ TEST(Simulator, StepVjpWithProjectionMatchesFiniteDifferences) {
 TEST(Simulator, StepVjpWithProjectionOntoTheContainerMatchesFiniteDifferences) {
   expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57);
 }
+TEST(Simulator, StepVjpWithTheGradientTaperMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 1.0, true);
+}
+
+// With sdf_gradient_taper a particle beyond R of the surface sees the constant SDF features
+// (1, 0, 0, 0): its step is the same with any surface, or none. Without the taper a far surface's
+// direction reaches it (which is why the taper exists).
+TEST(Simulator, TaperedModelIgnoresASurfaceBeyondR) {
+  for (const bool taper : {true, false}) {
+    SCOPED_TRACE(taper ? "taper" : "no taper");
+    ModelConfig config = small_config();
+    config.features.sdf_gradient_taper = taper;
+    Model<double> model(config);
+    model.init(7);
+    auto h = random_history(8, config.features.num_velocities + 1, 11);
+    for (auto& p : h) p.col(2).array() += 0.4;  // z in [0.63, 0.83]: F >= 0.2 m > R for the sphere
+    const sdf::SdfPtr below = sphere();
+    const sdf::SdfPtr beside = std::make_shared<sdf::Transform>(std::make_shared<sdf::Sphere>(0.1),
+                                                                Eigen::Vector3d(0.1, 0.5, 0.7), Eigen::Vector3d(0, 0, 1), 0.0, 1.0);
+    Eigen::VectorXd F;
+    Positions grad;
+    below->values_and_gradients(h.back(), F, grad);
+    ASSERT_GT(F.minCoeff(), config.features.radius);
+    beside->values_and_gradients(h.back(), F, grad);
+    ASSERT_GT(F.minCoeff(), config.features.radius);
+    Positions a, b, c;
+    Simulator<double>(model, below.get()).step(h, a);
+    Simulator<double>(model, beside.get()).step(h, b);
+    Simulator<double>(model, nullptr).step(h, c);
+    if (taper) {
+      EXPECT_EQ(a, b);
+      EXPECT_EQ(a, c);
+    } else {
+      EXPECT_GT((a - b).norm(), 1e-9);
+      EXPECT_GT((a - c).norm(), 1e-9);
+    }
+  }
+}
+
 TEST(Simulator, BaselineStepVjpMatchesFiniteDifferences) {
   expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, true);
 }

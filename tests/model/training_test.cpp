@@ -306,7 +306,7 @@ TEST(Trainer, InwardWeightRaisesTheLossOfResidualsIntoTheSurfaceOnly) {
   EXPECT_THROW(Trainer(m, {far}, {}, bad), Error);
 }
 
-// A model file written by hand from `config` attributes with a wrong value.
+// A model file written by hand from `config` attributes with a wrong value (attr "" changes none).
 void write_bad_checkpoint(const fs::path& file, const Model<float>& m, const std::string& attr, std::int64_t value) {
   const fs::path good = file.string() + ".good.h5";
   save_checkpoint(good, m);
@@ -352,6 +352,24 @@ TEST(Checkpoint, RoundTripKeepsConfigAndWeights) {
   EXPECT_EQ(c.model.config().features.vel_std, m.config().features.vel_std);
   EXPECT_EQ(c.model.config().gnn.latent, m.config().gnn.latent);
   fs::remove(file);
+}
+
+// The taper flag round-trips; a file without it (written before it existed, as
+// write_bad_checkpoint writes) is a model trained without it.
+TEST(Checkpoint, GradientTaperRoundTripsAndDefaultsToOffInOlderFiles) {
+  ModelConfig config = tiny_config();
+  config.features.sdf_gradient_taper = true;
+  Model<float> m(config);
+  m.init(9);
+  const fs::path file = fs::temp_directory_path() / "surfsup_checkpoint_taper.h5";
+  save_checkpoint(file, m);
+  EXPECT_TRUE(load_model(file).config().features.sdf_gradient_taper);
+  const fs::path older = fs::temp_directory_path() / "surfsup_checkpoint_no_taper_attr.h5";
+  write_bad_checkpoint(older, m, "", 0);  // copies every attribute but sdf_gradient_taper
+  EXPECT_FALSE(io::H5File::open(older, kModelSchema, kModelVersion).group("config").has_attr("sdf_gradient_taper"));
+  EXPECT_FALSE(load_model(older).config().features.sdf_gradient_taper);
+  fs::remove(file);
+  fs::remove(older);
 }
 
 TEST(Checkpoint, MismatchedOrCorruptFilesGiveNamedErrors) {
