@@ -52,6 +52,7 @@ struct Cell {
   int scenes = 0, diverged = 0;
   double chamfer = 0, chamfer_surface = 0, inside = 0, f_inside_sum = 0;
   double surface_missed = 0, surface_extra = 0;  // frames, summed over the rollouts
+  double surface_frames = 0;  // frames Chamfer surface counts (both clouds near it), summed
   std::int64_t inside_count = 0;
   model::FreeFlightStats free_flight;  // pooled over the set's rollouts
   double step_seconds = 0, nodes = 0, edges = 0;
@@ -175,6 +176,7 @@ void run(const Args& a) {
           cell.inside_count += r.metrics->inside;
           cell.surface_missed += r.metrics->surface_missed;
           cell.surface_extra += r.metrics->surface_extra;
+          cell.surface_frames += r.metrics->frames - r.metrics->chamfer_surface_empty;
           cell.f_inside_sum += r.metrics->mean_f_inside * static_cast<double>(r.metrics->inside);
           if (r.result.status.ok())
             cell.complete[scene] = {r.metrics->chamfer_surface, static_cast<double>(r.metrics->inside)};
@@ -197,6 +199,7 @@ void run(const Args& a) {
           one["mean_chamfer"] = r.metrics->mean_chamfer;
           one["chamfer_surface"] = r.metrics->chamfer_surface;
           one["chamfer_surface_empty_frames"] = r.metrics->chamfer_surface_empty;
+          one["frames"] = r.metrics->frames;
           one["surface_missed_frames"] = r.metrics->surface_missed;
           one["surface_extra_frames"] = r.metrics->surface_extra;
           one["inside"] = r.metrics->inside;
@@ -261,6 +264,12 @@ void run(const Args& a) {
          return fmt::format("{:.1f} / {:.1f}", per_scene(c, c.surface_missed), per_scene(c, c.surface_extra));
        },
        "Chamfer surface adds 0 for such a frame, though the prediction is wrong there near the surface."},
+      {"Chamfer surface per frame it counts (cm; frames where both clouds are near the surface)",
+       [&](const Cell& c) {
+         return fmt::format("{:.2f}", c.surface_frames > 0 ? 100 * c.chamfer_surface / c.surface_frames : 0.0);
+       },
+       "Chamfer surface (summed over frames) divided by the frames it adds: a model whose water leaves the "
+       "surface early sums fewer frames, so this compares accuracy near the surface."},
       {"Chamfer surface on the scenes every column ran to the end (m, summed over frames)",
        [&](const Cell& c) { return fmt::format("{:.4e}", per_common(c, c.common_chamfer_surface)); }, common_note},
       {"Particles inside on the scenes every column ran to the end (particle-frames per rollout)",
@@ -311,6 +320,8 @@ void run(const Args& a) {
                                       {"inside", cell.inside / k},
                                       {"surface_missed_frames", cell.surface_missed / k},
                                       {"surface_extra_frames", cell.surface_extra / k},
+                                      {"chamfer_surface_per_frame",
+                                       cell.surface_frames > 0 ? cell.chamfer_surface / cell.surface_frames : 0.0},
                                       {"chamfer_surface_common", per_common(cell, cell.common_chamfer_surface)},
                                       {"inside_common", per_common(cell, cell.common_inside)},
                                       {"mean_f_inside", f_inside},

@@ -11,7 +11,9 @@ sum divided by those frames (the mean per counted frame):
     python3 scripts/analysis/chamfer_surface_per_frame.py results/eval/table1.json results/eval/surfsup_taper.json
 
 Uses only the standard library; reads rows[].columns[name].per_scene[] with the keys
-chamfer_surface, steps and chamfer_surface_empty_frames.
+chamfer_surface, chamfer_surface_empty_frames and frames (files written before `evaluate` stored
+frames have steps instead, the same count: metrics compare every frame a rollout ran). Since the
+tenth session `evaluate` prints this as a table of its own, for files from then on.
 """
 import json
 import sys
@@ -26,7 +28,7 @@ def rows(path):
             if not scenes:
                 continue
             total = sum(s["chamfer_surface"] for s in scenes)
-            frames = sum(s["steps"] - s["chamfer_surface_empty_frames"] for s in scenes)
+            frames = sum(s.get("frames", s["steps"]) - s["chamfer_surface_empty_frames"] for s in scenes)
             yield row["set"], name, total / len(scenes), frames / len(scenes), total / frames if frames else float("nan")
 
 
