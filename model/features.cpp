@@ -129,11 +129,9 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
     if (layout_.sdf >= 0) {
       const double f = (*in.sdf_values)[i] * inv_r;
       row(layout_.sdf) = static_cast<T>(clip_unit(f));
-      if (config_.sdf_gradient_taper) {
-        row.template segment<3>(layout_.sdf + 1) = (taper(f) * in.sdf_gradients->row(i)).template cast<T>();
-      } else {
-        row.template segment<3>(layout_.sdf + 1) = in.sdf_gradients->row(i).template cast<T>();
-      }
+      // 1.0 * grad F is grad F bit for bit: untapered models see the features they were trained on.
+      const double s = config_.sdf_gradient_taper ? taper(f) : 1.0;
+      row.template segment<3>(layout_.sdf + 1) = (s * in.sdf_gradients->row(i)).template cast<T>();
     }
     if (layout_.types >= 0) {
       row.segment(layout_.types, kNumParticleTypes).setZero();
@@ -213,9 +211,7 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
         if (config_.sdf_gradient_taper) dF += g_grad.dot(in.sdf_gradients->row(i)) * taper_slope(f);
         (*out.sdf_values)[i] += dF * inv_r;
       }
-      if (out.sdf_gradients) {
-        out.sdf_gradients->row(i) += config_.sdf_gradient_taper ? Eigen::RowVector3d(taper(f) * g_grad) : g_grad;
-      }
+      if (out.sdf_gradients) out.sdf_gradients->row(i) += (config_.sdf_gradient_taper ? taper(f) : 1.0) * g_grad;
     }
   }
 
