@@ -13,7 +13,11 @@
 // container), the mean wall time per step and graph size. The JSON also holds every rollout's
 // own metrics and status ("per_scene", in scene order). Rollouts run two at a time, one per
 // core (each single-threaded), so the step times are comparable between models of one run.
+// By horizon (frames 1-50, 51-100, 101-200, 201-end of each rollout): mean Chamfer and Chamfer
+// surface per counted frame, pooled over the set's rollouts, to tell an error near the surface
+// in the first contact from one grown over a long rollout.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <functional>
@@ -48,12 +52,25 @@ struct Column {
   bool project;
 };
 
+// Horizon windows of a rollout's frames, 1-based and inclusive; the last runs to the end.
+constexpr std::array<std::pair<int, int>, 4> kHorizons{{{1, 50}, {51, 100}, {101, 200}, {201, 1 << 30}}};
+
+std::string horizon_label(const std::pair<int, int>& h) {
+  return h.second >= (1 << 30) ? fmt::format("{}-end", h.first) : fmt::format("{}-{}", h.first, h.second);
+}
+
+struct Horizon {
+  double frames = 0, chamfer = 0;          // frames and Chamfer (m) summed over the rollouts
+  double surface_frames = 0, surface = 0;  // frames Chamfer surface counts, and its sum (m)
+};
+
 struct Cell {
   int scenes = 0, diverged = 0;
   double chamfer = 0, chamfer_surface = 0, inside = 0, f_inside_sum = 0;
   double surface_missed = 0, surface_extra = 0;  // frames, summed over the rollouts
   double surface_frames = 0;  // frames Chamfer surface counts (both clouds near it), summed
   std::int64_t inside_count = 0;
+  std::array<Horizon, kHorizons.size()> horizons;
   model::FreeFlightStats free_flight;  // pooled over the set's rollouts
   double step_seconds = 0, nodes = 0, edges = 0;
   std::vector<std::string> failures;
@@ -178,6 +195,18 @@ void run(const Args& a) {
           cell.surface_extra += r.metrics->surface_extra;
           cell.surface_frames += r.metrics->frames - r.metrics->chamfer_surface_empty;
           cell.f_inside_sum += r.metrics->mean_f_inside * static_cast<double>(r.metrics->inside);
+          for (std::size_t k = 0; k < r.metrics->chamfer_by_frame.size(); ++k) {
+            const int frame = static_cast<int>(k) + 1;
+            std::size_t w = 0;
+            while (frame > kHorizons[w].second) ++w;
+            Horizon& h = cell.horizons[w];
+            ++h.frames;
+            h.chamfer += r.metrics->chamfer_by_frame[k];
+            if (!std::isnan(r.metrics->chamfer_surface_by_frame[k])) {
+              ++h.surface_frames;
+              h.surface += r.metrics->chamfer_surface_by_frame[k];
+            }
+          }
           if (r.result.status.ok())
             cell.complete[scene] = {r.metrics->chamfer_surface, static_cast<double>(r.metrics->inside)};
         }
@@ -235,7 +264,7 @@ void run(const Args& a) {
         "frames. Rollouts start from each trajectory's first 6 frames and run to its end; two run at a time, one "
         "per core, so step times compare between columns of one run.\n\n";
   struct Metric {
-    const char* title;
+    std::string title;
     std::function<std::string(const Cell&)> value;
     std::string note = {};  // printed under the table when not empty
   };
@@ -253,6 +282,20 @@ void run(const Args& a) {
     return table[si].empty() ? std::string("0 of 0") : fmt::format("{} of {}", table[si][0].common_scenes, table[si][0].scenes);
   });
   auto per_common = [](const Cell& c, double v) { return c.common_scenes > 0 ? v / c.common_scenes : 0.0; };
+  auto horizon_title = [](const std::string& head) {
+    std::string t = head + "; frames";
+    for (std::size_t w = 0; w < kHorizons.size(); ++w) t += (w ? " / " : " ") + horizon_label(kHorizons[w]);
+    return t + ")";
+  };
+  // "a / b / c / d", one value per window (negative: "-").
+  auto horizon_text = [](const Cell& c, const std::function<double(const Horizon&)>& value) {
+    std::string t;
+    for (std::size_t w = 0; w < kHorizons.size(); ++w) {
+      const double v = value(c.horizons[w]);
+      t += (w ? " / " : "") + (v < 0 ? std::string("-") : fmt::format("{:.2f}", v));
+    }
+    return t;
+  };
   const std::vector<Metric> metrics{
       {"Mean Chamfer distance (m)", [&](const Cell& c) { return fmt::format("{:.4e}", per_scene(c, c.chamfer)); }},
       {"Chamfer surface (m, summed over frames)",
@@ -270,6 +313,17 @@ void run(const Args& a) {
        },
        "Chamfer surface (summed over frames) divided by the frames it adds: a model whose water leaves the "
        "surface early sums fewer frames, so this compares accuracy near the surface."},
+      {horizon_title("Mean Chamfer by horizon (cm per frame"),
+       [&](const Cell& c) {
+         return horizon_text(c, [](const Horizon& h) { return h.frames > 0 ? 100 * h.chamfer / h.frames : -1.0; });
+       }},
+      {horizon_title("Chamfer surface per frame it counts, by horizon (cm"),
+       [&](const Cell& c) {
+         return horizon_text(
+             c, [](const Horizon& h) { return h.surface_frames > 0 ? 100 * h.surface / h.surface_frames : -1.0; });
+       },
+       "Frames are numbered from the first predicted one; '-' where no rollout reached the window or no "
+       "frame of it had both clouds near the surface."},
       {"Chamfer surface on the scenes every column ran to the end (m, summed over frames)",
        [&](const Cell& c) { return fmt::format("{:.4e}", per_common(c, c.common_chamfer_surface)); }, common_note},
       {"Particles inside on the scenes every column ran to the end (particle-frames per rollout)",
@@ -314,6 +368,16 @@ void run(const Args& a) {
       for (const auto& [index, one] : cell.per_scene) scenes.push_back(one);
       const double k = std::max(1, cell.scenes);
       const double f_inside = cell.inside_count > 0 ? cell.f_inside_sum / static_cast<double>(cell.inside_count) : 0.0;
+      nlohmann::json horizons = nlohmann::json::array();
+      for (std::size_t w = 0; w < kHorizons.size(); ++w) {
+        const Horizon& h = cell.horizons[w];
+        horizons.push_back({{"first_frame", kHorizons[w].first},
+                            {"last_frame", kHorizons[w].second >= (1 << 30) ? -1 : kHorizons[w].second},
+                            {"frames", h.frames / k},
+                            {"mean_chamfer", h.frames > 0 ? h.chamfer / h.frames : 0.0},
+                            {"chamfer_surface_frames", h.surface_frames / k},
+                            {"chamfer_surface_per_frame", h.surface_frames > 0 ? h.surface / h.surface_frames : 0.0}});
+      }
       row["columns"][cols[c].name] = {{"scenes", cell.scenes},
                                       {"mean_chamfer", cell.chamfer / k},
                                       {"chamfer_surface", cell.chamfer_surface / k},
@@ -331,6 +395,7 @@ void run(const Args& a) {
                                       {"nodes", cell.nodes / k},
                                       {"edges", cell.edges / k},
                                       {"free_flight", free_flight_json(cell.free_flight)},
+                                      {"by_horizon", horizons},
                                       {"per_scene", scenes}};
     }
     json["rows"].push_back(row);

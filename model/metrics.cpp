@@ -39,8 +39,11 @@ Positions rows_where_below(const Positions& p, const Eigen::VectorXd& f, double 
 }  // namespace
 
 void MetricsAccumulator::add_frame(const Positions& predicted, const Positions& truth) {
-  chamfer_sum_ += chamfer_distance(predicted, truth);
+  const double chamfer = chamfer_distance(predicted, truth);
+  chamfer_sum_ += chamfer;
   ++m_.frames;
+  m_.chamfer_by_frame.push_back(chamfer);
+  m_.chamfer_surface_by_frame.push_back(std::numeric_limits<double>::quiet_NaN());
   if (!surface_) return;
   surface_->values(predicted, f_pred_);
   surface_->values(truth, f_true_);
@@ -58,7 +61,9 @@ void MetricsAccumulator::add_frame(const Positions& predicted, const Positions& 
     m_.surface_extra += near_true.rows() == 0 && near_pred.rows() > 0;
     return;
   }
-  m_.chamfer_surface += chamfer_distance(near_pred, near_true);
+  const double surface = chamfer_distance(near_pred, near_true);
+  m_.chamfer_surface += surface;
+  m_.chamfer_surface_by_frame.back() = surface;
 }
 
 RolloutMetrics MetricsAccumulator::result() const {

@@ -16,6 +16,8 @@
 //                            0 when none is inside)
 // Nearest neighbours are exact (brute force over contiguous coordinates; the clouds have a few
 // thousand particles at most).
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "model/radius_graph.h"
@@ -37,6 +39,10 @@ struct RolloutMetrics {
   int surface_extra = 0;           // ... where only the true one was (the prediction touches)
   std::int64_t inside = 0;         // particle-frames
   double mean_f_inside = 0.0;      // m
+  // One entry per frame compared, in order: that frame's Chamfer distance (m), and its Chamfer
+  // surface (m; NaN where a restricted cloud was empty). Their sums over frames give mean_chamfer
+  // (divided by frames) and chamfer_surface (NaN entries left out).
+  std::vector<double> chamfer_by_frame, chamfer_surface_by_frame;
 };
 
 // Accumulates the metrics one frame at a time.

@@ -42,7 +42,7 @@ set_tests_properties(cli.tiny_rollout PROPERTIES LABELS fast FIXTURES_REQUIRED "
                      PASS_REGULAR_EXPRESSION "rollout.h5: [0-9]+ steps, status .*vs ground truth over [0-9]+ frames: mean Chamfer")
 set_tests_properties(cli.tiny_evaluate PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
                      ENVIRONMENT "OMP_NUM_THREADS=1"
-                     PASS_REGULAR_EXPRESSION "Chamfer surface per frame it counts \\(cm.*\\| tiny \\(test\\) \\| 1 \\| [0-9.]+ \\| [0-9.]+ \\|.*Chamfer surface on the scenes every column ran to the end.*Scenes that every column ran to the trajectory's end: tiny [01] of 1\\..*Diverged rollouts.*tiny \\(test\\) \\| 1 \\| [01] / 1 \\| [01] / 1 \\|.*written: ev/table1.md, ev/table1.json")
+                     PASS_REGULAR_EXPRESSION "Chamfer surface per frame it counts \\(cm.*\\| tiny \\(test\\) \\| 1 \\| [0-9.]+ \\| [0-9.]+ \\|.*Mean Chamfer by horizon \\(cm per frame; frames 1-50 / 51-100 / 101-200 / 201-end\\).*\\| tiny \\(test\\) \\| 1 \\| [0-9.]+ / [-0-9.]+ / [-0-9.]+ / [-0-9.]+ \\|.*Chamfer surface per frame it counts, by horizon.*Chamfer surface on the scenes every column ran to the end.*Scenes that every column ran to the trajectory's end: tiny [01] of 1\\..*Diverged rollouts.*tiny \\(test\\) \\| 1 \\| [01] / 1 \\| [01] / 1 \\|.*written: ev/table1.md, ev/table1.json")
 add_test(NAME cli.rollout_prints_the_failed_particle
          COMMAND surfsup rollout --model build/tmp/tiny-model.h5 --scene ${CMAKE_CURRENT_SOURCE_DIR}/fast_block_scene.toml
                  -o fast_block.h5

@@ -1,4 +1,6 @@
 // Rollout metrics on hand-made inputs (model/metrics.h).
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "core/error.h"
@@ -66,6 +68,31 @@ TEST(Metrics, FramesWithoutNearSurfaceParticlesAreCountedApart) {
   EXPECT_EQ(m.surface_extra, 1);
   EXPECT_EQ(m.inside, 0);
   EXPECT_EQ(m.mean_f_inside, 0.0);
+}
+
+TEST(Metrics, PerFrameSeriesHoldEachFrameWithNaNWhereChamferSurfaceIsEmpty) {
+  const sdf::Sphere s(1.0);
+  MetricsAccumulator acc(&s, 0.1);
+  // Frame 1: both clouds near the surface (Chamfer surface 2 * 0.55, Chamfer 2 * 0.275).
+  acc.add_frame(cloud({{0.5, 0, 0}, {3, 0, 0}}), cloud({{1.05, 0, 0}, {3, 0, 0}}));
+  // Frame 2: only the truth near it, so Chamfer surface skips it; one point each: Chamfer 2 |p - q|.
+  acc.add_frame(cloud({{3, 0, 0}}), cloud({{0, 1.05, 0}}));
+  const RolloutMetrics m = acc.result();
+  ASSERT_EQ(m.chamfer_by_frame.size(), 2u);
+  ASSERT_EQ(m.chamfer_surface_by_frame.size(), 2u);
+  EXPECT_NEAR(m.chamfer_by_frame[0], 0.55, 1e-12);
+  EXPECT_NEAR(m.chamfer_by_frame[1], 2 * std::sqrt(9.0 + 1.05 * 1.05), 1e-12);
+  EXPECT_NEAR(m.chamfer_surface_by_frame[0], 1.1, 1e-12);
+  EXPECT_TRUE(std::isnan(m.chamfer_surface_by_frame[1]));
+  EXPECT_NEAR(m.mean_chamfer, (m.chamfer_by_frame[0] + m.chamfer_by_frame[1]) / 2, 1e-12);
+  EXPECT_NEAR(m.chamfer_surface, m.chamfer_surface_by_frame[0], 1e-12);
+  // Without a surface every Chamfer surface entry is NaN, one per frame.
+  MetricsAccumulator bare(nullptr, 0.1);
+  bare.add_frame(cloud({{0, 0, 0}}), cloud({{1, 0, 0}}));
+  const RolloutMetrics b = bare.result();
+  ASSERT_EQ(b.chamfer_surface_by_frame.size(), 1u);
+  EXPECT_TRUE(std::isnan(b.chamfer_surface_by_frame[0]));
+  EXPECT_DOUBLE_EQ(b.chamfer_by_frame[0], 2.0);
 }
 
 }  // namespace
