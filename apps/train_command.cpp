@@ -28,6 +28,8 @@
 //   impact_speed = 2.0                 #   it faster than this (m/s)
 //   inward_lambda = 1.0                # where F <= alpha, the factor on the residual's component
 //                                      #   into the surface (>= 1; model/inward_loss.h)
+//   free_lambda = 1.0                  # loss weight of a particle touching nothing (no other node
+//                                      #   within R, F > alpha, alpha from every wall)
 //   clip_norm = 0.0                    # gradient clipping (0: off)
 //   validation_samples = 64
 //   validate_every = 1000              # steps
@@ -123,7 +125,7 @@ Recipe parse_recipe(const fs::path& path) {
   else if (m.has("surface_particles")) m.fail_at("surface_particles", "only the gns_baseline kind has surface particles");
 
   const TomlReader t = root.sub("training");
-  t.allow_only({"steps", "batch_size", "seed", "noise_std", "lambda", "alpha", "lid_lambda", "impact_lambda", "impact_speed", "inward_lambda", "clip_norm", "validation_samples",
+  t.allow_only({"steps", "batch_size", "seed", "noise_std", "lambda", "alpha", "lid_lambda", "impact_lambda", "impact_speed", "inward_lambda", "free_lambda", "clip_norm", "validation_samples",
                 "validate_every", "checkpoint_every", "curve_every", "learning_rate"});
   r.steps = t.integer("steps");
   t.check_range("steps", static_cast<double>(r.steps), 1, 1e12);
@@ -143,6 +145,8 @@ Recipe parse_recipe(const fs::path& path) {
   t.check_range("impact_speed", s.impact_speed, 1e-6, 1e3);
   s.inward_lambda = t.number_or("inward_lambda", s.inward_lambda);
   t.check_range("inward_lambda", s.inward_lambda, 1.0, 1e12);
+  s.free_lambda = t.number_or("free_lambda", s.free_lambda);
+  t.check_range("free_lambda", s.free_lambda, 1e-12, 1e12);
   s.alpha = t.number_or("alpha", 0.0);
   t.check_range("alpha", s.alpha, 0, 10);
   s.adam.clip_norm = t.number_or("clip_norm", 0.0);

@@ -45,6 +45,7 @@ void TrainingSettings::validate() const {
     fail("training impact_lambda = {} must be positive", impact_lambda);
   if (!(impact_speed > 0) || !std::isfinite(impact_speed))
     fail("training impact_speed = {} m/s must be positive", impact_speed);
+  if (!(free_lambda > 0) || !std::isfinite(free_lambda)) fail("training free_lambda = {} must be positive", free_lambda);
   if (!(inward_lambda >= 1) || !std::isfinite(inward_lambda))
     fail("training inward_lambda = {} must be at least 1 (1: off)", inward_lambda);
   if (!(alpha >= 0) || !std::isfinite(alpha)) fail("training alpha = {} must be >= 0 (0: the radius)", alpha);
@@ -71,6 +72,7 @@ struct Trainer::Worker {
   Eigen::VectorXd F;
   Positions grad_F;
   std::vector<ParticleType> types;
+  std::vector<std::int32_t> in_degree;  // free_lambda: edges into each node, its self-edge included
   ad::Mat<float> node, edge, out, d_out;
 };
 
@@ -193,6 +195,11 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
   const double impact_step = settings_.impact_speed * cfg.dt;  // m per frame
   const bool impacts = settings_.impact_lambda != 1.0;
   const double inward_extra = settings_.inward_lambda - 1.0;
+  const bool free_weight = settings_.free_lambda != 1.0;
+  if (free_weight) {
+    w.in_degree.assign(static_cast<std::size_t>(nodes), 0);
+    for (const std::int32_t r : w.graph.receivers) ++w.in_degree[static_cast<std::size_t>(r)];
+  }
   for (Eigen::Index i = 0; i < n; ++i) {
     // The true next position shifted by the current position noise (GNS): the target corrects
     // the noisy last velocity and keeps the position offset.
@@ -210,6 +217,9 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
           weight = std::max(weight, settings_.impact_lambda);
       }
     }
+    if (free_weight && !near_surface && w.in_degree[static_cast<std::size_t>(i)] <= 1 &&
+        (current.row(i).transpose() - lo).minCoeff() > alpha_ && (hi - current.row(i).transpose()).minCoeff() > alpha_)
+      weight = std::max(weight, settings_.free_lambda);
     Eigen::Vector3d r;
     for (int d = 0; d < 3; ++d) r[d] = static_cast<double>(w.out(i, d)) - target[d];
     // No surface direction (far from the surface, or inward_lambda = 1): the plain weighted loss.

@@ -25,6 +25,10 @@
 // inward_lambda times more where the prediction lies further into the surface than the target
 // (model/inward_loss.h), so that errors toward the surface cost more than errors away from it
 // (the shipped recipes: 5).
+// And w_i is at least free_lambda where the particle touches nothing: no other node of the graph
+// within R (the baseline's surface particles count), F > alpha and farther than alpha from every
+// container wall (model/free_flight.h's "free", with alpha for R). Such particles fall at g in the
+// data but are rare in it, and the learned models fall at 0.9-1.3 g (results/eval/README.md).
 // A batch is B whole graphs;
 // its loss and gradient are the means over its samples.
 //
@@ -69,6 +73,8 @@ struct TrainingSettings {
   double impact_lambda = 1.0;  // loss weight within alpha of a container wall, moving toward it
   double impact_speed = 2.0;   // m/s (> 0): ... faster than this (frames apart by the model's dt)
   double inward_lambda = 1.0;  // >= 1: extra factor on the inward residual where F <= alpha (1: off)
+  double free_lambda = 1.0;    // loss weight of a free particle: no other node within R, F > alpha,
+                               // farther than alpha from every wall (1: no extra weight)
   int batch_size = 2;       // whole graphs per step
   std::uint64_t seed = 1;
   AdamSettings adam;

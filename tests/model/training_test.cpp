@@ -274,6 +274,44 @@ TEST(Trainer, ImpactWeightScalesTheLossOfParticlesMovingFastIntoAWallOnly) {
   EXPECT_THROW(Trainer(m, {high}, {}, bad), Error);
 }
 
+TEST(Trainer, FreeWeightScalesTheLossOfParticlesTouchingNothingOnly) {
+  // The lattice of ballistic_scene (spacing 0.04 m < R = 0.09 m) has neighbours everywhere.
+  // Spread 6x about (0.5, 0.5, 0.5), spacing 0.24 m less 6x the jitter and drift (0.13 m at most),
+  // no particle has another within R, all are far from the sphere (F > 0.3 m) and from the walls
+  // (x, y in [0.19, 0.81], z in [0.2, 0.78] of [0, 1]): every one is weighted free_lambda.
+  Model<float> m(tiny_config());
+  const auto lattice = scenes(1, 1)[0];
+  auto spread = std::make_shared<TrainingScene>(*lattice);
+  const Eigen::Vector3d centre(0.39, 0.39, 0.64);
+  for (std::size_t k = 0; k < spread->positions.data.size(); ++k) {
+    const double c = centre[static_cast<Eigen::Index>(k % 3)];
+    spread->positions.data[k] = static_cast<float>(0.5 + 6.0 * (spread->positions.data[k] - c));
+  }
+  const Trainer::Sample sample{0, 6, {}};
+  auto loss = [&](const TrainingScene& scene, double free_lambda) {
+    TrainingSettings s = tiny_settings();
+    s.free_lambda = free_lambda;
+    Trainer t(m, {lattice}, {}, s);
+    return t.sample_loss(scene, sample, nullptr, 1.0f, 0);
+  };
+  const double lattice1 = loss(*lattice, 1.0), spread1 = loss(*spread, 1.0);
+  ASSERT_GT(lattice1, 0.0);
+  ASSERT_GT(spread1, 0.0);
+  EXPECT_EQ(loss(*lattice, 7.0), lattice1);
+  EXPECT_NEAR(loss(*spread, 7.0), 7.0 * spread1, 1e-12 * spread1);
+  // Moved 0.2 m down, the bottom layer (z about 0.06) is within alpha of the floor and keeps
+  // weight 1, the others stay free: the loss rises, but by less than 7 times.
+  auto floor = std::make_shared<TrainingScene>(*spread);
+  for (std::size_t k = 2; k < floor->positions.data.size(); k += 3)
+    floor->positions.data[k] = static_cast<float>(floor->positions.data[k] - 0.2);
+  const double floor1 = loss(*floor, 1.0), floor7 = loss(*floor, 7.0);
+  EXPECT_GT(floor7, floor1 * 1.01);
+  EXPECT_LT(floor7, 7.0 * floor1 * 0.99);
+  TrainingSettings bad = tiny_settings();
+  bad.free_lambda = 0.0;
+  EXPECT_THROW(Trainer(m, {lattice}, {}, bad), Error);
+}
+
 TEST(Trainer, InwardWeightRaisesTheLossOfResidualsIntoTheSurfaceOnly) {
   // The lattice of ballistic_scene (z in [0.58, 0.70]) falls at g = -2e-4 m per frame^2, a target
   // of -0.71 in normalised units, and the untrained network predicts about 0: every residual points
