@@ -71,6 +71,17 @@ TrainingSettings tiny_settings() {
   return s;
 }
 
+// The loss of the frame-6 sample of `scene`, without noise, under tiny_settings() with the one
+// change `adjust` makes; the trainer holds `train` (the sample's scene is passed directly).
+template <class Adjust>
+double weighted_loss(Model<float>& m, const std::shared_ptr<const TrainingScene>& train, const TrainingScene& scene,
+                     Adjust adjust) {
+  TrainingSettings s = tiny_settings();
+  adjust(s);
+  Trainer t(m, {train}, {}, s);
+  return t.sample_loss(scene, Trainer::Sample{0, 6, {}}, nullptr, 1.0f, 0);
+}
+
 std::vector<std::shared_ptr<const TrainingScene>> scenes(int count, std::uint64_t seed0) {
   std::vector<std::shared_ptr<const TrainingScene>> out;
   for (int i = 0; i < count; ++i) out.push_back(ballistic_scene(3, 12, seed0 + static_cast<std::uint64_t>(i)));
@@ -223,12 +234,8 @@ TEST(Trainer, LidWeightScalesTheLossOfParticlesBelowTheLidOnly) {
   auto high = std::make_shared<TrainingScene>(*low);
   for (std::size_t k = 2; k < high->positions.data.size(); k += 3)
     high->positions.data[k] = static_cast<float>(0.92 + 0.5 * (high->positions.data[k] - 0.58));
-  const Trainer::Sample sample{0, 6, {}};
   auto loss = [&](const TrainingScene& scene, double lid_lambda) {
-    TrainingSettings s = tiny_settings();
-    s.lid_lambda = lid_lambda;
-    Trainer t(m, {low}, {}, s);
-    return t.sample_loss(scene, sample, nullptr, 1.0f, 0);
+    return weighted_loss(m, low, scene, [&](TrainingSettings& s) { s.lid_lambda = lid_lambda; });
   };
   const double low1 = loss(*low, 1.0), high1 = loss(*high, 1.0);
   ASSERT_GT(low1, 0.0);
@@ -252,13 +259,11 @@ TEST(Trainer, ImpactWeightScalesTheLossOfParticlesMovingFastIntoAWallOnly) {
   auto low = std::make_shared<TrainingScene>(*high);
   for (std::size_t k = 2; k < low->positions.data.size(); k += 3)
     low->positions.data[k] = static_cast<float>(0.02 + 0.5 * (low->positions.data[k] - 0.58));
-  const Trainer::Sample sample{0, 6, {}};
   auto loss = [&](const TrainingScene& scene, double impact_lambda, double impact_speed) {
-    TrainingSettings s = tiny_settings();
-    s.impact_lambda = impact_lambda;
-    s.impact_speed = impact_speed;
-    Trainer t(m, {high}, {}, s);
-    return t.sample_loss(scene, sample, nullptr, 1.0f, 0);
+    return weighted_loss(m, high, scene, [&](TrainingSettings& s) {
+      s.impact_lambda = impact_lambda;
+      s.impact_speed = impact_speed;
+    });
   };
   const double low1 = loss(*low, 1.0, 0.05), high1 = loss(*high, 1.0, 0.05);
   ASSERT_GT(low1, 0.0);
@@ -287,12 +292,8 @@ TEST(Trainer, FreeWeightScalesTheLossOfParticlesTouchingNothingOnly) {
     const double c = centre[static_cast<Eigen::Index>(k % 3)];
     spread->positions.data[k] = static_cast<float>(0.5 + 6.0 * (spread->positions.data[k] - c));
   }
-  const Trainer::Sample sample{0, 6, {}};
   auto loss = [&](const TrainingScene& scene, double free_lambda) {
-    TrainingSettings s = tiny_settings();
-    s.free_lambda = free_lambda;
-    Trainer t(m, {lattice}, {}, s);
-    return t.sample_loss(scene, sample, nullptr, 1.0f, 0);
+    return weighted_loss(m, lattice, scene, [&](TrainingSettings& s) { s.free_lambda = free_lambda; });
   };
   const double lattice1 = loss(*lattice, 1.0), spread1 = loss(*spread, 1.0);
   ASSERT_GT(lattice1, 0.0);
@@ -324,12 +325,8 @@ TEST(Trainer, InwardWeightRaisesTheLossOfResidualsIntoTheSurfaceOnly) {
   auto ceiling = std::make_shared<TrainingScene>(*far), floor = std::make_shared<TrainingScene>(*far);
   ceiling->surface = std::make_shared<sdf::Plane>(Eigen::Vector3d(0, 0, -1), -0.71);
   floor->surface = std::make_shared<sdf::Plane>(Eigen::Vector3d(0, 0, 1), 0.57);
-  const Trainer::Sample sample{0, 6, {}};
   auto loss = [&](const TrainingScene& scene, double inward_lambda) {
-    TrainingSettings s = tiny_settings();
-    s.inward_lambda = inward_lambda;
-    Trainer t(m, {far}, {}, s);
-    return t.sample_loss(scene, sample, nullptr, 1.0f, 0);
+    return weighted_loss(m, far, scene, [&](TrainingSettings& s) { s.inward_lambda = inward_lambda; });
   };
   const double ceiling1 = loss(*ceiling, 1.0);
   ASSERT_GT(ceiling1, 0.0);
