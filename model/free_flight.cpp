@@ -1,6 +1,7 @@
 #include "model/free_flight.h"
 
 #include <cmath>
+#include <limits>
 
 #include "core/error.h"
 
@@ -33,14 +34,13 @@ void FreeFlightAccumulator::add_frame(const Positions& p) {
     // Frame t = curr_: free particles have one incoming edge (their self-edge).
     builder_.build(curr_, radius_, graph_);
     if (surface_) surface_->values(curr_, F_);
-    degree_.assign(static_cast<std::size_t>(curr_.rows()), 0);
-    for (const std::int32_t r : graph_.receivers) ++degree_[static_cast<std::size_t>(r)];
+    in_degrees(graph_, degree_);
     const double g2 = g_.squaredNorm();
+    constexpr double kNoSurface = std::numeric_limits<double>::infinity();
     for (Eigen::Index i = 0; i < curr_.rows(); ++i) {
-      if (degree_[static_cast<std::size_t>(i)] != 1) continue;
-      if (surface_ && !(F_[i] > radius_)) continue;
       const Eigen::Vector3d x = curr_.row(i).transpose();
-      if (!((x - lo_).minCoeff() > radius_ && (hi_ - x).minCoeff() > radius_)) continue;
+      if (!touches_nothing(degree_[static_cast<std::size_t>(i)], surface_ ? F_[i] : kNoSurface, x, lo_, hi_, radius_))
+        continue;
       const Eigen::Vector3d a = p.row(i).transpose() - 2.0 * x + prev_.row(i).transpose();
       along_sum_ += a.dot(g_) / g2;
       error_sum_ += (a - g_).squaredNorm() / g2;

@@ -26,6 +26,15 @@ struct FreeFlightStats {
   double rms_error = 0.0;    // 0 when samples == 0
 };
 
+// Whether a particle touches nothing, as defined above with `margin` for the radius: in_degree,
+// its incoming edges in the radius graph with its self-edge, is at most 1; F > margin (pass
+// +infinity without a surface); x is farther than margin from every wall of [lo, hi] (m). The
+// free-flight statistics sample these particles, and training weights them by free_lambda.
+inline bool touches_nothing(std::int32_t in_degree, double F, const Eigen::Vector3d& x, const Eigen::Vector3d& lo,
+                            const Eigen::Vector3d& hi, double margin) {
+  return in_degree <= 1 && F > margin && (x - lo).minCoeff() > margin && (hi - x).minCoeff() > margin;
+}
+
 // The statistics of the union of both sample sets (weighted by their counts).
 FreeFlightStats pool(const FreeFlightStats& a, const FreeFlightStats& b);
 
@@ -50,7 +59,7 @@ class FreeFlightAccumulator {
   RadiusGraphBuilder builder_;
   Graph graph_;
   Eigen::VectorXd F_;
-  std::vector<int> degree_;  // incoming edges per particle of frame t
+  std::vector<std::int32_t> degree_;  // incoming edges per particle of frame t
   std::int64_t samples_ = 0;
   double along_sum_ = 0.0, error_sum_ = 0.0;
 };

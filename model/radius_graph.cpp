@@ -153,6 +153,11 @@ Graph radius_graph(const Positions& positions, double radius) {
   return graph;
 }
 
+void in_degrees(const Graph& graph, std::vector<std::int32_t>& degree) {
+  degree.assign(static_cast<std::size_t>(graph.num_nodes), 0);
+  for (const std::int32_t r : graph.receivers) ++degree[static_cast<std::size_t>(r)];
+}
+
 void check_graph(const Graph& graph, Eigen::Index num_nodes, std::string_view who) {
   if (graph.num_nodes != num_nodes) fail("{}: graph has {} nodes, expected {}", who, graph.num_nodes, num_nodes);
   if (graph.senders.size() != graph.receivers.size()) {

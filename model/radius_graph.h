@@ -58,4 +58,8 @@ Graph radius_graph(const Positions& positions, double radius);
 // every index in [0, num_nodes). Order is not checked.
 void check_graph(const Graph& graph, Eigen::Index num_nodes, std::string_view who);
 
+// Incoming edges of each node (its self-edge included, where the graph has one); overwrites
+// degree with graph.num_nodes counts, reusing its capacity.
+void in_degrees(const Graph& graph, std::vector<std::int32_t>& degree);
+
 }  // namespace surfsup::model

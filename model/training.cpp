@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "model/baseline_graph.h"
+#include "model/free_flight.h"
 #include "model/inward_loss.h"
 #include "model/radius_graph.h"
 
@@ -196,10 +197,7 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
   const bool impacts = settings_.impact_lambda != 1.0;
   const double inward_extra = settings_.inward_lambda - 1.0;
   const bool free_weight = settings_.free_lambda != 1.0;
-  if (free_weight) {
-    w.in_degree.assign(static_cast<std::size_t>(nodes), 0);
-    for (const std::int32_t r : w.graph.receivers) ++w.in_degree[static_cast<std::size_t>(r)];
-  }
+  if (free_weight) in_degrees(w.graph, w.in_degree);
   for (Eigen::Index i = 0; i < n; ++i) {
     // The true next position shifted by the current position noise (GNS): the target corrects
     // the noisy last velocity and keeps the position offset.
@@ -217,8 +215,8 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
           weight = std::max(weight, settings_.impact_lambda);
       }
     }
-    if (free_weight && !near_surface && w.in_degree[static_cast<std::size_t>(i)] <= 1 &&
-        (current.row(i).transpose() - lo).minCoeff() > alpha_ && (hi - current.row(i).transpose()).minCoeff() > alpha_)
+    if (free_weight &&
+        touches_nothing(w.in_degree[static_cast<std::size_t>(i)], w.F[i], current.row(i).transpose(), lo, hi, alpha_))
       weight = std::max(weight, settings_.free_lambda);
     Eigen::Vector3d r;
     for (int d = 0; d < 3; ++d) r[d] = static_cast<double>(w.out(i, d)) - target[d];
