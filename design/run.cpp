@@ -1,10 +1,13 @@
 #include "design/run.h"
 
+#include <optional>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -201,8 +204,18 @@ SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface) 
   const SphSceneParts parts = sph_scene_parts(problem.scene, std::move(design_surface));
   Positions x0, v0;
   initial_state(problem.scene, x0, v0);
-  sph::Solver solver(problem.scene.sph, parts.container, parts.surfaces, x0, v0);
   SphEvaluation out;
+  // A design may reach into the starting water, closer than the solver's standoff: the ground truth
+  // cannot run that scene, which is this design's outcome (a status), not an error of the run.
+  std::optional<sph::Solver> made;
+  try {
+    made.emplace(problem.scene.sph, parts.container, parts.surfaces, x0, v0);
+  } catch (const Error& e) {
+    out.status = fmt::format("not simulated: {}", e.what());
+    out.J = kNaN;
+    return out;
+  }
+  sph::Solver& solver = *made;
   out.frames.push_back(solver.positions());
   out.status = "ok";
   for (int t = 1; t <= problem.scene.steps; ++t) {

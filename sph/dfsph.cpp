@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "core/error.h"
 #include "sdf/primitives.h"
 
@@ -38,6 +40,14 @@ void SolverSettings::validate() const {
   if (!(xsph >= 0.0 && xsph <= 1.0)) fail("solver setting xsph = {} must be in [0, 1]", xsph);
   if (!gravity.allFinite()) fail("solver setting gravity must be finite");
   if (!(map_spacing >= 0.0) || !std::isfinite(map_spacing)) fail("solver setting map_spacing = {} must be >= 0", map_spacing);
+  if (!(kinematic_viscosity >= 0.0 && kinematic_viscosity <= 10.0))
+    fail("solver setting kinematic_viscosity = {} must be in [0, 10] m^2/s", kinematic_viscosity);
+  // The grown solid must stay inside the kernel support (VolumeMap), the push-out target inside it.
+  if (!(boundary_offset >= 0.0 && boundary_offset < 4.0))
+    fail("solver setting boundary_offset = {} must be in [0, 4) particle radii", boundary_offset);
+  if (!(push_out_standoff >= 0.0 && push_out_standoff <= boundary_offset + 1e-12))
+    fail("solver setting push_out_standoff = {} must be in [0, boundary_offset = {}] particle radii", push_out_standoff,
+         boundary_offset);
 }
 
 Positions block_particles(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double r) {
@@ -80,6 +90,17 @@ Solver::Solver(const SolverSettings& settings, const sdf::Aabb& container, std::
     if (!s) fail("solver: null surface");
     maps_.push_back(cached_volume_map(s, container, kernel_, spacing, settings_.boundary_offset * settings_.particle_radius));
   }
+  // Every particle starts on or outside every grown solid (1e-9 m of rounding allowed).
+  const double grown = settings_.boundary_offset * settings_.particle_radius;
+  for (std::size_t b = 0; b < maps_.size(); ++b)
+    for (Eigen::Index i = 0; i < x_.rows(); ++i) {
+      const double F = maps_[b]->surface().eval(sdf::Vec3<double>(x_(i, 0), x_(i, 1), x_(i, 2)), -1);
+      if (F < grown - 1e-9)
+        fail("solver: particle {} starts at ({}, {}, {}), {} m from {}; particle centres must start at least the "
+             "boundary standoff {} m ({} particle radii) off every solid",
+             i, x_(i, 0), x_(i, 1), x_(i, 2), F, b == 0 ? std::string("the container walls") : fmt::format("surface {}", b), grown,
+             settings_.boundary_offset);
+    }
   const std::size_t n = static_cast<std::size_t>(x_.rows());
   cv_acc_.assign(n, 0.0);
   cp_acc_.assign(n, 0.0);
@@ -261,6 +282,7 @@ int Solver::pressure_solve(double dt) {
 int Solver::push_out() {
   const int n = num_particles();
   const double r = settings_.particle_radius;
+  const double standoff = settings_.push_out_standoff * r;
   std::vector<int> pushed(static_cast<std::size_t>(n), 0);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < n; ++i) {
@@ -269,7 +291,7 @@ int Solver::push_out() {
       const sdf::Sdf& f = map->surface();
       for (int rep = 0; rep < 4; ++rep) {
         const double F = f.eval(sdf::Vec3<double>(xi.x(), xi.y(), xi.z()), -1);
-        if (F >= 0.0) break;
+        if (F >= standoff) break;
         sdf::Vec3<sdf::Jet3> q;
         for (int k = 0; k < 3; ++k) q(k) = sdf::Jet3(xi(k), k);
         const sdf::Jet3 J = f.eval(q, -1);
@@ -277,7 +299,7 @@ int Solver::push_out() {
         const double len = nrm.norm();
         if (!(len > 0.0)) break;
         nrm /= len;
-        xi += (0.01 * r - F) * nrm;
+        xi += (standoff - F) * nrm;
         const double vn = v_.row(i).dot(nrm.transpose());
         if (vn < 0.0) v_.row(i) -= vn * nrm.transpose();
         ++pushed[static_cast<std::size_t>(i)];
@@ -294,7 +316,13 @@ double Solver::cfl_dt() const {
   double vmax = 0.0;
   for (Eigen::Index i = 0; i < v_.rows(); ++i) vmax = std::max(vmax, v_.row(i).norm());
   vmax += settings_.gravity.norm() * (last_dt_ > 0.0 ? last_dt_ : settings_.frame_dt);
-  return std::min(settings_.frame_dt, settings_.cfl * 2.0 * settings_.particle_radius / std::max(vmax, 1e-9));
+  double dt = std::min(settings_.frame_dt, settings_.cfl * 2.0 * settings_.particle_radius / std::max(vmax, 1e-9));
+  // Explicit viscosity is stable for dt <= 0.125 d^2 / nu (Morris et al. 1997, d the particle spacing 2r).
+  if (settings_.kinematic_viscosity > 0.0) {
+    const double d = 2.0 * settings_.particle_radius;
+    dt = std::min(dt, 0.125 * d * d / settings_.kinematic_viscosity);
+  }
+  return dt;
 }
 
 void Solver::step(double dt) {
@@ -316,6 +344,20 @@ void Solver::step(double dt) {
              (v_.row(j) - v_.row(i)).transpose();
       }
       a *= settings_.xsph;
+    }
+    if (settings_.kinematic_viscosity > 0.0) {
+      // Standard SPH viscosity: dv_i = dt 10 nu sum_j (V / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W_ij.
+      const double h2 = settings_.support() * settings_.support();
+      Eigen::Vector3d b = Eigen::Vector3d::Zero();
+      for (std::int64_t p = off[i]; p < off[i + 1]; ++p) {
+        const int j = idx[static_cast<std::size_t>(p)];
+        if (j == i) continue;
+        const Eigen::Vector3d xij = (x_.row(i) - x_.row(j)).transpose();
+        const Eigen::Vector3d vij = (v_.row(i) - v_.row(j)).transpose();
+        const Eigen::Map<const Eigen::Vector3d> g(&pair_grad_[3 * static_cast<std::size_t>(p)]);
+        b += (V / rho_[static_cast<std::size_t>(j)] * vij.dot(xij) / (xij.squaredNorm() + 0.01 * h2)) * g;
+      }
+      a += (dt * 10.0 * settings_.kinematic_viscosity) * b;
     }
     dv.row(i) = (a + dt * settings_.gravity).transpose();
   }

@@ -2,20 +2,33 @@
 // DFSPH (Bender & Koschier 2015/2017, constants as in SPlisHSPlasH) with volume-map boundaries.
 //
 // Per time step (SPlisHSPlasH's order): neighbour search; densities rho_i / rho0 =
-// V sum_j W_ij (self included) + sum_b V_b W_ib and the DFSPH factors; divergence-free solve
+// V sum_j W_ij (self included) + sum_b psi_b(x_i) and the DFSPH factors; divergence-free solve
 // (dDensity/dt -> 0, warm-started); CFL time step dt = cfl 2r / v_max, capped so that steps land
-// exactly on the frame times (a frame is split into equal steps); gravity and XSPH viscosity
-// v_i += xsph sum_j (V / rho_j) (v_j - v_i) W_ij (per step, so its effect grows with the step
-// count; boundaries are free-slip); constant-density solve (predicted rho / rho0 -> 1,
-// warm-started, only compression counts); x += dt v; push-out safety net.
+// exactly on the frame times (a frame is split into equal steps); non-pressure forces: gravity,
+// XSPH v_i += xsph sum_j (V / rho_j) (v_j - v_i) W_ij (per step, so its effect grows with the
+// step count) and the standard SPH viscosity of SPlisHSPlasH (kinematic viscosity nu, below);
+// boundaries are free-slip; constant-density solve (predicted rho / rho0 -> 1, warm-started, only
+// compression counts); x += dt v; push-out safety net.
 // Particle volume V = 0.8 (2r)^3 (SPlisHSPlasH; the lattice of spacing 2r starts at 0.8 rho0 and
 // settles), support h = 4r, tolerances: mean density error 0.01 %, mean divergence error per step
 // 0.1 %. In both solvers a stiffness c_i (m^2/s) changes velocities by
-//   dv_i = -sum_j V (c_i + c_j) grad W_ij - c_i sum_b V_b grad W_ib,
+//   dv_i = -sum_j V (c_i + c_j) grad W_ij - c_i sum_b grad psi_b,
 // and the warm start applies last step's accumulated c (scaled by dt / dt_previous) first.
 //
-// Push-out: after each step, a particle whose exact F is negative for some boundary is moved
-// along grad F to F = 0.01 r and loses its velocity into the solid (counted per frame).
+// Standoff (docs/architecture.md, "SPH standoff"): a fluid particle's centre keeps about one
+// particle diameter off every solid, container walls and surfaces alike, as in SPlisHSPlasH.
+//  - Densities and boundary forces: psi_b is the kernel integral of the solid grown by
+//    boundary_offset = 2r (VolumeMap's offset). A particle with half its support filled by fluid
+//    (a particle of the first layer) needs psi = 1/2, which it finds on the grown surface, F = 2r;
+//    a lone particle needs more and rests nearer (about 1.1 r), a full layer farther.
+//  - Push-out: after each step a particle whose exact F is below push_out_standoff = r for some
+//    boundary is moved along grad F to F = r and loses its velocity into the solid (counted per
+//    frame). With the grown boundary it should not fire; it is the safety net.
+// Standard viscosity (SPlisHSPlasH's "Standard"; off by default, scene key kinematic_viscosity):
+//   dv_i = dt 10 nu sum_j (V / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W_ij,
+// with dt <= 0.125 (2r)^2 / nu for stability. nu = 0.01 m^2/s (SPlisHSPlasH's example scenes)
+// damps drop_on_sphere's slosh to SPlisHSPlasH's centre of mass at 0.7-1.0 s but slows the
+// Martin & Moyce dam-break front by 14.5 %, so water is XSPH-only here (results/sph/standoff.md).
 // Determinism: every parallel loop writes per-particle values only; all reductions are serial in
 // particle order, so results are bitwise identical for any OpenMP thread count. Particle i keeps
 // index i for the whole run (stable ids).
@@ -47,9 +60,11 @@ struct SolverSettings {
   bool divergence_solver = true;
   bool warm_start = true;
   double xsph = 0.01;                          // XSPH viscosity coefficient (dimensionless)
+  double kinematic_viscosity = 0.0;            // nu (m^2/s) of the standard SPH viscosity (0: off)
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};
   double map_spacing = 0.0;                    // volume-map node spacing (m); 0 = r
-  double boundary_offset = 0.5;                // solids grown by this many r for densities (VolumeMap)
+  double boundary_offset = 2.0;                // solids grown by this many r for densities and forces
+  double push_out_standoff = 1.0;              // push-out: centres with F < this many r are moved to it
 
   double support() const { return 4.0 * particle_radius; }
   double particle_volume() const { return 0.8 * 8.0 * particle_radius * particle_radius * particle_radius; }
@@ -82,7 +97,8 @@ class Solver {
  public:
   // `container`: the fluid box (walls on all sides). `surfaces`: rigid solids (may be empty).
   // x0, v0: N x 3 initial positions and velocities. Error on invalid settings, sizes, or
-  // particles outside the container.
+  // particles outside the container or closer to a solid than the boundary offset (inside the
+  // grown solid, where the first pressure solve would blow the particle away).
   Solver(const SolverSettings& settings, const sdf::Aabb& container, std::vector<sdf::SdfPtr> surfaces,
          Positions x0, Positions v0);
 

@@ -82,6 +82,9 @@ void write_trajectory(const std::filesystem::path& path, const Trajectory& t) {
   file.set_attr("boundary", std::string("volume maps: kernel-weighted solid volume from the SDF on a grid (sph/volume_map.h)"));
   file.set_attr("cfl", s.cfl);
   file.set_attr("viscosity_xsph", s.xsph);
+  file.set_attr("kinematic_viscosity", s.kinematic_viscosity);
+  file.set_attr("boundary_offset", s.boundary_offset * s.particle_radius);
+  file.set_attr("push_out_standoff", s.push_out_standoff * s.particle_radius);
   file.set_attr("max_density_error", s.max_density_error);
   file.set_attr("max_divergence_error", s.max_divergence_error);
   file.set_attr("particle_volume", s.particle_volume());
@@ -108,6 +111,15 @@ Trajectory read_trajectory(const std::filesystem::path& path) {
   t.settings.gravity = as_v3(file.get_attr<std::vector<double>>("gravity"), file.where() + " gravity");
   t.settings.cfl = file.get_attr<double>("cfl");
   t.settings.xsph = file.get_attr<double>("viscosity_xsph");
+  // Files written before ground truth v2 lack these; they were made with no standard viscosity,
+  // solids grown by r / 2 and a push-out to 0.01 r.
+  t.settings.kinematic_viscosity = file.has_attr("kinematic_viscosity") ? file.get_attr<double>("kinematic_viscosity") : 0.0;
+  t.settings.boundary_offset =
+      (file.has_attr("boundary_offset") ? file.get_attr<double>("boundary_offset") : 0.5 * t.settings.particle_radius) /
+      t.settings.particle_radius;
+  t.settings.push_out_standoff =
+      (file.has_attr("push_out_standoff") ? file.get_attr<double>("push_out_standoff") : 0.01 * t.settings.particle_radius) /
+      t.settings.particle_radius;
   t.settings.max_density_error = file.get_attr<double>("max_density_error");
   t.settings.max_divergence_error = file.get_attr<double>("max_divergence_error");
   t.container_min = as_v3(file.get_attr<std::vector<double>>("container_min"), file.where() + " container_min");

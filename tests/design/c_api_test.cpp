@@ -30,7 +30,7 @@ class CApi : public ::testing::Test {
   std::string text() const {
     std::string t = test::base_problem();
     t = test::edit(t, "steps = 10", "steps = 4");
-    return test::edit(t, "min = [0.4, 0.4, 0.7]\nmax = [0.6, 0.6, 0.8]", "min = [0.4, 0.4, 0.3]\nmax = [0.6, 0.6, 0.45]");
+    return test::edit(t, "min = [0.4, 0.4, 0.7]\nmax = [0.6, 0.6, 0.8]", "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]");
   }
   std::filesystem::path path_;
   surfsup_model* model_ = nullptr;

@@ -39,14 +39,16 @@ TEST(DamBreak, FrontFollowsMartinMoyceWithinTenPercent) {
   s.particle_radius = 0.005;
   const double a = 0.2, depth = 0.1, g = 9.81;
   const sdf::Aabb box{Eigen::Vector3d::Zero(), Eigen::Vector3d(5 * a, depth, 2 * a)};
-  // The column at rest density (lattice spacing V^(1/3)), 1.5 r from the walls.
-  const double sp = std::cbrt(s.particle_volume()), r = s.particle_radius;
-  const int nx = static_cast<int>((a - 3 * r) / sp) + 1, ny = static_cast<int>((depth - 3 * r) / sp) + 1;
+  // The column at rest density (lattice spacing V^(1/3)), one radius clear of the grown walls (the
+  // solver's boundary offset): a rest-density lattice laid on the grown walls starts 10 % compressed
+  // there, which the pressure solve cannot absorb in its first step.
+  const double sp = std::cbrt(s.particle_volume()), r = s.particle_radius, start = (s.boundary_offset + 1.0) * r;
+  const int nx = static_cast<int>((a - start - r) / sp) + 1, ny = static_cast<int>((depth - 2 * start) / sp) + 1;
   Positions x(static_cast<Eigen::Index>(nx) * ny * nx, 3);
   Eigen::Index q = 0;
   for (int k = 0; k < nx; ++k)
     for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) x.row(q++) << 1.5 * r + i * sp, 1.5 * r + j * sp, 1.5 * r + k * sp;
+      for (int i = 0; i < nx; ++i) x.row(q++) << start + i * sp, start + j * sp, start + k * sp;
   Solver solver(s, box, {}, x, Positions::Zero(x.rows(), 3));
   const double t_scale = std::sqrt(2 * g / a);
   std::vector<double> T{0.0}, Z{(x.col(0).maxCoeff() + r) / a};

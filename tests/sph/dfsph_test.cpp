@@ -1,6 +1,7 @@
 // DFSPH: fluid blocks, a settling hydrostatic column, drops onto solids that never penetrate,
 // bitwise determinism across thread counts, and frame times on the k dt grid.
 #include <gtest/gtest.h>
+#include <cmath>
 #include <omp.h>
 
 #include "core/error.h"
@@ -22,37 +23,80 @@ TEST(Dfsph, BlockParticlesMatchSplishSplashCounts) {
 TEST(Dfsph, HydrostaticColumnSettles) {
   SolverSettings s;
   s.xsph = 0.1;  // damps the sloshing of the initial collapse within the test's few seconds
-  const sdf::Aabb box{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.4, 0.4, 1.0)};
-  const Positions x0 = block_particles(box.lo, Eigen::Vector3d(0.4, 0.4, 0.5), s.particle_radius);
+  const double r = s.particle_radius, grown = s.boundary_offset * r;
+  const sdf::Aabb box{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.5, 0.5, 1.0)};
+  // The block fills the box but for the grown walls (its lattice starts on them): 512 particles.
+  const Positions x0 = block_particles(box.lo + Eigen::Vector3d::Constant(grown - r),
+                                       Eigen::Vector3d(0.5 - grown + r, 0.5 - grown + r, 0.5), r);
   Solver solver(s, box, {}, x0, Positions::Zero(x0.rows(), 3));
   FrameDiagnostics d;
-  for (int f = 0; f < 1600; ++f) {  // 8 s
+  double closest = solver.min_sdf(0);
+  for (int f = 0; f < 2400; ++f) {  // 12 s: the grown walls' first layer rearranges for a few seconds
     d = solver.step_frame();
     ASSERT_EQ(d.status, RunStatus::kOk) << "frame " << f;
+    closest = std::min(closest, solver.min_sdf(0));
   }
   EXPECT_LT(d.avg_density_error, 1e-3);
-  EXPECT_LT(d.max_speed, 0.01);
+  // Settled: rms speed below 5 mm/s, no particle faster than 2 cm/s (the free surface jitters at
+  // the pressure solver's tolerance).
+  EXPECT_LT(d.max_speed, 0.02);
+  EXPECT_LT(std::sqrt(solver.velocities().squaredNorm() / solver.num_particles()), 0.005);
   EXPECT_EQ(solver.num_particles(), x0.rows());
-  const Positions& x = solver.positions();
-  for (Eigen::Index i = 0; i < x.rows(); ++i) {
-    EXPECT_TRUE((x.row(i).transpose().array() > box.lo.array()).all() &&
-                (x.row(i).transpose().array() < box.hi.array()).all())
-        << "particle " << i << " left the container";
+  // Standoff: no centre ever comes within r / 2 of a wall, and at rest the lowest centres sit about
+  // one diameter up (the first layer on the grown floor).
+  EXPECT_GT(closest, 0.5 * r) << "a particle centre came within r / 2 of a wall";
+  EXPECT_GT(solver.positions().col(2).minCoeff(), 1.0 * r);
+  EXPECT_LT(solver.positions().col(2).minCoeff(), 2.5 * r);
+}
+
+TEST(Dfsph, WaterRestingOnASphereKeepsItsStandoff) {
+  SolverSettings s;
+  s.xsph = 0.1;
+  const double r = s.particle_radius;
+  const sdf::Aabb box{Eigen::Vector3d(-0.3, -0.3, 0.0), Eigen::Vector3d(0.3, 0.3, 1.0)};
+  auto sphere = std::make_shared<sdf::Transform>(std::make_shared<sdf::Sphere>(0.2), Eigen::Vector3d(0, 0, 0.2),
+                                                 Eigen::Vector3d::UnitZ(), 0.0, 1.0);
+  // A slab of water just above the sphere's top; it drains round the sphere into the box.
+  const Positions x0 = block_particles(Eigen::Vector3d(-0.2, -0.2, 0.46), Eigen::Vector3d(0.2, 0.2, 0.66), r);
+  Solver solver(s, box, {sphere}, x0, Positions::Zero(x0.rows(), 3));
+  double closest = std::min(solver.min_sdf(0), solver.min_sdf(1));
+  for (int f = 0; f < 400; ++f) {  // 2 s
+    ASSERT_EQ(solver.step_frame().status, RunStatus::kOk) << "frame " << f;
+    closest = std::min({closest, solver.min_sdf(0), solver.min_sdf(1)});
   }
-  EXPECT_GT(solver.min_sdf(0), 0.0) << "a particle is inside a wall";
+  EXPECT_GT(closest, 0.5 * r) << "a particle centre came within r / 2 of the sphere or a wall";
+}
+
+TEST(Dfsph, RefusesParticlesStartingInsideTheGrownSolid) {
+  SolverSettings s;
+  const sdf::Aabb box{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.4, 0.4, 1.0)};
+  Positions x(1, 3);
+  x << 0.2, 0.2, 1.5 * s.particle_radius;  // inside the floor grown by 2 r
+  try {
+    Solver solver(s, box, {}, x, Positions::Zero(1, 3));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("container walls"), std::string::npos) << e.what();
+  }
+  x(0, 2) = 2.0 * s.particle_radius;  // on the grown floor: accepted
+  EXPECT_NO_THROW(Solver(s, box, {}, x, Positions::Zero(1, 3)));
 }
 
 // Drops a block of water onto `surface` and returns the smallest F of any particle at any frame.
-double drop_min_sdf(const sdf::SdfPtr& surface, int frames, std::vector<Positions>* history = nullptr) {
+// `pushed` (may be null) receives the number of push-out corrections (the safety net) over the run.
+double drop_min_sdf(const sdf::SdfPtr& surface, int frames, std::vector<Positions>* history = nullptr,
+                    int* pushed = nullptr) {
   SolverSettings s;
   const sdf::Aabb box{Eigen::Vector3d(-0.4, -0.4, 0.0), Eigen::Vector3d(0.4, 0.4, 1.2)};
   const Positions x0 = block_particles(Eigen::Vector3d(-0.15, -0.15, 0.7), Eigen::Vector3d(0.15, 0.15, 1.0),
                                        s.particle_radius);
   Solver solver(s, box, {surface}, x0, Positions::Zero(x0.rows(), 3));
   double m = solver.min_sdf(1);
+  if (pushed) *pushed = 0;
   for (int f = 0; f < frames; ++f) {
     const FrameDiagnostics d = solver.step_frame();
     EXPECT_EQ(d.status, RunStatus::kOk);
+    if (pushed) *pushed += d.pushed_out;
     m = std::min(m, solver.min_sdf(1));
     if (history) history->push_back(solver.positions());
   }
@@ -63,14 +107,22 @@ sdf::SdfPtr placed(sdf::SdfPtr s, double z) {
   return std::make_shared<sdf::Transform>(std::move(s), Eigen::Vector3d(0, 0, z), Eigen::Vector3d::UnitX(), 0.3, 1.0);
 }
 
-TEST(Dfsph, DropsNeverPenetrateSphereTorusOrFunnel) {
+TEST(Dfsph, DropsKeepTheirStandoffFromSphereTorusAndFunnelWithoutThePushOut) {
+  // The grown boundary alone holds the water off the solids (the push-out, which would enforce
+  // F >= r, never fires), and no centre comes within r / 2.
   const double r = SolverSettings{}.particle_radius;
   const int frames = 120;  // 0.6 s: the water hits the solid and spreads
-  EXPECT_GT(drop_min_sdf(placed(std::make_shared<sdf::Sphere>(0.2), 0.3), frames), -0.5 * r);
-  EXPECT_GT(drop_min_sdf(placed(std::make_shared<sdf::Torus>(0.2, 0.07), 0.3), frames), -0.5 * r);
   auto funnel = std::make_shared<sdf::Transform>(std::make_shared<sdf::Funnel>(0.3, 0.3, 0.25, 0.06),
                                                  Eigen::Vector3d(0, 0, 0.35), Eigen::Vector3d::UnitZ(), 0.0, 1.0);
-  EXPECT_GT(drop_min_sdf(funnel, frames), -0.5 * r);
+  const std::vector<std::pair<const char*, sdf::SdfPtr>> solids{
+      {"sphere", placed(std::make_shared<sdf::Sphere>(0.2), 0.3)},
+      {"torus", placed(std::make_shared<sdf::Torus>(0.2, 0.07), 0.3)},
+      {"funnel", funnel}};
+  for (const auto& [name, solid] : solids) {
+    int pushed = -1;
+    EXPECT_GT(drop_min_sdf(solid, frames, nullptr, &pushed), 0.5 * r) << name;
+    EXPECT_EQ(pushed, 0) << name;
+  }
 }
 
 TEST(Dfsph, IdenticalForOneAndTwoThreadsAndFramesOnTheGrid) {
