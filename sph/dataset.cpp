@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -35,8 +36,18 @@ struct DatasetRecipe {
   double radius = 0.025;
   std::vector<std::pair<std::string, int>> splits;
   sdf::Aabb container;
-  Eigen::Vector3d size_min, size_max;
-  double bottom_lo = 0, bottom_hi = 0, offset = 0;
+  // Fluid: one set per split (the [fluid] keys, overridden per split by [fluid.<split>]).
+  struct Fluid {
+    Eigen::Vector3d size_min, size_max;
+    double bottom_lo = 0, bottom_hi = 0, offset = 0;
+    bool above_surface = false;  // bottom measured from the surface's top (height_above) instead
+    double above_lo = 0, above_hi = 0;
+    bool moving = false;  // velocity_min / velocity_max given
+    Eigen::Vector3d velocity_min = Eigen::Vector3d::Zero(), velocity_max = Eigen::Vector3d::Zero();
+    int blocks_lo = 1, blocks_hi = 1;
+  };
+  Fluid fluid;
+  std::map<std::string, Fluid> split_fluid;
   std::string kind;
   std::vector<std::string> types;
   Eigen::Vector3d pos_min, pos_max;
@@ -56,6 +67,60 @@ std::array<double, 2> range2(const TomlReader& r, std::string_view key) {
   auto v = r.numbers(key, 2);
   if (!(v[0] <= v[1])) r.fail_at(key, fmt::format("range [{}, {}] has lower > upper", v[0], v[1]));
   return {v[0], v[1]};
+}
+
+// The fluid keys of table f over `base` (every key optional when !top; at the top size_min,
+// size_max, offset and one of bottom / height_above are required). Ranges are checked with errors
+// naming the key. A table at the top may hold per-split tables (train, valid, test).
+DatasetRecipe::Fluid parse_fluid(const TomlReader& f, DatasetRecipe::Fluid F, bool top) {
+  std::vector<std::string> keys{"size_min", "size_max", "bottom", "height_above", "offset", "velocity_min", "velocity_max",
+                                "blocks"};
+  if (top) keys.insert(keys.end(), {"train", "valid", "test"});
+  f.allow_only(keys);
+  if (top || f.has("size_min")) F.size_min = vec3(f, "size_min");
+  if (top || f.has("size_max")) F.size_max = vec3(f, "size_max");
+  for (int k = 0; k < 3; ++k)
+    if (!(F.size_min(k) > 0.0 && F.size_min(k) <= F.size_max(k)))
+      f.fail_at(f.has("size_max") ? "size_max" : "size_min", "needs 0 < size_min <= size_max on every axis");
+  if (f.has("bottom") && f.has("height_above")) f.fail_at("height_above", "give either bottom or height_above, not both");
+  if (f.has("bottom")) {
+    const auto b = range2(f, "bottom");
+    F.above_surface = false;
+    F.bottom_lo = b[0];
+    F.bottom_hi = b[1];
+  } else if (f.has("height_above")) {
+    const auto b = range2(f, "height_above");
+    if (!(b[0] >= 0.0)) f.fail_at("height_above", fmt::format("range [{}, {}] must not be negative", b[0], b[1]));
+    F.above_surface = true;
+    F.above_lo = b[0];
+    F.above_hi = b[1];
+  } else if (top) {
+    f.fail_at("bottom", "missing key: give bottom (height of the block's bottom face) or height_above (above the surface's top)");
+  }
+  if (top || f.has("offset")) F.offset = f.number("offset");
+  f.check_range("offset", F.offset, 0.0, 10.0);
+  if (f.has("velocity_min") != f.has("velocity_max"))
+    f.fail_at(f.has("velocity_min") ? "velocity_min" : "velocity_max", "give both velocity_min and velocity_max");
+  if (f.has("velocity_min")) {
+    F.moving = true;
+    F.velocity_min = vec3(f, "velocity_min");
+    F.velocity_max = vec3(f, "velocity_max");
+    for (int k = 0; k < 3; ++k) {
+      f.check_range("velocity_min", F.velocity_min(k), -10.0, 10.0);
+      f.check_range("velocity_max", F.velocity_max(k), -10.0, 10.0);
+      if (!(F.velocity_min(k) <= F.velocity_max(k)))
+        f.fail_at("velocity_max", fmt::format("axis {}: velocity_max {} is below velocity_min {}", k, F.velocity_max(k),
+                                              F.velocity_min(k)));
+    }
+  }
+  if (f.has("blocks")) {
+    const auto b = range2(f, "blocks");
+    if (b[0] != std::floor(b[0]) || b[1] != std::floor(b[1]) || b[0] < 1 || b[1] > 8)
+      f.fail_at("blocks", fmt::format("range [{}, {}] must be whole numbers in [1, 8]", b[0], b[1]));
+    F.blocks_lo = static_cast<int>(b[0]);
+    F.blocks_hi = static_cast<int>(b[1]);
+  }
+  return F;
 }
 
 DatasetRecipe parse_recipe(const fs::path& path) {
@@ -86,13 +151,9 @@ DatasetRecipe parse_recipe(const fs::path& path) {
   R.container = {vec3(c, "min"), vec3(c, "max")};
 
   const TomlReader f = root.sub("fluid");
-  f.allow_only({"size_min", "size_max", "bottom", "offset"});
-  R.size_min = vec3(f, "size_min");
-  R.size_max = vec3(f, "size_max");
-  const auto b = range2(f, "bottom");
-  R.bottom_lo = b[0];
-  R.bottom_hi = b[1];
-  R.offset = f.number("offset");
+  R.fluid = parse_fluid(f, DatasetRecipe::Fluid{}, true);
+  for (const auto& [split, n] : R.splits)
+    R.split_fluid[split] = f.has(split) ? parse_fluid(f.sub(split), R.fluid, false) : R.fluid;
 
   const TomlReader s = root.sub("surface");
   s.allow_only({"kind", "types", "position_min", "position_max", "rotate", "ranges"});
@@ -180,19 +241,45 @@ Scene draw(const DatasetRecipe& R, const std::string& split, int index) {
     surface = place(R, draw_primitive(R, rng), at, rng);
   }
   sc.surfaces.push_back(surface);
-  FluidBlock fb;
-  Eigen::Vector3d size;
-  for (int k = 0; k < 3; ++k) size(k) = uniform(rng, R.size_min(k), R.size_max(k));
-  Eigen::Vector3d centre(at.x() + uniform(rng, -R.offset, R.offset), at.y() + uniform(rng, -R.offset, R.offset), 0.0);
-  fb.lo = Eigen::Vector3d(centre.x() - size.x() / 2, centre.y() - size.y() / 2, uniform(rng, R.bottom_lo, R.bottom_hi));
-  fb.hi = fb.lo + size;
+  const DatasetRecipe::Fluid& F = R.split_fluid.at(split);
   const double margin = 2 * R.radius;
-  for (int k = 0; k < 3; ++k) {  // keep the block inside the container
-    const double shift = std::max(0.0, R.container.lo(k) + margin - fb.lo(k)) - std::max(0.0, fb.hi(k) - (R.container.hi(k) - margin));
-    fb.lo(k) += shift;
-    fb.hi(k) += shift;
+  // One block: the draws of a recipe without the v2 keys are exactly those of earlier versions
+  // (size, centre offset, bottom), so old recipes give the same scenes.
+  auto draw_block = [&] {
+    FluidBlock fb;
+    Eigen::Vector3d size;
+    for (int k = 0; k < 3; ++k) size(k) = uniform(rng, F.size_min(k), F.size_max(k));
+    Eigen::Vector3d centre(at.x() + uniform(rng, -F.offset, F.offset), at.y() + uniform(rng, -F.offset, F.offset), 0.0);
+    const double bottom = F.above_surface ? surface->bounds().hi.z() + uniform(rng, F.above_lo, F.above_hi)
+                                          : uniform(rng, F.bottom_lo, F.bottom_hi);
+    fb.lo = Eigen::Vector3d(centre.x() - size.x() / 2, centre.y() - size.y() / 2, bottom);
+    fb.hi = fb.lo + size;
+    for (int k = 0; k < 3; ++k) {  // keep the block inside the container
+      const double shift = std::max(0.0, R.container.lo(k) + margin - fb.lo(k)) - std::max(0.0, fb.hi(k) - (R.container.hi(k) - margin));
+      fb.lo(k) += shift;
+      fb.hi(k) += shift;
+    }
+    if (F.moving)
+      for (int k = 0; k < 3; ++k) fb.velocity(k) = uniform(rng, F.velocity_min(k), F.velocity_max(k));
+    return fb;
+  };
+  sc.fluid.push_back(draw_block());
+  if (F.blocks_hi > 1) {
+    const int count = F.blocks_lo + static_cast<int>(rng() % static_cast<std::uint64_t>(F.blocks_hi - F.blocks_lo + 1));
+    // Further blocks may not overlap earlier ones (grown by one particle diameter); a block that
+    // finds no free place in 20 draws is left out.
+    for (int b = 1; b < count; ++b)
+      for (int attempt = 0; attempt < 20; ++attempt) {
+        const FluidBlock fb = draw_block();
+        const bool free = std::none_of(sc.fluid.begin(), sc.fluid.end(), [&](const FluidBlock& o) {
+          return ((fb.lo.array() < o.hi.array() + margin) && (o.lo.array() < fb.hi.array() + margin)).all();
+        });
+        if (free) {
+          sc.fluid.push_back(fb);
+          break;
+        }
+      }
   }
-  sc.fluid.push_back(fb);
   return sc;
 }
 
@@ -211,6 +298,43 @@ struct Moments {  // per-dimension running sums (double, serial)
             {"count", n}};
   }
 };
+
+// Adds scene t to split statistics st (a struct with particles, speed and near-solid sums): the
+// scene's particle count, its mean initial speed (frames 0-1), the speeds (m/s) of every 10th frame
+// and the share of particles there within 4r of the surface or a wall.
+template <class Stats>
+void add_scene_statistics(const Trajectory& t, Stats& st) {
+  const int n = t.num_particles(), frames = t.num_frames();
+  st.particles.push_back(n);
+  if (frames < 2 || n < 1) return;
+  sdf::SdfPtr surface;
+  if (!t.surface_toml.empty()) {
+    const toml::table doc = parse_toml(t.surface_toml, "trajectory surface");
+    surface = sdf::parse_surface(TomlReader(doc, "trajectory surface", "").sub("surface"));
+  }
+  const double dt = t.settings.frame_dt, near = 4.0 * t.settings.particle_radius;
+  auto pos = [&](int f, int i) {
+    const float* p = t.positions.data.data() + (static_cast<std::size_t>(f) * n + i) * 3;
+    return Eigen::Vector3d(p[0], p[1], p[2]);
+  };
+  double s0 = 0;
+  for (int i = 0; i < n; ++i) s0 += (pos(1, i) - pos(0, i)).norm() / dt;
+  st.speed0_sum += s0 / n;
+  st.speed0_max = std::max(st.speed0_max, s0 / n);
+  for (int f = 1; f < frames; f += 10)
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d x = pos(f, i);
+      const double v = (x - pos(f - 1, i)).norm() / dt;
+      st.speed_sum += v;
+      st.speed_max = std::max(st.speed_max, v);
+      st.speed_count += 1;
+      double F = std::min({x.x() - t.container_min.x(), t.container_max.x() - x.x(), x.y() - t.container_min.y(),
+                           t.container_max.y() - x.y(), x.z() - t.container_min.z(), t.container_max.z() - x.z()});
+      if (surface) F = std::min(F, surface->eval(sdf::Vec3<double>(x.x(), x.y(), x.z()), -1));
+      st.near += F < near;
+      st.near_count += 1;
+    }
+}
 
 }  // namespace
 
@@ -276,11 +400,18 @@ GenerateSummary generate_dataset(const fs::path& recipe, const GenerateOptions& 
   nlohmann::json index = {{"name", R.name}, {"recipe", R.file}, {"frames", R.frames}, {"dt", 0.005},
                           {"particle_radius", R.radius}, {"software_version", kVersion}};
   Moments vel, acc;
+  struct SplitStats {
+    std::vector<double> particles;
+    double speed0_sum = 0, speed0_max = 0, speed_sum = 0, speed_max = 0, speed_count = 0;
+    double near = 0, near_count = 0;
+  };
+  std::map<std::string, SplitStats> stats;
   for (const Job& j : all) {
     if (!fs::exists(j.file)) continue;
     const Trajectory t = read_trajectory(j.file);
     index["scenes"][j.split].push_back({{"file", fs::relative(j.file, R.output).string()},
                                         {"particles", t.num_particles()}, {"frames", t.num_frames()}});
+    add_scene_statistics(t, stats[j.split]);
     if (j.split != "train") continue;
     const std::size_t n = t.positions.dims[1];
     auto at = [&](int f, std::size_t i) {
@@ -296,6 +427,19 @@ GenerateSummary generate_dataset(const fs::path& recipe, const GenerateOptions& 
   }
   index["velocity"] = vel.json();
   index["acceleration"] = acc.json();
+  for (const auto& [split, st] : stats) {
+    std::vector<double> p = st.particles;
+    std::sort(p.begin(), p.end());
+    double mean = 0;
+    for (double v : p) mean += v;
+    mean /= std::max<std::size_t>(p.size(), 1);
+    index["statistics"][split] = {
+        {"scenes", p.size()},
+        {"particles", {{"min", p.empty() ? 0 : p.front()}, {"mean", mean}, {"max", p.empty() ? 0 : p.back()}}},
+        {"initial_speed", {{"mean", st.speed0_sum / std::max(1.0, 0.0 + p.size())}, {"max", st.speed0_max}}},
+        {"speed", {{"mean", st.speed_sum / std::max(1.0, st.speed_count)}, {"max", st.speed_max}}},
+        {"near_solid_share", st.near / std::max(1.0, st.near_count)}};
+  }
   sum.index = R.output / "index.json";
   write_file_atomic(sum.index, index.dump(2) + "\n");
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

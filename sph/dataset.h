@@ -16,8 +16,17 @@
 //   [fluid]
 //   size_min = [0.2, 0.2, 0.2]            # block edge lengths, uniform per axis
 //   size_max = [0.4, 0.4, 0.4]
-//   bottom = [1.0, 1.3]                   # height of the block's bottom face
+//   bottom = [1.0, 1.3]                   # height of the block's bottom face, or instead
+//   # height_above = [0.1, 0.9]           #   its height above the top of the surface's bounds
 //   offset = 0.1                          # horizontal offset of its centre from the surface's
+//   velocity_min = [-1, -1, -2]           # optional: initial velocity per axis (m/s), uniform;
+//   velocity_max = [1, 1, 0]              #   both or neither (default: at rest)
+//   blocks = [1, 3]                       # optional: number of blocks, uniform (default [1, 1]);
+//                                         #   further blocks do not overlap earlier ones (a block
+//                                         #   with no free place in 20 draws is left out)
+//   [fluid.test]                          # optional per split (train, valid, test): any [fluid]
+//   bottom = [1.0, 1.3]                   #   key, overriding it for that split's scenes
+// A recipe without the optional keys draws the same scenes as before they existed.
 //   [surface]
 //   kind = "primitive"                    # primitive | union | funnel
 //   types = ["sphere", "box", "cylinder", "cone", "torus"]
@@ -32,7 +41,10 @@
 // Resume: scenes whose file exists are skipped (files are written atomically). Two scenes run at
 // a time (one per core), each solver single-threaded. At the end <output>/index.json lists every
 // scene and holds per-dimension mean and std of the training fluid particles' velocities and
-// accelerations (frame differences, m/frame and m/frame^2) for the normaliser.
+// accelerations (frame differences, m/frame and m/frame^2) for the normaliser, and per split the
+// statistics of the scenes ("statistics": particles per scene, initial and overall speeds in m/s,
+// and the share of particle-frames within one kernel support 4r of a solid, surface or walls,
+// over every 10th frame).
 #include <cstdint>
 #include <filesystem>
 #include <string>

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "core/atomic_path.h"
+#include "core/error.h"
 #include "sph/dataset.h"
 #include "sph/trajectory.h"
 
@@ -58,6 +59,90 @@ TEST(Dataset, GeneratesResumesAndRegeneratesIdentically) {
   s = generate_dataset(dir / "recipe.toml", {});
   EXPECT_EQ(s.generated, 1);
   EXPECT_EQ(read_trajectory(dir / "out" / "train" / "00001.h5").positions.data, first.positions.data);
+  fs::remove_all(dir);
+}
+
+// The recipe as it stood before the v2 keys (primshapes.toml of the twelfth session, fluid table).
+std::string v1_recipe(const fs::path& dir) {
+  std::string text = read_file("problems/datasets/primshapes.toml");
+  const auto a = text.find("[fluid]"), b = text.find("[surface]");
+  text.replace(a, b - a,
+               "[fluid]\nsize_min = [0.25, 0.25, 0.2]\nsize_max = [0.45, 0.45, 0.4]\nbottom = [1.0, 1.3]\noffset = 0.1\n\n");
+  write_file_atomic(dir / "v1.toml", text);
+  return (dir / "v1.toml").string();
+}
+
+TEST(Dataset, RecipeWithoutTheV2KeysDrawsTheScenesItDrewBefore) {
+  const fs::path dir = fs::temp_directory_path() / "surfsup_dataset_v1";
+  fs::create_directories(dir);
+  const std::string recipe = v1_recipe(dir);
+  // Values drawn by the previous binary (commit 922009a) for train 0 and test 7.
+  const Scene a = draw_scene(recipe, "train", 0), b = draw_scene(recipe, "test", 7);
+  ASSERT_EQ(a.fluid.size(), 1u);
+  EXPECT_EQ(a.fluid[0].lo, Eigen::Vector3d(0.36554710220109726, 0.26384326250168982, 1.0836272000981733));
+  EXPECT_EQ(a.fluid[0].hi, Eigen::Vector3d(0.64286060105088727, 0.66240803479222654, 1.4761925562358393));
+  EXPECT_EQ(b.fluid[0].lo, Eigen::Vector3d(0.39257160155231385, 0.28655954741924172, 1.2092891979987941));
+  EXPECT_EQ(a.fluid[0].velocity, Eigen::Vector3d::Zero());
+  // The shipped primshapes test split overrides the broadened [fluid] with the same v1 keys (and
+  // zero velocity): its test scenes are the v1 ones.
+  const Scene c = draw_scene("problems/datasets/primshapes.toml", "test", 7);
+  EXPECT_EQ(c.fluid[0].lo, b.fluid[0].lo);
+  EXPECT_EQ(c.fluid[0].velocity, Eigen::Vector3d::Zero());
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, BroadenedKeysDrawMovingBlocksAboveTheSurfaceThatDoNotOverlap) {
+  const fs::path recipe = "problems/datasets/drops.toml";
+  int several = 0, moving = 0;
+  for (int i = 0; i < 40; ++i) {
+    const Scene s = draw_scene(recipe, "test", i);
+    ASSERT_GE(s.fluid.size(), 1u);
+    ASSERT_LE(s.fluid.size(), 3u);
+    several += s.fluid.size() > 1;
+    const double top = s.surfaces[0]->bounds().hi.z();
+    for (std::size_t k = 0; k < s.fluid.size(); ++k) {
+      const FluidBlock& f = s.fluid[k];
+      EXPECT_GE(f.lo.z(), std::min(top + 0.1, s.container.hi.z() - 0.05 - (f.hi.z() - f.lo.z())) - 1e-12) << i;
+      EXPECT_TRUE((f.velocity.array() >= Eigen::Array3d(-1, -1, -2)).all() && (f.velocity.array() <= Eigen::Array3d(1, 1, 0.5)).all());
+      moving += f.velocity.norm() > 0.0;
+      for (std::size_t m = 0; m < k; ++m)
+        EXPECT_FALSE(((f.lo.array() < s.fluid[m].hi.array()) && (s.fluid[m].lo.array() < f.hi.array())).all())
+            << "scene " << i << ": blocks " << m << " and " << k << " overlap";
+    }
+  }
+  EXPECT_GT(several, 10);
+  EXPECT_GT(moving, 30);
+}
+
+TEST(Dataset, BadFluidRangesNameFileLineColumnAndKey) {
+  const fs::path dir = fs::temp_directory_path() / "surfsup_dataset_bad";
+  fs::create_directories(dir);
+  const std::string base = read_file("problems/datasets/drops.toml");
+  auto error_of = [&](const std::string& from, const std::string& to) {
+    std::string text = base;
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    write_file_atomic(dir / "bad.toml", text);
+    try {
+      draw_scene(dir / "bad.toml", "test", 0);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string where = (dir / "bad.toml").string() + ":";
+  std::string e = error_of("velocity_max = [1.0, 1.0, 0.5]", "velocity_max = [1.0, -2.0, 0.5]");
+  EXPECT_EQ(e.rfind(where, 0), 0u) << e;
+  EXPECT_NE(e.find("fluid.velocity_max"), std::string::npos) << e;
+  e = error_of("height_above = [0.1, 1.0]", "height_above = [1.0, 0.1]");
+  EXPECT_NE(e.find("fluid.height_above"), std::string::npos) << e;
+  e = error_of("blocks = [1, 3]", "blocks = [0, 3]");
+  EXPECT_NE(e.find("fluid.blocks"), std::string::npos) << e;
+  e = error_of("blocks = [1, 3]", "blocks = [1, 3]\nbottom = [1.0, 1.3]");
+  EXPECT_NE(e.find("not both"), std::string::npos) << e;
+  e = error_of("velocity_min = [-1.0, -1.0, -2.0]\n", "");
+  EXPECT_NE(e.find("both velocity_min and velocity_max"), std::string::npos) << e;
   fs::remove_all(dir);
 }
 
