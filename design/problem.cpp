@@ -146,7 +146,7 @@ void parse_scene(const TomlReader& root, Problem& p) {
   st.min_dt = std::min(st.min_dt, 0.5 * st.frame_dt);
   if (s.has("sph")) {
     const TomlReader g = s.sub("sph");
-    g.allow_only({"viscosity", "kinematic_viscosity", "cfl", "max_density_error", "max_divergence_error", "gravity", "map_spacing"});
+    g.allow_only({"viscosity", "artificial_viscosity", "cfl", "max_density_error", "max_divergence_error", "gravity", "map_spacing"});
     st.map_spacing = g.number_or("map_spacing", st.map_spacing);
     g.check_range("map_spacing", st.map_spacing, 0.0, 1.0);
     sph::read_solver_tolerances(g, st);

@@ -25,7 +25,7 @@
 //                                       # velocities from the frame before (zero at frame 0)
 //   [[scene.surfaces]]                  # optional fixed surfaces (SDF trees, sdf/surface_toml.h)
 //   [scene.sph]                         # optional ground-truth settings used to verify designs
-//   viscosity = 0.01, kinematic_viscosity = 0.01, cfl = 0.4, max_density_error = 1e-4, max_divergence_error = 1e-3,
+//   viscosity = 0.01, artificial_viscosity = 2.0, cfl = 0.4, max_density_error = 1e-4, max_divergence_error = 1e-3,
 //   gravity = [0, 0, -9.81], map_spacing = 0 (volume-map nodes, m; 0 = r; coarser is cheaper)
 //
 //   [design]

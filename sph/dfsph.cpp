@@ -40,8 +40,8 @@ void SolverSettings::validate() const {
   if (!(xsph >= 0.0 && xsph <= 1.0)) fail("solver setting xsph = {} must be in [0, 1]", xsph);
   if (!gravity.allFinite()) fail("solver setting gravity must be finite");
   if (!(map_spacing >= 0.0) || !std::isfinite(map_spacing)) fail("solver setting map_spacing = {} must be >= 0", map_spacing);
-  if (!(kinematic_viscosity >= 0.0 && kinematic_viscosity <= 10.0))
-    fail("solver setting kinematic_viscosity = {} must be in [0, 10] m^2/s", kinematic_viscosity);
+  if (!(artificial_viscosity >= 0.0 && artificial_viscosity <= 100.0))
+    fail("solver setting artificial_viscosity = {} must be in [0, 100] m/s", artificial_viscosity);
   // The grown solid must stay inside the kernel support (VolumeMap), the push-out target inside it.
   if (!(boundary_offset >= 0.0 && boundary_offset < 4.0))
     fail("solver setting boundary_offset = {} must be in [0, 4) particle radii", boundary_offset);
@@ -318,9 +318,9 @@ double Solver::cfl_dt() const {
   vmax += settings_.gravity.norm() * (last_dt_ > 0.0 ? last_dt_ : settings_.frame_dt);
   double dt = std::min(settings_.frame_dt, settings_.cfl * 2.0 * settings_.particle_radius / std::max(vmax, 1e-9));
   // Explicit viscosity is stable for dt <= 0.125 d^2 / nu (Morris et al. 1997, d the particle spacing 2r).
-  if (settings_.kinematic_viscosity > 0.0) {
+  if (settings_.artificial_viscosity > 0.0) {
     const double d = 2.0 * settings_.particle_radius;
-    dt = std::min(dt, 0.125 * d * d / settings_.kinematic_viscosity);
+    dt = std::min(dt, 0.125 * d * d / settings_.kinematic_viscosity());
   }
   return dt;
 }
@@ -328,38 +328,40 @@ double Solver::cfl_dt() const {
 void Solver::step(double dt) {
   if (!prepared_) prepare();
   if (settings_.divergence_solver) frame_divergence_iterations_ += divergence_solve(dt);
-  // Non-pressure forces: gravity and XSPH.
+  // Non-pressure forces: gravity, XSPH and the standard viscosity, in one pass over the pairs:
+  //   dv_i = dt g + xsph sum_j (V / rho_j) W_ij v_ji + dt 10 nu sum_j (V / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W_ij.
   const int n = num_particles();
   const auto& off = search_.offsets();
   const auto& idx = search_.indices();
   const double V = settings_.particle_volume();
+  const double xsph = settings_.xsph, visc = dt * 10.0 * settings_.kinematic_viscosity();
+  const double eps2 = 0.01 * settings_.support() * settings_.support();
+  const double* xp = x_.data();
+  const double* vp = v_.data();
   Positions dv(n, 3);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < n; ++i) {
-    Eigen::Vector3d a = Eigen::Vector3d::Zero();
-    if (settings_.xsph > 0.0) {
-      for (std::int64_t p = off[i]; p < off[i + 1]; ++p) {
-        const int j = idx[static_cast<std::size_t>(p)];
-        a += (V / rho_[static_cast<std::size_t>(j)] * pair_w_[static_cast<std::size_t>(p)]) *
-             (v_.row(j) - v_.row(i)).transpose();
+    const double* xi = xp + 3 * i;
+    const double* vi = vp + 3 * i;
+    double a[3] = {0, 0, 0}, b[3] = {0, 0, 0};
+    for (std::int64_t p = off[i]; p < off[i + 1]; ++p) {
+      const std::size_t q = static_cast<std::size_t>(p);
+      const int j = idx[q];
+      const double* xj = xp + 3 * j;
+      const double* vj = vp + 3 * j;
+      const double vr = V / rho_[static_cast<std::size_t>(j)];
+      const double vij[3] = {vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]};
+      const double xij[3] = {xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]};
+      const double w = vr * pair_w_[q];
+      const double c = vr * (vij[0] * xij[0] + vij[1] * xij[1] + vij[2] * xij[2]) /
+                       (xij[0] * xij[0] + xij[1] * xij[1] + xij[2] * xij[2] + eps2);
+      const double* g = &pair_grad_[3 * q];
+      for (int k = 0; k < 3; ++k) {
+        a[k] -= w * vij[k];
+        b[k] += c * g[k];
       }
-      a *= settings_.xsph;
     }
-    if (settings_.kinematic_viscosity > 0.0) {
-      // Standard SPH viscosity: dv_i = dt 10 nu sum_j (V / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W_ij.
-      const double h2 = settings_.support() * settings_.support();
-      Eigen::Vector3d b = Eigen::Vector3d::Zero();
-      for (std::int64_t p = off[i]; p < off[i + 1]; ++p) {
-        const int j = idx[static_cast<std::size_t>(p)];
-        if (j == i) continue;
-        const Eigen::Vector3d xij = (x_.row(i) - x_.row(j)).transpose();
-        const Eigen::Vector3d vij = (v_.row(i) - v_.row(j)).transpose();
-        const Eigen::Map<const Eigen::Vector3d> g(&pair_grad_[3 * static_cast<std::size_t>(p)]);
-        b += (V / rho_[static_cast<std::size_t>(j)] * vij.dot(xij) / (xij.squaredNorm() + 0.01 * h2)) * g;
-      }
-      a += (dt * 10.0 * settings_.kinematic_viscosity) * b;
-    }
-    dv.row(i) = (a + dt * settings_.gravity).transpose();
+    for (int k = 0; k < 3; ++k) dv(i, k) = xsph * a[k] + visc * b[k] + dt * settings_.gravity(k);
   }
   v_ += dv;
   frame_pressure_iterations_ += pressure_solve(dt);

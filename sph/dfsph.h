@@ -24,11 +24,15 @@
 //  - Push-out: after each step a particle whose exact F is below push_out_standoff = r for some
 //    boundary is moved along grad F to F = r and loses its velocity into the solid (counted per
 //    frame). With the grown boundary it should not fire; it is the safety net.
-// Standard viscosity (SPlisHSPlasH's "Standard"; off by default, scene key kinematic_viscosity):
+// Viscosity: XSPH plus SPlisHSPlasH's standard SPH viscosity
 //   dv_i = dt 10 nu sum_j (V / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W_ij,
-// with dt <= 0.125 (2r)^2 / nu for stability. nu = 0.01 m^2/s (SPlisHSPlasH's example scenes)
-// damps drop_on_sphere's slosh to SPlisHSPlasH's centre of mass at 0.7-1.0 s but slows the
-// Martin & Moyce dam-break front by 14.5 %, so water is XSPH-only here (results/sph/standoff.md).
+// with nu an artificial (numerical) viscosity that scales with the resolution as Monaghan's does,
+// nu = (alpha c) h_s / 10 (3-D), h_s = 2r the smoothing length (support 2 h_s) and alpha c =
+// artificial_viscosity (m/s). The default 2 m/s gives nu = 0.01 m^2/s at r = 0.025 m, the value of
+// SPlisHSPlasH's example scenes, which damps drop_on_sphere's slosh to SPlisHSPlasH's centre of
+// mass at 0.7-1.0 s; at the dam break's r = 5 mm it is 0.002 m^2/s and the front stays within
+// 7.6 % of Martin & Moyce (a fixed 0.01 m^2/s, 10^4 times water's, slows it by 14.5 %;
+// results/sph/standoff.md). Explicit, so dt <= 0.125 (2r)^2 / nu (Morris et al. 1997).
 // Determinism: every parallel loop writes per-particle values only; all reductions are serial in
 // particle order, so results are bitwise identical for any OpenMP thread count. Particle i keeps
 // index i for the whole run (stable ids).
@@ -60,7 +64,7 @@ struct SolverSettings {
   bool divergence_solver = true;
   bool warm_start = true;
   double xsph = 0.01;                          // XSPH viscosity coefficient (dimensionless)
-  double kinematic_viscosity = 0.0;            // nu (m^2/s) of the standard SPH viscosity (0: off)
+  double artificial_viscosity = 2.0;           // alpha c (m/s): nu = alpha c 2r / 10 (0: off)
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};
   double map_spacing = 0.0;                    // volume-map node spacing (m); 0 = r
   double boundary_offset = 2.0;                // solids grown by this many r for densities and forces
@@ -68,6 +72,8 @@ struct SolverSettings {
 
   double support() const { return 4.0 * particle_radius; }
   double particle_volume() const { return 0.8 * 8.0 * particle_radius * particle_radius * particle_radius; }
+  // nu (m^2/s) of the standard viscosity.
+  double kinematic_viscosity() const { return artificial_viscosity * 2.0 * particle_radius / 10.0; }
   // Throws Error naming the first invalid setting.
   void validate() const;
 };

@@ -44,8 +44,8 @@ FluidBlock parse_fluid_block(const TomlReader& b, double particle_radius, const 
 void read_solver_tolerances(const TomlReader& t, SolverSettings& st) {
   st.xsph = t.number_or("viscosity", st.xsph);
   t.check_range("viscosity", st.xsph, 0.0, 1.0);
-  st.kinematic_viscosity = t.number_or("kinematic_viscosity", st.kinematic_viscosity);
-  t.check_range("kinematic_viscosity", st.kinematic_viscosity, 0.0, 10.0);
+  st.artificial_viscosity = t.number_or("artificial_viscosity", st.artificial_viscosity);
+  t.check_range("artificial_viscosity", st.artificial_viscosity, 0.0, 100.0);
   st.cfl = t.number_or("cfl", st.cfl);
   t.check_range("cfl", st.cfl, 0.01, 1.0);
   st.max_density_error = t.number_or("max_density_error", st.max_density_error);
@@ -94,7 +94,7 @@ Scene parse_scene(const toml::table& doc, const std::string& file) {
   if (!((s.container.hi - s.container.lo).array() > 0.0).all()) c.fail_at("max", "must exceed min on every axis");
 
   const TomlReader sim = root.sub("simulation");
-  sim.allow_only({"duration", "dt", "particle_radius", "viscosity", "kinematic_viscosity", "cfl", "max_density_error", "max_divergence_error",
+  sim.allow_only({"duration", "dt", "particle_radius", "viscosity", "artificial_viscosity", "cfl", "max_density_error", "max_divergence_error",
                   "gravity", "seed"});
   SolverSettings& st = s.settings;
   s.duration = sim.number("duration");

@@ -22,7 +22,7 @@
 //   dt = 0.005                        # frame spacing (s)
 //   particle_radius = 0.025           # r (m)
 //   viscosity = 0.01                  # XSPH coefficient
-//   kinematic_viscosity = 0.01        # nu (m^2/s) of the standard SPH viscosity (0: off)
+//   artificial_viscosity = 2.0        # alpha c (m/s) of the standard viscosity, nu = alpha c 2r / 10
 //   cfl = 0.4                         # dt <= cfl 2r / v_max
 //   max_density_error = 1e-4          # mean relative compression (0.01 %)
 //   max_divergence_error = 1e-3       # mean relative density change per step (0.1 %)

@@ -82,7 +82,8 @@ void write_trajectory(const std::filesystem::path& path, const Trajectory& t) {
   file.set_attr("boundary", std::string("volume maps: kernel-weighted solid volume from the SDF on a grid (sph/volume_map.h)"));
   file.set_attr("cfl", s.cfl);
   file.set_attr("viscosity_xsph", s.xsph);
-  file.set_attr("kinematic_viscosity", s.kinematic_viscosity);
+  file.set_attr("artificial_viscosity", s.artificial_viscosity);
+  file.set_attr("kinematic_viscosity", s.kinematic_viscosity());
   file.set_attr("boundary_offset", s.boundary_offset * s.particle_radius);
   file.set_attr("push_out_standoff", s.push_out_standoff * s.particle_radius);
   file.set_attr("max_density_error", s.max_density_error);
@@ -113,7 +114,7 @@ Trajectory read_trajectory(const std::filesystem::path& path) {
   t.settings.xsph = file.get_attr<double>("viscosity_xsph");
   // Files written before ground truth v2 lack these; they were made with no standard viscosity,
   // solids grown by r / 2 and a push-out to 0.01 r.
-  t.settings.kinematic_viscosity = file.has_attr("kinematic_viscosity") ? file.get_attr<double>("kinematic_viscosity") : 0.0;
+  t.settings.artificial_viscosity = file.has_attr("artificial_viscosity") ? file.get_attr<double>("artificial_viscosity") : 0.0;
   t.settings.boundary_offset =
       (file.has_attr("boundary_offset") ? file.get_attr<double>("boundary_offset") : 0.5 * t.settings.particle_radius) /
       t.settings.particle_radius;

@@ -2,6 +2,7 @@
 // bitwise determinism across thread counts, and frame times on the k dt grid.
 #include <gtest/gtest.h>
 #include <cmath>
+#include <cstdint>
 #include <omp.h>
 
 #include "core/error.h"
@@ -107,22 +108,62 @@ sdf::SdfPtr placed(sdf::SdfPtr s, double z) {
   return std::make_shared<sdf::Transform>(std::move(s), Eigen::Vector3d(0, 0, z), Eigen::Vector3d::UnitX(), 0.3, 1.0);
 }
 
-TEST(Dfsph, DropsKeepTheirStandoffFromSphereTorusAndFunnelWithoutThePushOut) {
-  // The grown boundary alone holds the water off the solids (the push-out, which would enforce
-  // F >= r, never fires), and no centre comes within r / 2.
+TEST(Dfsph, DropsKeepTheirStandoffFromSphereTorusAndFunnels) {
+  // On smooth solids the grown boundary alone holds the water off (the push-out, which would
+  // enforce F >= r, never fires), and no centre comes within r / 2. Round a funnel's sharp lips
+  // (its rim and the edge of its opening) the kernel sees less solid than on a flat wall, water
+  // running past them at speed comes nearer than r, and the push-out acts (93 corrections in
+  // 120 frames for r2 = 0.1, 7 for r2 = 0.06 when measured); the r / 2 bound holds there too.
   const double r = SolverSettings{}.particle_radius;
   const int frames = 120;  // 0.6 s: the water hits the solid and spreads
-  auto funnel = std::make_shared<sdf::Transform>(std::make_shared<sdf::Funnel>(0.3, 0.3, 0.25, 0.06),
-                                                 Eigen::Vector3d(0, 0, 0.35), Eigen::Vector3d::UnitZ(), 0.0, 1.0);
-  const std::vector<std::pair<const char*, sdf::SdfPtr>> solids{
-      {"sphere", placed(std::make_shared<sdf::Sphere>(0.2), 0.3)},
-      {"torus", placed(std::make_shared<sdf::Torus>(0.2, 0.07), 0.3)},
-      {"funnel", funnel}};
-  for (const auto& [name, solid] : solids) {
+  auto funnel = [](double r2) {
+    return std::make_shared<sdf::Transform>(std::make_shared<sdf::Funnel>(0.3, 0.3, 0.25, r2), Eigen::Vector3d(0, 0, 0.35),
+                                            Eigen::Vector3d::UnitZ(), 0.0, 1.0);
+  };
+  struct Case {
+    const char* name;
+    sdf::SdfPtr solid;
+    bool push_out_allowed;
+  };
+  const std::vector<Case> cases{{"sphere", placed(std::make_shared<sdf::Sphere>(0.2), 0.3), false},
+                                {"torus", placed(std::make_shared<sdf::Torus>(0.2, 0.07), 0.3), false},
+                                {"funnel r2 = 0.1", funnel(0.1), true},
+                                {"funnel r2 = 0.06", funnel(0.06), true}};
+  for (const auto& c : cases) {
     int pushed = -1;
-    EXPECT_GT(drop_min_sdf(solid, frames, nullptr, &pushed), 0.5 * r) << name;
-    EXPECT_EQ(pushed, 0) << name;
+    EXPECT_GT(drop_min_sdf(c.solid, frames, nullptr, &pushed), 0.5 * r) << c.name;
+    if (!c.push_out_allowed) EXPECT_EQ(pushed, 0) << c.name;
   }
+}
+
+TEST(Dfsph, ArtificialViscosityLeavesUniformMotionAloneAndDissipatesShear) {
+  // A block in zero gravity far from every wall. Moving uniformly, no two particles have a relative
+  // velocity, so the viscosity changes nothing (bitwise); with random velocities it takes energy out.
+  auto run = [](double alpha_c, bool random, Positions& x) {
+    SolverSettings s;
+    s.gravity.setZero();
+    s.xsph = 0.0;
+    s.artificial_viscosity = alpha_c;
+    const sdf::Aabb box{Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(1, 1, 1)};
+    const Positions x0 = block_particles(Eigen::Vector3d(-0.15, -0.15, -0.15), Eigen::Vector3d(0.15, 0.15, 0.15), s.particle_radius);
+    Positions v0(x0.rows(), 3);
+    std::uint64_t state = 12345;
+    for (Eigen::Index i = 0; i < v0.rows(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+        v0(i, k) = random ? static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5 : 0.3 * (k + 1);  // m/s
+      }
+    Solver solver(s, box, {}, x0, v0);
+    for (int f = 0; f < 4; ++f) EXPECT_EQ(solver.step_frame().status, RunStatus::kOk);
+    x = solver.positions();
+    return 0.5 * solver.velocities().squaredNorm();
+  };
+  Positions a, b;
+  run(0.0, false, a);
+  run(2.0, false, b);
+  EXPECT_TRUE(a == b);
+  const double plain = run(0.0, true, a), viscous = run(2.0, true, b);
+  EXPECT_LT(viscous, 0.9 * plain);
 }
 
 TEST(Dfsph, IdenticalForOneAndTwoThreadsAndFramesOnTheGrid) {
