@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
         "Scene: container [-0.5, 0.5] x [-0.5, 0.5] x [0, 2] m, fixed sphere r = 0.25 m at (0, 0, 0.4), water "
         "block [-0.35, 0.35]^2 x [1.0, 1.6] m, particle radius 0.025 m (1859 particles), 1 s simulated (200 "
         "frames of 5 ms), default solver settings (CFL 0.4, density error 0.01 %, divergence error 0.1 %, "
-        "XSPH 0.01, artificial viscosity alpha c = 2 m/s (nu = 0.01 m^2/s), solids grown by 2r, warm starts). Wall time is the last of 3 runs, excluding the volume maps, which are "
+        "XSPH 0.01, artificial viscosity alpha c = 2 m/s (nu = 0.01 m^2/s), solids grown by 2r, boundary kernel 2r, warm starts). Wall time is the last of 3 runs, excluding the volume maps, which are "
         "built once per surface and cached: {:.2f} s for the container and the sphere (2 threads).\n\n"
         "Command: `{}`\n\nMachine: {}\n\n"
         "| threads | wall time (s) | time steps | particle-steps/s | mean density error | max density error |\n"

@@ -42,9 +42,13 @@ void SolverSettings::validate() const {
   if (!(map_spacing >= 0.0) || !std::isfinite(map_spacing)) fail("solver setting map_spacing = {} must be >= 0", map_spacing);
   if (!(artificial_viscosity >= 0.0 && artificial_viscosity <= 100.0))
     fail("solver setting artificial_viscosity = {} must be in [0, 100] m/s", artificial_viscosity);
-  // The grown solid must stay inside the kernel support (VolumeMap), the push-out target inside it.
-  if (!(boundary_offset >= 0.0 && boundary_offset < 4.0))
-    fail("solver setting boundary_offset = {} must be in [0, 4) particle radii", boundary_offset);
+  if (!(boundary_support >= 1.0 && boundary_support <= 4.0))
+    fail("solver setting boundary_support = {} must be in [1, 4] particle radii", boundary_support);
+  // The grown solid must stay within twice the boundary kernel's support (VolumeMap), the push-out
+  // target inside it.
+  if (!(boundary_offset >= 0.0 && boundary_offset < 2.0 * boundary_support))
+    fail("solver setting boundary_offset = {} must be in [0, 2 boundary_support = {}) particle radii", boundary_offset,
+         2.0 * boundary_support);
   if (!(push_out_standoff >= 0.0 && push_out_standoff <= boundary_offset + 1e-12))
     fail("solver setting push_out_standoff = {} must be in [0, boundary_offset = {}] particle radii", push_out_standoff,
          boundary_offset);
@@ -83,12 +87,13 @@ Solver::Solver(const SolverSettings& settings, const sdf::Aabb& container, std::
     if ((x_.row(i).transpose().array() < container.lo.array()).any() || (x_.row(i).transpose().array() > container.hi.array()).any())
       fail("solver: particle {} at ({}, {}, {}) is outside the container", i, x_(i, 0), x_(i, 1), x_(i, 2));
   const double spacing = settings_.map_spacing > 0.0 ? settings_.map_spacing : settings_.particle_radius;
+  const CubicKernel bkernel(settings_.boundary_support * settings_.particle_radius);
   maps_.push_back(
-      cached_volume_map(std::make_shared<sdf::Container>(container.lo, container.hi), container, kernel_, spacing,
+      cached_volume_map(std::make_shared<sdf::Container>(container.lo, container.hi), container, bkernel, spacing,
                         settings_.boundary_offset * settings_.particle_radius));
   for (auto& s : surfaces) {
     if (!s) fail("solver: null surface");
-    maps_.push_back(cached_volume_map(s, container, kernel_, spacing, settings_.boundary_offset * settings_.particle_radius));
+    maps_.push_back(cached_volume_map(s, container, bkernel, spacing, settings_.boundary_offset * settings_.particle_radius));
   }
   // Every particle starts on or outside every grown solid (1e-9 m of rounding allowed).
   const double grown = settings_.boundary_offset * settings_.particle_radius;

@@ -17,13 +17,16 @@
 //
 // Standoff (docs/architecture.md, "SPH standoff"): a fluid particle's centre keeps about one
 // particle diameter off every solid, container walls and surfaces alike, as in SPlisHSPlasH.
-//  - Densities and boundary forces: psi_b is the kernel integral of the solid grown by
-//    boundary_offset = 2r (VolumeMap's offset). A particle with half its support filled by fluid
-//    (a particle of the first layer) needs psi = 1/2, which it finds on the grown surface, F = 2r;
-//    a lone particle needs more and rests nearer (about 1.1 r), a full layer farther.
+//  - Densities and boundary forces: psi_b is the integral over the solid grown by boundary_offset =
+//    2r (VolumeMap's offset) of a cubic kernel with half the fluid's support, boundary_support =
+//    2r. psi rises from 0 to 1 over F in [4r, 0]: a particle of the first layer (half its support
+//    filled with fluid) needs psi = 1/2 and rests on the grown surface, F = 2r; a full layer rests at
+//    about 2.5 r, a lone particle at about 1.5 r. With the fluid's own kernel (4r) psi is half as
+//    steep: a lone particle came to 1.1 r and the push-out fired at a funnel's lips. The narrower
+//    kernel is what SPlisHSPlasH's single boundary sample at distance max(F, 2r) amounts to.
 //  - Push-out: after each step a particle whose exact F is below push_out_standoff = r for some
 //    boundary is moved along grad F to F = r and loses its velocity into the solid (counted per
-//    frame). With the grown boundary it should not fire; it is the safety net.
+//    frame). With the grown boundary it does not fire in the tests; it is the safety net.
 // Viscosity: XSPH plus SPlisHSPlasH's standard SPH viscosity
 //   dv_i = dt 10 nu sum_j (V / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W_ij,
 // with nu an artificial (numerical) viscosity that scales with the resolution as Monaghan's does,
@@ -69,6 +72,7 @@ struct SolverSettings {
   double map_spacing = 0.0;                    // volume-map node spacing (m); 0 = r
   double boundary_offset = 2.0;                // solids grown by this many r for densities and forces
   double push_out_standoff = 1.0;              // push-out: centres with F < this many r are moved to it
+  double boundary_support = 2.0;               // kernel support of the boundary integral (r)
 
   double support() const { return 4.0 * particle_radius; }
   double particle_volume() const { return 0.8 * 8.0 * particle_radius * particle_radius * particle_radius; }

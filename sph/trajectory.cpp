@@ -86,6 +86,7 @@ void write_trajectory(const std::filesystem::path& path, const Trajectory& t) {
   file.set_attr("kinematic_viscosity", s.kinematic_viscosity());
   file.set_attr("boundary_offset", s.boundary_offset * s.particle_radius);
   file.set_attr("push_out_standoff", s.push_out_standoff * s.particle_radius);
+  file.set_attr("boundary_support", s.boundary_support * s.particle_radius);
   file.set_attr("max_density_error", s.max_density_error);
   file.set_attr("max_divergence_error", s.max_divergence_error);
   file.set_attr("particle_volume", s.particle_volume());
@@ -113,10 +114,13 @@ Trajectory read_trajectory(const std::filesystem::path& path) {
   t.settings.cfl = file.get_attr<double>("cfl");
   t.settings.xsph = file.get_attr<double>("viscosity_xsph");
   // Files written before ground truth v2 lack these; they were made with no standard viscosity,
-  // solids grown by r / 2 and a push-out to 0.01 r.
+  // solids grown by r / 2, the boundary integral on the fluid's kernel (4r) and a push-out to 0.01 r.
   t.settings.artificial_viscosity = file.has_attr("artificial_viscosity") ? file.get_attr<double>("artificial_viscosity") : 0.0;
   t.settings.boundary_offset =
       (file.has_attr("boundary_offset") ? file.get_attr<double>("boundary_offset") : 0.5 * t.settings.particle_radius) /
+      t.settings.particle_radius;
+  t.settings.boundary_support =
+      (file.has_attr("boundary_support") ? file.get_attr<double>("boundary_support") : 4.0 * t.settings.particle_radius) /
       t.settings.particle_radius;
   t.settings.push_out_standoff =
       (file.has_attr("push_out_standoff") ? file.get_attr<double>("push_out_standoff") : 0.01 * t.settings.particle_radius) /

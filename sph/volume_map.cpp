@@ -67,7 +67,7 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   if (!surface_) fail("volume map: null surface");
   if (!domain.bounded()) fail("volume map: the domain must be bounded");
   if (!(spacing > 0.0) || !std::isfinite(spacing)) fail("volume map: spacing {} must be positive", spacing);
-  if (!(offset >= 0.0 && offset < h_)) fail("volume map: offset {} must be in [0, h = {})", offset, h_);
+  if (!(offset >= 0.0 && offset < 2.0 * h_)) fail("volume map: offset {} must be in [0, 2 h = {})", offset, 2.0 * h_);
   // Grid over the domain grown by the support (+ 2 nodes for the spline stencil), cut to the
   // solid's own bounds (grown likewise) if it has any.
   const Eigen::Vector3d grow = Eigen::Vector3d::Constant(h_ + offset + 2 * spacing);

@@ -56,10 +56,12 @@ class VolumeMap {
  public:
   enum class Quadrature { kShared, kDirect };
 
-  // Map of `surface` for particles inside `domain` (bounded: the container box). `spacing`: node
-  // spacing of the grid (m). `offset` (m, >= 0): the solid is grown by it for the density (F is
-  // replaced by F - offset), which keeps particle centres off the true surface: a particle at the
-  // wall sees more than half a kernel of solid and is pushed back before it reaches F = 0.
+  // Map of `surface` for particles inside `domain` (bounded: the container box). `kernel`: the
+  // kernel of the integral (the solver passes one of half the fluid's support, sph/dfsph.h).
+  // `spacing`: node spacing of the grid (m). `offset` (m, in [0, 2 h)): the solid is grown by it
+  // for the density (F is replaced by F - offset), which keeps particle centres off the true
+  // surface: a particle at the wall sees more than half a kernel of solid and is pushed back before
+  // it reaches F = 0.
   // Throws Error for an unbounded domain or invalid sizes.
   VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKernel& kernel, double spacing,
             double offset = 0.0, Quadrature quadrature = Quadrature::kShared);

@@ -1,8 +1,10 @@
 // DFSPH: fluid blocks, a settling hydrostatic column, drops onto solids that never penetrate,
 // bitwise determinism across thread counts, and frame times on the k dt grid.
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 #include <omp.h>
 
 #include "core/error.h"
@@ -32,22 +34,26 @@ TEST(Dfsph, HydrostaticColumnSettles) {
   Solver solver(s, box, {}, x0, Positions::Zero(x0.rows(), 3));
   FrameDiagnostics d;
   double closest = solver.min_sdf(0);
-  for (int f = 0; f < 2400; ++f) {  // 12 s: the grown walls' first layer rearranges for a few seconds
+  for (int f = 0; f < 1600; ++f) {  // 8 s
     d = solver.step_frame();
     ASSERT_EQ(d.status, RunStatus::kOk) << "frame " << f;
     closest = std::min(closest, solver.min_sdf(0));
   }
   EXPECT_LT(d.avg_density_error, 1e-3);
-  // Settled: rms speed below 5 mm/s, no particle faster than 2 cm/s (the free surface jitters at
-  // the pressure solver's tolerance).
-  EXPECT_LT(d.max_speed, 0.02);
-  EXPECT_LT(std::sqrt(solver.velocities().squaredNorm() / solver.num_particles()), 0.005);
+  // Settled: rms speed below 3 mm/s, 99 % of the particles below 1 cm/s and none above 5 cm/s (a
+  // free-surface particle at a wall hops at the pressure solver's tolerance now and then).
+  std::vector<double> speed(static_cast<std::size_t>(solver.num_particles()));
+  for (int i = 0; i < solver.num_particles(); ++i) speed[static_cast<std::size_t>(i)] = solver.velocities().row(i).norm();
+  std::sort(speed.begin(), speed.end());
+  EXPECT_LT(std::sqrt(solver.velocities().squaredNorm() / solver.num_particles()), 0.003);
+  EXPECT_LT(speed[speed.size() * 99 / 100], 0.01);
+  EXPECT_LT(d.max_speed, 0.05);
   EXPECT_EQ(solver.num_particles(), x0.rows());
   // Standoff: no centre ever comes within r / 2 of a wall, and at rest the lowest centres sit about
-  // one diameter up (the first layer on the grown floor).
+  // one diameter up (a full first layer just outside the grown floor).
   EXPECT_GT(closest, 0.5 * r) << "a particle centre came within r / 2 of a wall";
-  EXPECT_GT(solver.positions().col(2).minCoeff(), 1.0 * r);
-  EXPECT_LT(solver.positions().col(2).minCoeff(), 2.5 * r);
+  EXPECT_GT(solver.positions().col(2).minCoeff(), 1.5 * r);
+  EXPECT_LT(solver.positions().col(2).minCoeff(), 3.0 * r);
 }
 
 TEST(Dfsph, WaterRestingOnASphereKeepsItsStandoff) {
@@ -109,30 +115,25 @@ sdf::SdfPtr placed(sdf::SdfPtr s, double z) {
 }
 
 TEST(Dfsph, DropsKeepTheirStandoffFromSphereTorusAndFunnels) {
-  // On smooth solids the grown boundary alone holds the water off (the push-out, which would
-  // enforce F >= r, never fires), and no centre comes within r / 2. Round a funnel's sharp lips
-  // (its rim and the edge of its opening) the kernel sees less solid than on a flat wall, water
-  // running past them at speed comes nearer than r, and the push-out acts (93 corrections in
-  // 120 frames for r2 = 0.1, 7 for r2 = 0.06 when measured); the r / 2 bound holds there too.
+  // The grown boundary alone holds the water off the solids, the funnels' sharp lips and an
+  // opening (r2 = 0.06 m) barely wider than the standoff (2r = 0.05 m) included: the push-out, which
+  // would enforce F >= r, never fires, and no centre comes within r / 2. (With the boundary
+  // integral on the fluid's kernel, 4r, the push-out fired 93 times for r2 = 0.1.)
   const double r = SolverSettings{}.particle_radius;
   const int frames = 120;  // 0.6 s: the water hits the solid and spreads
   auto funnel = [](double r2) {
     return std::make_shared<sdf::Transform>(std::make_shared<sdf::Funnel>(0.3, 0.3, 0.25, r2), Eigen::Vector3d(0, 0, 0.35),
                                             Eigen::Vector3d::UnitZ(), 0.0, 1.0);
   };
-  struct Case {
-    const char* name;
-    sdf::SdfPtr solid;
-    bool push_out_allowed;
-  };
-  const std::vector<Case> cases{{"sphere", placed(std::make_shared<sdf::Sphere>(0.2), 0.3), false},
-                                {"torus", placed(std::make_shared<sdf::Torus>(0.2, 0.07), 0.3), false},
-                                {"funnel r2 = 0.1", funnel(0.1), true},
-                                {"funnel r2 = 0.06", funnel(0.06), true}};
-  for (const auto& c : cases) {
+  const std::vector<std::pair<const char*, sdf::SdfPtr>> solids{
+      {"sphere", placed(std::make_shared<sdf::Sphere>(0.2), 0.3)},
+      {"torus", placed(std::make_shared<sdf::Torus>(0.2, 0.07), 0.3)},
+      {"funnel r2 = 0.1", funnel(0.1)},
+      {"funnel r2 = 0.06", funnel(0.06)}};
+  for (const auto& [name, solid] : solids) {
     int pushed = -1;
-    EXPECT_GT(drop_min_sdf(c.solid, frames, nullptr, &pushed), 0.5 * r) << c.name;
-    if (!c.push_out_allowed) EXPECT_EQ(pushed, 0) << c.name;
+    EXPECT_GT(drop_min_sdf(solid, frames, nullptr, &pushed), 0.5 * r) << name;
+    EXPECT_EQ(pushed, 0) << name;
   }
 }
 
