@@ -15,6 +15,12 @@ add_test(NAME cli.simulate_small_scene
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.simulate_small_scene PROPERTIES LABELS fast ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "small.h5: 11 frames, .* status ok")
+set_tests_properties(cli.simulate_small_scene PROPERTIES FIXTURES_SETUP small_trajectory)
+add_test(NAME cli.contact_small_scene
+         COMMAND surfsup contact ${cli_out}/small.h5 --settled 0.02 --csv ${cli_out}/small_contact.csv
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.contact_small_scene PROPERTIES LABELS fast FIXTURES_REQUIRED small_trajectory
+                     PASS_REGULAR_EXPRESSION "floor: lowest particle centre after 0.02 s +0\\.[0-9]+ m.*surface: smallest F.*water above")
 
 # The learned-simulator pipeline end to end on the tiny dataset, in a scratch folder (relative
 # paths of the recipes resolve there): generate -> train -> rollout -> evaluate.
