@@ -15,6 +15,7 @@
 //   num_velocities = 5
 //   wall_features = true
 //   sdf_gradient_taper = false         # surfsup: grad F tapered to 0 at F = R (model/features.h)
+//   edge_envelope = false              # messages weighted by a smooth cutoff of |d| / R (model/envelope.h)
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]
 //   steps = 60000                      # optimiser steps in all (a resumed run continues to it)
@@ -97,7 +98,7 @@ Recipe parse_recipe(const fs::path& path) {
 
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
-                "sdf_gradient_taper", "surface_particles"});
+                "sdf_gradient_taper", "edge_envelope", "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
   } catch (const Error& e) {
@@ -120,6 +121,7 @@ Recipe parse_recipe(const fs::path& path) {
   m.check_range("message_passing", r.gnn.message_passing, 0, 100);
   r.gnn.mlp_hidden_layers = static_cast<int>(m.integer_or("mlp_hidden_layers", r.gnn.mlp_hidden_layers));
   m.check_range("mlp_hidden_layers", r.gnn.mlp_hidden_layers, 0, 10);
+  r.gnn.edge_envelope = m.boolean_or("edge_envelope", false);
   r.surface_particles = static_cast<int>(m.integer_or("surface_particles", r.mode == model::FeatureMode::kGnsBaseline ? 2000 : 0));
   if (r.mode == model::FeatureMode::kGnsBaseline) m.check_range("surface_particles", r.surface_particles, 1, 1000000);
   else if (m.has("surface_particles")) m.fail_at("surface_particles", "only the gns_baseline kind has surface particles");
@@ -187,6 +189,7 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
          fa.wall_features == fb.wall_features && fa.sdf_gradient_taper == fb.sdf_gradient_taper && fa.container_lo == fb.container_lo &&
          fa.container_hi == fb.container_hi && a.gnn.latent == b.gnn.latent &&
          a.gnn.message_passing == b.gnn.message_passing && a.gnn.mlp_hidden_layers == b.gnn.mlp_hidden_layers &&
+         a.gnn.edge_envelope == b.gnn.edge_envelope &&
          a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&
          a.surface_particles == b.surface_particles;
 }

@@ -32,6 +32,7 @@ void write_config(io::Group& g, const ModelConfig& c) {
   g.set_attr("node_in", static_cast<std::int64_t>(c.gnn.node_in));
   g.set_attr("edge_in", static_cast<std::int64_t>(c.gnn.edge_in));
   g.set_attr("out_dim", static_cast<std::int64_t>(c.gnn.out_dim));
+  g.set_attr("edge_envelope", c.gnn.edge_envelope ? 1 : 0);
   g.set_attr("acc_mean", as_vec(c.acc_mean));
   g.set_attr("acc_std", as_vec(c.acc_std));
   g.set_attr("dt", c.dt);
@@ -57,6 +58,8 @@ ModelConfig read_config(const io::Group& g, const std::string& file) {
   c.gnn.node_in = g.get_attr<std::int64_t>("node_in");
   c.gnn.edge_in = g.get_attr<std::int64_t>("edge_in");
   c.gnn.out_dim = g.get_attr<std::int64_t>("out_dim");
+  // Absent in files written before the envelope existed: those models aggregate plain sums.
+  c.gnn.edge_envelope = g.has_attr("edge_envelope") && g.get_attr<int>("edge_envelope") != 0;
   c.acc_mean = as_vector3(g, "acc_mean", file);
   c.acc_std = as_vector3(g, "acc_std", file);
   c.dt = g.get_attr<double>("dt");

@@ -78,6 +78,7 @@ struct NodeFeatureLayout {
 };
 
 inline constexpr Eigen::Index kEdgeFeatureDim = 4;
+inline constexpr Eigen::Index kEdgeNormColumn = 3;  // |d| (in units of R)
 
 struct FeatureInputs {
   std::span<const Positions> history;            // num_velocities + 1 frames, each N x 3

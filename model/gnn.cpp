@@ -12,6 +12,7 @@
 #include "ad/layer_norm.h"
 #include "ad/linear.h"
 #include "ad/scatter_add.h"
+#include "model/envelope.h"
 #include "core/error.h"
 
 namespace surfsup::model {
@@ -170,11 +171,14 @@ void GnnConfig::validate() const {
   if (node_in <= 0) fail("GnnConfig: node_in {} must be positive", node_in);
   if (edge_in <= 0) fail("GnnConfig: edge_in {} must be positive", edge_in);
   if (out_dim <= 0) fail("GnnConfig: out_dim {} must be positive", out_dim);
+  if (edge_envelope && edge_in <= kEdgeNormColumn)
+    fail("GnnConfig: edge_envelope reads |d| from edge feature column {}, but edge_in is {}", kEdgeNormColumn, edge_in);
 }
 
 template <class T>
 std::size_t GnnWorkspace<T>::bytes() const {
-  std::size_t b = senders.bytes() + receivers.bytes() + tiles.capacity() * sizeof(detail::EdgeTile);
+  std::size_t b = senders.bytes() + receivers.bytes() + tiles.capacity() * sizeof(detail::EdgeTile) +
+                  (edge_weight.capacity() + d_edge_weight.capacity()) * sizeof(T);
   for (const auto* mats : {&node_latents, &edge_latents, &node_inputs}) {
     for (const ad::RowBuffer<T>& m : *mats) b += mat_bytes(m);
   }
@@ -298,12 +302,17 @@ void Gnn<T>::edge_block_forward(const ad::ParamBuffer<T>& params, int m, const a
       msg.row(r).array() = (zr - mean) * rstd * gain.row(0).array() + beta.row(0).array();
       e_next.row(k0 + r) = e.row(k0 + r) + msg.row(r);
     }
-    // The tile's receivers: agg = sum of their messages, in edge order.
+    // The tile's receivers: agg = sum of their (enveloped) messages, in edge order.
+    const bool weighted = config_.edge_envelope;
     for (Index i = t.node_begin; i < t.node_end; ++i) {
       const auto [r0, r1] = receiver_rows(ws.receivers, t, i);
       auto agg = x.row(i).head(L);
       agg.setZero();
-      for (Index r = r0; r < r1; ++r) agg += msg.row(r);
+      if (weighted) {
+        for (Index r = r0; r < r1; ++r) agg += ws.edge_weight[static_cast<std::size_t>(k0 + r)] * msg.row(r);
+      } else {
+        for (Index r = r0; r < r1; ++r) agg += msg.row(r);
+      }
     }
   }
 }
@@ -344,10 +353,23 @@ void Gnn<T>::edge_block_backward(const ad::ParamBuffer<T>& params, int m, const 
       const detail::EdgeTile& t = ws.tiles[ti];
       const Index k0 = t.edge_begin;
       const Index n = t.edge_end - t.edge_begin;
-      // dL/d(msg) = dL/de_{m+1} + dL/d(agg)[receiver].
+      // dL/d(msg) = dL/de_{m+1} + u dL/d(agg)[receiver]; with the envelope also dL/du += msg .
+      // dL/d(agg)[receiver], msg rebuilt exactly from the saved LayerNorm input and statistics.
       auto d_msg = s.out.topRows(n);
-      for (Index r = 0; r < n; ++r) {
-        d_msg.row(r) = ws.d_edge.row(k0 + r) + d_agg.row(receivers[static_cast<std::size_t>(k0 + r)]);
+      if (config_.edge_envelope) {
+        const auto beta = params.view(mlp.norm_bias_slice());
+        for (Index r = 0; r < n; ++r) {
+          const auto k = static_cast<std::size_t>(k0 + r);
+          const auto da = d_agg.row(receivers[k]);
+          const auto msg = (saved.pre_norm.row(k0 + r).array() - saved.mean[k]) * saved.rstd[k] * gain.row(0).array() +
+                           beta.row(0).array();
+          ws.d_edge_weight[k] += (msg * da.array()).sum();
+          d_msg.row(r) = ws.d_edge.row(k0 + r) + ws.edge_weight[k] * da;
+        }
+      } else {
+        for (Index r = 0; r < n; ++r) {
+          d_msg.row(r) = ws.d_edge.row(k0 + r) + d_agg.row(receivers[static_cast<std::size_t>(k0 + r)]);
+        }
       }
       // Back through LayerNorm (as ad::layer_norm_vjp).
       ad::RowBuffer<T>* cur = &s.d;
@@ -459,6 +481,10 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
   if (training) ensure_size(ws.edge_blocks, static_cast<std::size_t>(M));
   prepare_tile_scratch(ws.tile_scratch, ws.max_tile_rows, L, H);
 
+  if (config_.edge_envelope) {
+    ws.edge_weight.resize(static_cast<std::size_t>(num_edges));
+    for (Index k = 0; k < num_edges; ++k) ws.edge_weight[static_cast<std::size_t>(k)] = edge_envelope(edge_feats(k, kEdgeNormColumn));
+  }
   ws.node_latents[0].resize(n, L);
   ws.edge_latents[0].resize(num_edges, L);
   node_encoder_.forward(params, node_feats, ws.node_encoder, ws.node_latents[0]);
@@ -528,6 +554,7 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
     decoder_.vjp(params, ws.node_latents[static_cast<std::size_t>(M)], ws.decoder, dL_dout, ws.d_node, dL_dparams);
   });
   zero(ws.d_edge, num_edges, L);
+  if (config_.edge_envelope) ws.d_edge_weight.assign(static_cast<std::size_t>(num_edges), T(0));
   ws.d_first_layer.resize(num_edges, L);
   prepare_tile_scratch(ws.tile_scratch, ws.max_tile_rows, L, static_cast<std::size_t>(config_.mlp_hidden_layers));
   ws.d_from_receiver.resize(n, L);
@@ -558,6 +585,11 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   with_scratch(ws.edge_vjp_scratch, ws.edge_encoder, [&] {
     edge_encoder_.vjp(params, edge_feats, ws.edge_encoder, ws.d_edge, dL_dedge_feats, dL_dparams);
   });
+  if (config_.edge_envelope && dL_dedge_feats) {
+    for (Index k = 0; k < num_edges; ++k)
+      (*dL_dedge_feats)(k, kEdgeNormColumn) +=
+          ws.d_edge_weight[static_cast<std::size_t>(k)] * edge_envelope_derivative(edge_feats(k, kEdgeNormColumn));
+  }
 }
 
 template struct GnnWorkspace<float>;

@@ -7,6 +7,8 @@
 //     msg_m   = edge_mlp_m([e_m, v_m[receiver], v_m[sender]])       E x L
 //     e_{m+1} = e_m + msg_m
 //     agg_m   = sum of msg_m over each node's incoming edges        N x L
+//               (with edge_envelope: of u(|d|) msg_m, u the smooth cutoff of model/envelope.h
+//               read from the edge features' column kEdgeNormColumn, |d| / R)
 //     v_{m+1} = v_m + node_mlp_m([agg_m, v_m])
 //   out = decoder(v_M)                                 N x out_dim (normalised acceleration)
 // Every MLP has mlp_hidden_layers hidden layers of width L with ReLU; all but the decoder end in
@@ -56,6 +58,9 @@ struct GnnConfig {
   ad::Index node_in = 0;         // node feature width (FeatureBuilder::node_dim())
   ad::Index edge_in = kEdgeFeatureDim;
   ad::Index out_dim = 3;
+  // Weight each message in the aggregation by u(|d| / R) (model/envelope.h), so that a step is
+  // smooth where edges enter or leave the graph. Off reproduces the models trained before it.
+  bool edge_envelope = false;
 
   // The shipped configuration (L = 64, M = 5) and the paper's (L = 128, M = 10).
   static GnnConfig small(ad::Index node_in);
@@ -125,6 +130,7 @@ struct GnnWorkspace {
   std::vector<detail::EdgeBlockSaved<T>> edge_blocks;   // per block (training only)
   std::vector<detail::EdgeTileScratch<T>> tile_scratch;  // per OpenMP thread
   std::vector<detail::EdgeBlockGrads<T>> grad_chunks;    // per chunk of tiles
+  std::vector<T> edge_weight, d_edge_weight;             // envelope u per edge and dL/du (E)
   // Backward scratch.
   ad::RowBuffer<T> d_node, d_edge, d_first_layer, d_node_inputs, d_from_receiver, d_from_sender;
   ad::MlpWorkspace<T> edge_vjp_scratch, node_vjp_scratch;  // shared VJP buffers of the MLPs
@@ -158,7 +164,8 @@ class Gnn {
 
   // After a kTraining forward with these node_feats and edge_feats: given dL_dout (N x out_dim),
   // adds dL/dparams into dL_dparams (params' layout) and dL/d(node_feats), dL/d(edge_feats) into
-  // the two matrices; any of the three may be null. Overwrites ws's backward scratch.
+  // the two matrices (with edge_envelope, dL/d(edge_feats) includes the envelope's dependence on
+  // the |d| column); any of the three may be null. Overwrites ws's backward scratch.
   void backward(const ad::ParamBuffer<T>& params, ad::ConstMatRef<T> node_feats, ad::ConstMatRef<T> edge_feats,
                 GnnWorkspace<T>& ws, ad::ConstMatRef<T> dL_dout, ad::ParamBuffer<T>* dL_dparams,
                 ad::OptMatRef<T> dL_dnode_feats, ad::OptMatRef<T> dL_dedge_feats) const;

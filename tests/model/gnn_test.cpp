@@ -13,6 +13,7 @@
 #include "ad/relu.h"
 #include "ad/scatter_add.h"
 #include "core/error.h"
+#include "model/envelope.h"
 #include "tests/ad/expect_vjp.h"
 #include "tests/model/scenes.h"
 
@@ -75,6 +76,10 @@ Mat<double> reference_mlp(const ad::Mlp<double>& mlp, const ParamBuffer<double>&
 
 Reference reference_forward(const Gnn<double>& gnn, const ParamBuffer<double>& p, const Mat<double>& node,
                             const Mat<double>& edge, const Graph& graph) {
+  // With the envelope, every message is scaled by u(|d| / R) before the sum by receiver.
+  Eigen::VectorXd u = Eigen::VectorXd::Ones(edge.rows());
+  if (gnn.config().edge_envelope)
+    for (Index k = 0; k < edge.rows(); ++k) u(k) = edge_envelope(edge(k, kEdgeNormColumn));
   Reference r;
   const Index n = node.rows(), num_edges = edge.rows(), L = gnn.config().latent;
   const ad::RowIndex senders(graph.senders, n), receivers(graph.receivers, n);
@@ -88,7 +93,8 @@ Reference reference_forward(const Gnn<double>& gnn, const ParamBuffer<double>& p
     const Mat<double> msg = reference_mlp(gnn.edge_mlp(m), p, x, r.min_abs_preactivation);
     e += msg;
     Mat<double> agg(n, L), y(n, 2 * L);
-    ad::scatter_add_forward<double>(msg, receivers, agg);
+    const Mat<double> weighted = u.asDiagonal() * msg;
+    ad::scatter_add_forward<double>(weighted, receivers, agg);
     ad::concat_forward<double>({agg, v}, y);
     v += reference_mlp(gnn.node_mlp(m), p, y, r.min_abs_preactivation);
   }
@@ -96,7 +102,11 @@ Reference reference_forward(const Gnn<double>& gnn, const ParamBuffer<double>& p
   return r;
 }
 
-GnnConfig tiny_config(Index node_in, Index latent = 6) { return GnnConfig{latent, 2, 2, node_in, kEdgeFeatureDim, 3}; }
+GnnConfig tiny_config(Index node_in, Index latent = 6, bool envelope = false) {
+  GnnConfig c{latent, 2, 2, node_in, kEdgeFeatureDim, 3};
+  c.edge_envelope = envelope;
+  return c;
+}
 
 // Node and edge features and the network's parameters as slices of one buffer.
 struct NetworkCase {
@@ -111,11 +121,11 @@ struct NetworkCase {
   Gnn<double> gnn;
 
   // n particles at one density (about 8 neighbours each).
-  explicit NetworkCase(std::uint64_t seed, Index n = 16, Index latent = 6)
+  explicit NetworkCase(std::uint64_t seed, Index n = 16, Index latent = 6, bool envelope = false)
       : in(make_inputs(fb, test::random_history(n, 6, 0.1, 0.2 * std::cbrt(n / 16.0), 2e-3, seed))),
         node_slice(at.add("node_feats", in.node.rows(), in.node.cols())),
         edge_slice(at.add("edge_feats", in.edge.rows(), in.edge.cols())),
-        gnn(at, tiny_config(fb.node_dim(), latent)) {
+        gnn(at, tiny_config(fb.node_dim(), latent, envelope)) {
     std::mt19937_64 rng(seed);
     ad::test::fill_random(at, rng);  // random biases and LayerNorm gains too
     at.view(node_slice) = in.node;
@@ -160,6 +170,54 @@ TEST(Gnn, GradientsOfParametersAndInputsMatchFiniteDifferences) {
         return ad::test::flat(c.forward(p, ws, ForwardMode::kInference));
       },
       [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); });
+}
+
+TEST(Gnn, EnvelopedAggregationEqualsTheUnfusedFormAndItsGradientsMatchFiniteDifferences) {
+  // The envelope weighs each message by u(|d| / R) in the sum by receiver: the fused tiles agree
+  // with the op-by-op network, and the gradients (through u into the edge features' |d| column
+  // too) match central differences.
+  // The first seed whose ReLU inputs all stay 1e-3 from their kink (as the plain test's seed 20).
+  std::uint64_t seed = 20;
+  while (seed < 200) {
+    const NetworkCase probe(seed, 16, 6, true);
+    if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
+    ++seed;
+  }
+  const NetworkCase c(seed, 16, 6, true);
+  GnnWorkspace<double> ws;
+  const Mat<double> out = c.forward(c.at, ws, ForwardMode::kInference);
+  const Reference ref = reference_forward(c.gnn, c.at, c.in.node, c.in.edge, c.in.graph);
+  EXPECT_LT(ad::test::max_rel_diff(out, ref.out), 1e-12);
+  const NetworkCase plain(seed);
+  GnnWorkspace<double> ws_plain;
+  EXPECT_GT(ad::test::max_rel_diff(out, plain.forward(plain.at, ws_plain, ForwardMode::kInference)), 1e-3);
+  ASSERT_GT(ref.min_abs_preactivation, 1e-3);
+  // Tolerance 1e-5: the envelope shrinks the edge encoder's gradients to a few 1e-6, where the
+  // differences' rounding shows (measured: at the worst entry, 2.7973e-6, the differences at steps
+  // 1e-4 and 1e-5 disagree by 1.6e-10, and the VJP lies 1.8e-11 from the former).
+  ad::test::expect_vjp_matches_fd(
+      c.at,
+      [&](const ParamBuffer<double>& p) {
+        GnnWorkspace<double> w;
+        return ad::test::flat(c.forward(p, w, ForwardMode::kInference));
+      },
+      [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); }, {},
+      1e-5);
+}
+
+TEST(Gnn, EnvelopeIsOneAtZeroAndVanishesSmoothlyAtTheRadius) {
+  EXPECT_EQ(edge_envelope(0.0), 1.0);
+  EXPECT_EQ(edge_envelope_derivative(0.0), 0.0);
+  EXPECT_NEAR(edge_envelope(1.0 - 1e-6), 0.0, 1e-14);
+  EXPECT_EQ(edge_envelope(1.0), 0.0);
+  EXPECT_EQ(edge_envelope(1.5), 0.0);
+  EXPECT_NEAR(edge_envelope_derivative(1.0 - 1e-6), 0.0, 1e-9);
+  for (double x : {0.1, 0.35, 0.6, 0.9, 0.99}) {
+    const double h = 1e-6;
+    EXPECT_NEAR(edge_envelope_derivative(x), (edge_envelope(x + h) - edge_envelope(x - h)) / (2 * h), 1e-8) << x;
+    EXPECT_GT(edge_envelope(x), 0.0);
+    EXPECT_LT(edge_envelope(x), 1.0);
+  }
 }
 
 // Gradients of everything (parameters, node and edge features) from one backward, flattened.

@@ -177,11 +177,14 @@ TEST(Simulator, BaselineStepEqualsTheNetworkOverAllSurfaceParticles) {
 // step_vjp against finite differences of step(), as a function of [history (flattened); theta].
 // container_hi_x < 1 moves the container's x = hi wall into the particle cloud (x in [0.4, 0.6]),
 // so that the projection clamps some particles to it.
-void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false) {
-  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}", to_string(mode), project, container_hi_x, taper));
+void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false,
+                                bool envelope = false) {
+  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}", to_string(mode), project,
+                           container_hi_x, taper, envelope));
   ModelConfig config = small_config(mode);
   config.features.container_hi.x() = container_hi_x;
   config.features.sdf_gradient_taper = taper;
+  config.gnn.edge_envelope = envelope;
   Model<double> model(config);
   model.init(4);
   const sdf::SdfPtr surface = sphere();
@@ -264,6 +267,65 @@ TEST(Simulator, StepVjpWithProjectionOntoTheContainerMatchesFiniteDifferences) {
 }
 TEST(Simulator, StepVjpWithTheGradientTaperMatchesFiniteDifferences) {
   expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 1.0, true);
+}
+
+TEST(Simulator, StepVjpWithTheEnvelopeMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 1.0, true, true);
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 1.0, false, true);
+}
+
+// A particle pair whose distance crosses R, everything else far away: with the envelope the step
+// is continuous there (the jump across R is as small as the move) and the adjoint at R agrees with
+// central differences whose stencil straddles R; without it the edge's message jumps in.
+TEST(Simulator, EnvelopedStepIsSmoothWhereAnEdgeCrossesR) {
+  for (const bool envelope : {true, false}) {
+    SCOPED_TRACE(envelope ? "envelope" : "plain sums");
+    ModelConfig config = small_config();
+    config.features.sdf_gradient_taper = true;
+    config.gnn.edge_envelope = envelope;
+    Model<double> model(config);
+    model.init(3);
+    const double R = config.features.radius;
+    const int frames = config.features.num_velocities + 1;
+    // Particle 0 at rest at (0.5, 0.5, 0.8); particle 1 approaching it along x, its current
+    // distance R + s (s the argument), 1 mm per frame.
+    const auto history = [&](double s) {
+      std::vector<Positions> h(static_cast<std::size_t>(frames), Positions(2, 3));
+      for (int k = 0; k < frames; ++k) {
+        h[static_cast<std::size_t>(k)].row(0) << 0.5, 0.5, 0.8;
+        h[static_cast<std::size_t>(k)].row(1) << 0.5 + R + s + 1e-3 * (frames - 1 - k), 0.5, 0.8;
+      }
+      return h;
+    };
+    Simulator<double> sim(model, nullptr);
+    Positions inside, outside;
+    sim.step(history(-1e-9), inside);
+    sim.step(history(1e-9), outside);
+    const double jump = (inside - outside).cwiseAbs().maxCoeff();
+    if (!envelope) {
+      EXPECT_GT(jump, 1e-7);
+      continue;
+    }
+    EXPECT_LT(jump, 1e-8);  // particle 1 itself moved by 2e-9 between the two steps
+    // d(step)/ds at s = 0 by central differences over [-h, h] against the adjoint (all frames of
+    // particle 1 move with s).
+    const double h = 1e-6;
+    Positions plus, minus;
+    sim.step(history(h), plus);
+    sim.step(history(-h), minus);
+    const Positions fd = (plus - minus) / (2 * h);
+    const auto h0 = history(0.0);
+    for (int row = 0; row < 2; ++row)
+      for (int col = 0; col < 3; ++col) {
+        std::vector<Positions> dh(static_cast<std::size_t>(frames), Positions::Zero(2, 3));
+        Positions dnext = Positions::Zero(2, 3);
+        dnext(row, col) = 1.0;
+        sim.step_vjp(h0, dnext, dh, nullptr, {});
+        double ds = 0.0;
+        for (const Positions& d : dh) ds += d(1, 0);
+        EXPECT_NEAR(ds, fd(row, col), 1e-6 * (1.0 + std::abs(fd(row, col)))) << row << ", " << col;
+      }
+  }
 }
 
 // With sdf_gradient_taper a particle beyond R of the surface sees the constant SDF features

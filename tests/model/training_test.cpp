@@ -407,6 +407,23 @@ TEST(Checkpoint, GradientTaperRoundTripsAndDefaultsToOffInOlderFiles) {
   fs::remove(older);
 }
 
+// Likewise the envelope flag (write_bad_checkpoint leaves it out too).
+TEST(Checkpoint, EdgeEnvelopeRoundTripsAndDefaultsToOffInOlderFiles) {
+  ModelConfig config = tiny_config();
+  config.gnn.edge_envelope = true;
+  Model<float> m(config);
+  m.init(9);
+  const fs::path file = fs::temp_directory_path() / "surfsup_checkpoint_envelope.h5";
+  save_checkpoint(file, m);
+  EXPECT_TRUE(load_model(file).config().gnn.edge_envelope);
+  const fs::path older = fs::temp_directory_path() / "surfsup_checkpoint_no_envelope_attr.h5";
+  write_bad_checkpoint(older, m, "", 0);
+  EXPECT_FALSE(io::H5File::open(older, kModelSchema, kModelVersion).group("config").has_attr("edge_envelope"));
+  EXPECT_FALSE(load_model(older).config().gnn.edge_envelope);
+  fs::remove(file);
+  fs::remove(older);
+}
+
 TEST(Checkpoint, MismatchedOrCorruptFilesGiveNamedErrors) {
   Model<float> m(tiny_config());
   m.init(9);
