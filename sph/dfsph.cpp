@@ -9,6 +9,11 @@
 #include "sdf/primitives.h"
 
 namespace surfsup::sph {
+namespace {
+// A particle with fewer fluid and boundary neighbours than this is sparse (spray, films): the
+// divergence solve leaves it alone and the warm start skips it.
+constexpr int kSparseNeighbours = 20;
+}  // namespace
 
 const char* to_string(RunStatus s) {
   switch (s) {
@@ -219,7 +224,10 @@ void Solver::warm_start(double dt, std::vector<double>& acc) {
     return;
   }
   c_.resize(N);
-  for (std::size_t i = 0; i < N; ++i) c_[i] = 0.5 * scale * acc[i];
+  for (std::size_t i = 0; i < N; ++i) {
+    const bool sparse = search_.count(static_cast<int>(i)) + bnd_count_[i] < kSparseNeighbours;
+    c_[i] = sparse ? 0.0 : 0.5 * scale * acc[i];
+  }
   apply_stiffness(c_);
   acc = c_;
 }
@@ -229,7 +237,7 @@ int Solver::divergence_solve(double dt) {
   const std::size_t N = static_cast<std::size_t>(n);
   auto clamp_adv = [&] {
     for (std::size_t i = 0; i < N; ++i) {
-      const bool sparse = search_.count(static_cast<int>(i)) + bnd_count_[i] < 20;
+      const bool sparse = search_.count(static_cast<int>(i)) + bnd_count_[i] < kSparseNeighbours;
       adv_[i] = sparse ? 0.0 : std::max(adv_[i], 0.0);
     }
   };

@@ -13,7 +13,12 @@
 // settles), support h = 4r, tolerances: mean density error 0.01 %, mean divergence error per step
 // 0.1 %. In both solvers a stiffness c_i (m^2/s) changes velocities by
 //   dv_i = -sum_j V (c_i + c_j) grad W_ij - c_i sum_b grad psi_b,
-// and the warm start applies last step's accumulated c (scaled by dt / dt_previous) first.
+// and the warm start applies half of last step's accumulated c (scaled by dt / dt_previous) first,
+// except for sparse particles (fewer than 20 fluid and boundary neighbours, as the divergence
+// solver's clamp): their contacts are impulses, not a standing pressure, and re-applying a bounce's
+// stiffness in the next step made a lone particle trapped under a funnel gain energy at every
+// bounce (55 m/s in funnels test scene 73; 22.6 m/s without it, particle-frames above 8 m/s
+// 231 -> 23).
 //
 // Standoff (docs/architecture.md, "SPH standoff"): a fluid particle's centre keeps about one
 // particle diameter off every solid, container walls and surfaces alike, as in SPlisHSPlasH.
