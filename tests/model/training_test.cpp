@@ -389,37 +389,29 @@ TEST(Checkpoint, RoundTripKeepsConfigAndWeights) {
   fs::remove(file);
 }
 
-// The taper flag round-trips; a file without it (written before it existed, as
-// write_bad_checkpoint writes) is a model trained without it.
-TEST(Checkpoint, GradientTaperRoundTripsAndDefaultsToOffInOlderFiles) {
+// The flags added after the first models (the taper, the envelope) round-trip; a file without
+// them (written before they existed, as write_bad_checkpoint writes) is a model trained without.
+TEST(Checkpoint, LaterFlagsRoundTripAndDefaultToOffInOlderFiles) {
   ModelConfig config = tiny_config();
   config.features.sdf_gradient_taper = true;
-  Model<float> m(config);
-  m.init(9);
-  const fs::path file = fs::temp_directory_path() / "surfsup_checkpoint_taper.h5";
-  save_checkpoint(file, m);
-  EXPECT_TRUE(load_model(file).config().features.sdf_gradient_taper);
-  const fs::path older = fs::temp_directory_path() / "surfsup_checkpoint_no_taper_attr.h5";
-  write_bad_checkpoint(older, m, "", 0);  // copies every attribute but sdf_gradient_taper
-  EXPECT_FALSE(io::H5File::open(older, kModelSchema, kModelVersion).group("config").has_attr("sdf_gradient_taper"));
-  EXPECT_FALSE(load_model(older).config().features.sdf_gradient_taper);
-  fs::remove(file);
-  fs::remove(older);
-}
-
-// Likewise the envelope flag (write_bad_checkpoint leaves it out too).
-TEST(Checkpoint, EdgeEnvelopeRoundTripsAndDefaultsToOffInOlderFiles) {
-  ModelConfig config = tiny_config();
   config.gnn.edge_envelope = true;
   Model<float> m(config);
   m.init(9);
-  const fs::path file = fs::temp_directory_path() / "surfsup_checkpoint_envelope.h5";
+  const fs::path file = fs::temp_directory_path() / "surfsup_checkpoint_flags.h5";
   save_checkpoint(file, m);
-  EXPECT_TRUE(load_model(file).config().gnn.edge_envelope);
-  const fs::path older = fs::temp_directory_path() / "surfsup_checkpoint_no_envelope_attr.h5";
-  write_bad_checkpoint(older, m, "", 0);
-  EXPECT_FALSE(io::H5File::open(older, kModelSchema, kModelVersion).group("config").has_attr("edge_envelope"));
-  EXPECT_FALSE(load_model(older).config().gnn.edge_envelope);
+  const ModelConfig loaded = load_model(file).config();
+  EXPECT_TRUE(loaded.features.sdf_gradient_taper);
+  EXPECT_TRUE(loaded.gnn.edge_envelope);
+  const fs::path older = fs::temp_directory_path() / "surfsup_checkpoint_no_flags.h5";
+  write_bad_checkpoint(older, m, "", 0);  // copies every attribute but the two flags
+  {
+    const io::H5File h = io::H5File::open(older, kModelSchema, kModelVersion);
+    EXPECT_FALSE(h.group("config").has_attr("sdf_gradient_taper"));
+    EXPECT_FALSE(h.group("config").has_attr("edge_envelope"));
+  }
+  const ModelConfig old = load_model(older).config();
+  EXPECT_FALSE(old.features.sdf_gradient_taper);
+  EXPECT_FALSE(old.gnn.edge_envelope);
   fs::remove(file);
   fs::remove(older);
 }
