@@ -24,7 +24,7 @@
 // and nodes with F < -(h + 2 spacing) get psi = 1 without quadrature.
 //
 // Where the node spacing is a whole multiple of d (the solver's set-up: spacing r, d = h / 8 =
-// r / 2), the balls of all nodes sample one fine lattice. Quadrature::kShared tabulates F on it
+// r / 4 with the boundary kernel's h = 2r), the balls of all nodes sample one fine lattice. Quadrature::kShared tabulates F on it
 // once and evaluates F(x + s) itself only where the tabulated value lies within d / 2 (plus a
 // margin of 1e-4 d) of the indicator's ramp; elsewhere clamp(1/2 - F / d, 0, 1) is exactly 0 or 1,
 // as the direct evaluation gives, so the map is bitwise that of Quadrature::kDirect, which
