@@ -4,7 +4,6 @@
 
 #include "apps/training_data.h"
 #include "core/error.h"
-#include "core/toml_reader.h"
 #include "sdf/surface_toml.h"
 
 namespace surfsup::apps {
@@ -84,10 +83,7 @@ LearnedRollout rollout_from_trajectory(const model::Model<float>& m, const sph::
   const int max_steps = frames - 1 - K;
   if (steps < 0) steps = max_steps;
   LearnedRollout r;
-  if (!truth.surface_toml.empty()) {
-    const toml::table doc = parse_toml(truth.surface_toml, "trajectory:/surface");
-    r.surface = sdf::parse_surface(TomlReader(doc, "trajectory:/surface", "").sub("surface"));
-  }
+  r.surface = truth.surface();
   for (int k = 0; k <= K; ++k) r.history.push_back(frame_of(truth.positions, k));
   r.first_frame = K;
   const auto particles = baseline_particles(m, r.surface.get());

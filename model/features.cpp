@@ -144,7 +144,7 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
     const auto ue = static_cast<std::size_t>(e);
     const Eigen::RowVector3d d = (p.row(graph.senders[ue]) - p.row(graph.receivers[ue])) * inv_r;
     edge.row(e).template head<3>() = d.cast<T>();
-    edge(e, 3) = static_cast<T>(d.norm());
+    edge(e, kEdgeNormColumn) = static_cast<T>(d.norm());
   }
 }
 
@@ -225,7 +225,7 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
     const Eigen::RowVector3d d = (p.row(s) - p.row(r)) * inv_r;
     const double norm = d.norm();
     Eigen::RowVector3d gd = dL_dedge.row(e).template head<3>().template cast<double>();
-    if (norm > 0) gd += static_cast<double>(dL_dedge(e, 3)) / norm * d;
+    if (norm > 0) gd += static_cast<double>(dL_dedge(e, kEdgeNormColumn)) / norm * d;
     gd *= inv_r;
     dL_dp.row(s) += gd;
     dL_dp.row(r) -= gd;

@@ -4,25 +4,16 @@
 #include <cmath>
 
 #include "core/error.h"
-#include "core/toml_reader.h"
-#include "sdf/surface_toml.h"
 
 namespace surfsup::sph {
 
 std::vector<ContactFrame> contact_series(const Trajectory& t, double above_height) {
   const int frames = t.num_frames(), n = t.num_particles();
   if (frames < 1 || n < 1) fail("contact statistics: the trajectory has no frames or no particles");
-  sdf::SdfPtr surface;
-  if (!t.surface_toml.empty()) {
-    const toml::table doc = parse_toml(t.surface_toml, "trajectory surface");
-    surface = sdf::parse_surface(TomlReader(doc, "trajectory surface", "").sub("surface"));
-  }
+  const sdf::SdfPtr surface = t.surface();
   const double dt = t.settings.frame_dt;
   const Eigen::Vector3d lo = t.container_min, hi = t.container_max;
-  auto pos = [&](int f, int i) {
-    const float* p = t.positions.data.data() + (static_cast<std::size_t>(f) * n + i) * 3;
-    return Eigen::Vector3d(p[0], p[1], p[2]);
-  };
+  auto pos = [&t](int f, int i) { return t.position(f, i); };
   std::vector<ContactFrame> out(static_cast<std::size_t>(frames));
 #pragma omp parallel for schedule(dynamic, 4)
   for (int f = 0; f < frames; ++f) {

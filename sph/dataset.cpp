@@ -21,6 +21,7 @@
 #include "core/toml_reader.h"
 #include "core/version.h"
 #include "sdf/csg.h"
+#include "sdf/primitives.h"
 #include "sdf/surface_toml.h"
 #include "sdf/transform.h"
 #include "sph/trajectory.h"
@@ -46,8 +47,7 @@ struct DatasetRecipe {
     Eigen::Vector3d velocity_min = Eigen::Vector3d::Zero(), velocity_max = Eigen::Vector3d::Zero();
     int blocks_lo = 1, blocks_hi = 1;
   };
-  Fluid fluid;
-  std::map<std::string, Fluid> split_fluid;
+  std::map<std::string, Fluid> split_fluid;  // per split in `splits`
   std::string kind;
   std::vector<std::string> types;
   Eigen::Vector3d pos_min, pos_max;
@@ -151,9 +151,9 @@ DatasetRecipe parse_recipe(const fs::path& path) {
   R.container = {vec3(c, "min"), vec3(c, "max")};
 
   const TomlReader f = root.sub("fluid");
-  R.fluid = parse_fluid(f, DatasetRecipe::Fluid{}, true);
+  const DatasetRecipe::Fluid fluid = parse_fluid(f, DatasetRecipe::Fluid{}, true);
   for (const auto& [split, n] : R.splits)
-    R.split_fluid[split] = f.has(split) ? parse_fluid(f.sub(split), R.fluid, false) : R.fluid;
+    R.split_fluid[split] = f.has(split) ? parse_fluid(f.sub(split), fluid, false) : fluid;
 
   const TomlReader s = root.sub("surface");
   s.allow_only({"kind", "types", "position_min", "position_max", "rotate", "ranges"});
@@ -299,38 +299,36 @@ struct Moments {  // per-dimension running sums (double, serial)
   }
 };
 
-// Adds scene t to split statistics st (a struct with particles, speed and near-solid sums): the
-// scene's particle count, its mean initial speed (frames 0-1), the speeds (m/s) of every 10th frame
-// and the share of particles there within 4r of the surface or a wall.
-template <class Stats>
-void add_scene_statistics(const Trajectory& t, Stats& st) {
+// Per-split statistics of the scenes, for index.json.
+struct SplitStats {
+  std::vector<double> particles;
+  double speed0_sum = 0, speed0_max = 0, speed_sum = 0, speed_max = 0, speed_count = 0;
+  double near = 0, near_count = 0;
+};
+
+// Adds scene t to st: its particle count, its mean initial speed (frames 0-1), the speeds (m/s) of
+// every 10th frame and the share of particles there within 4r of the surface or a wall.
+void add_scene_statistics(const Trajectory& t, SplitStats& st) {
   const int n = t.num_particles(), frames = t.num_frames();
   st.particles.push_back(n);
   if (frames < 2 || n < 1) return;
-  sdf::SdfPtr surface;
-  if (!t.surface_toml.empty()) {
-    const toml::table doc = parse_toml(t.surface_toml, "trajectory surface");
-    surface = sdf::parse_surface(TomlReader(doc, "trajectory surface", "").sub("surface"));
-  }
+  const sdf::SdfPtr surface = t.surface();
+  const sdf::Container walls(t.container_min, t.container_max);
   const double dt = t.settings.frame_dt, near = 4.0 * t.settings.particle_radius;
-  auto pos = [&](int f, int i) {
-    const float* p = t.positions.data.data() + (static_cast<std::size_t>(f) * n + i) * 3;
-    return Eigen::Vector3d(p[0], p[1], p[2]);
-  };
   double s0 = 0;
-  for (int i = 0; i < n; ++i) s0 += (pos(1, i) - pos(0, i)).norm() / dt;
+  for (int i = 0; i < n; ++i) s0 += (t.position(1, i) - t.position(0, i)).norm() / dt;
   st.speed0_sum += s0 / n;
   st.speed0_max = std::max(st.speed0_max, s0 / n);
   for (int f = 1; f < frames; f += 10)
     for (int i = 0; i < n; ++i) {
-      const Eigen::Vector3d x = pos(f, i);
-      const double v = (x - pos(f - 1, i)).norm() / dt;
+      const Eigen::Vector3d x = t.position(f, i);
+      const double v = (x - t.position(f - 1, i)).norm() / dt;
       st.speed_sum += v;
       st.speed_max = std::max(st.speed_max, v);
       st.speed_count += 1;
-      double F = std::min({x.x() - t.container_min.x(), t.container_max.x() - x.x(), x.y() - t.container_min.y(),
-                           t.container_max.y() - x.y(), x.z() - t.container_min.z(), t.container_max.z() - x.z()});
-      if (surface) F = std::min(F, surface->eval(sdf::Vec3<double>(x.x(), x.y(), x.z()), -1));
+      const sdf::Vec3<double> q(x.x(), x.y(), x.z());
+      double F = walls.eval(q, -1);
+      if (surface) F = std::min(F, surface->eval(q, -1));
       st.near += F < near;
       st.near_count += 1;
     }
@@ -400,11 +398,6 @@ GenerateSummary generate_dataset(const fs::path& recipe, const GenerateOptions& 
   nlohmann::json index = {{"name", R.name}, {"recipe", R.file}, {"frames", R.frames}, {"dt", 0.005},
                           {"particle_radius", R.radius}, {"software_version", kVersion}};
   Moments vel, acc;
-  struct SplitStats {
-    std::vector<double> particles;
-    double speed0_sum = 0, speed0_max = 0, speed_sum = 0, speed_max = 0, speed_count = 0;
-    double near = 0, near_count = 0;
-  };
   std::map<std::string, SplitStats> stats;
   for (const Job& j : all) {
     if (!fs::exists(j.file)) continue;
@@ -413,16 +406,11 @@ GenerateSummary generate_dataset(const fs::path& recipe, const GenerateOptions& 
                                         {"particles", t.num_particles()}, {"frames", t.num_frames()}});
     add_scene_statistics(t, stats[j.split]);
     if (j.split != "train") continue;
-    const std::size_t n = t.positions.dims[1];
-    auto at = [&](int f, std::size_t i) {
-      const float* p = t.positions.data.data() + (static_cast<std::size_t>(f) * n + i) * 3;
-      return Eigen::Vector3d(p[0], p[1], p[2]);
-    };
     for (int f = 1; f < t.num_frames(); ++f)
-      for (std::size_t i = 0; i < n; ++i) {
-        const Eigen::Vector3d v1 = at(f, i) - at(f - 1, i);
+      for (int i = 0; i < t.num_particles(); ++i) {
+        const Eigen::Vector3d v1 = t.position(f, i) - t.position(f - 1, i);
         vel.add(v1);
-        if (f >= 2) acc.add(v1 - (at(f - 1, i) - at(f - 2, i)));
+        if (f >= 2) acc.add(v1 - (t.position(f - 1, i) - t.position(f - 2, i)));
       }
   }
   index["velocity"] = vel.json();

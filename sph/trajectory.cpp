@@ -3,6 +3,7 @@
 #include "sdf/surface_toml.h"
 
 #include "core/error.h"
+#include "core/toml_reader.h"
 #include "core/version.h"
 
 namespace surfsup::sph {
@@ -33,6 +34,12 @@ void Trajectory::append(const Solver& solver, const FrameDiagnostics& d) {
   divergence_iterations.push_back(d.divergence_iterations);
   pushed_out.push_back(d.pushed_out);
   status = to_string(d.status);
+}
+
+sdf::SdfPtr Trajectory::surface() const {
+  if (surface_toml.empty()) return nullptr;
+  const toml::table doc = parse_toml(surface_toml, "trajectory:/surface");
+  return sdf::parse_surface(TomlReader(doc, "trajectory:/surface", "").sub("surface"));
 }
 
 Trajectory start_trajectory(const Scene& scene, const Solver& solver) {

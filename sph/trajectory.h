@@ -41,6 +41,14 @@ struct Trajectory {
 
   int num_frames() const { return static_cast<int>(positions.dims[0]); }
   int num_particles() const { return static_cast<int>(positions.dims[1]); }
+  // Particle i's position at frame f (m). No bounds check.
+  Eigen::Vector3d position(int frame, int i) const {
+    const float* p = positions.data.data() + (static_cast<std::size_t>(frame) * positions.dims[1] + i) * 3;
+    return {p[0], p[1], p[2]};
+  }
+  // The rigid surfaces (their union) rebuilt from surface_toml; null if there are none. Error if the
+  // text does not parse.
+  sdf::SdfPtr surface() const;
   // Appends the solver's current positions, time and the frame's diagnostics.
   void append(const Solver& solver, const FrameDiagnostics& d);
 };
