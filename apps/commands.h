@@ -13,6 +13,7 @@ void add_rollout_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_probe_command(CLI::App& app);
 void add_design_command(CLI::App& app);
+void add_landscape_command(CLI::App& app);
 void add_contact_command(CLI::App& app);
 
 }  // namespace surfsup::apps

@@ -3,13 +3,12 @@
 // results/<problem>/ (design/run.h). Ctrl-C stops after the evaluation under way, with every
 // output written; --resume continues from history.h5. A problem with a [sweep] runs every start
 // (design/sweep.h).
-#include <atomic>
-#include <csignal>
 #include <filesystem>
 
 #include <fmt/format.h>
 
 #include "apps/commands.h"
+#include "apps/interrupt.h"
 #include "core/error.h"
 #include "design/optimizers.h"
 #include "design/run.h"
@@ -17,16 +16,6 @@
 #include "model/checkpoint.h"
 
 namespace surfsup::apps {
-namespace {
-
-std::atomic<bool> g_interrupted{false};
-
-extern "C" void on_sigint(int) {
-  g_interrupted.store(true);
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
-}
-
-}  // namespace
 
 void add_design_command(CLI::App& app) {
   struct Args {
@@ -62,10 +51,10 @@ void add_design_command(CLI::App& app) {
            p.checkpoint.string());
     const model::Model<float> m = model::load_model(p.checkpoint);
     design::check_against_model(p, m.config());
-    std::signal(SIGINT, on_sigint);
+    const SigintScope sigint;
     design::RunOptions o;
     o.resume = a->resume;
-    o.interrupt = &g_interrupted;
+    o.interrupt = sigint.flag();
     if (p.sweep) {
       const design::SweepSummary s = design::run_sweep(p, m, o);
       fmt::print("{}: {} starts; best start {} (J = {:.6g}); table {}\n", p.name, s.starts.size(), s.best_start,
@@ -77,8 +66,7 @@ void add_design_command(CLI::App& app) {
       if (s.sph.done) fmt::print(", {:.6g} -> {:.6g} (SPH)", s.sph.J_initial, s.sph.J_final);
       fmt::print("; results in {}\n", s.dir.string());
     }
-    std::signal(SIGINT, SIG_DFL);
-    if (g_interrupted.load()) fmt::print("interrupted: every result so far is written; continue with --resume\n");
+    if (sigint.interrupted()) fmt::print("interrupted: every result so far is written; continue with --resume\n");
   });
 }
 

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   surfsup::apps::add_evaluate_command(app);
   surfsup::apps::add_probe_command(app);
   surfsup::apps::add_design_command(app);
+  surfsup::apps::add_landscape_command(app);
   surfsup::apps::add_contact_command(app);
   try {
     app.parse(argc, argv);

@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <random>
 #include <regex>
 #include <sstream>
 
@@ -84,7 +85,8 @@ OptionValue read_option(const TomlReader& o, const std::string& key, const toml:
 
 void parse_scene(const TomlReader& root, Problem& p) {
   const TomlReader s = root.sub("scene");
-  s.allow_only({"container", "steps", "dt", "particle_radius", "fluid", "particles", "particles_frame", "surfaces", "sph"});
+  s.allow_only({"container", "steps", "dt", "particle_radius", "fluid", "particles", "particles_frame", "surfaces", "sph",
+                "ensemble", "ensemble_jitter"});
   SceneSpec& sc = p.scene;
   sc.where = loc_of(root, "scene");
   const TomlReader c = s.sub("container");
@@ -99,6 +101,15 @@ void parse_scene(const TomlReader& root, Problem& p) {
   s.check_range("dt", sc.dt, 1e-5, 1.0);
   sc.particle_radius = s.number_or("particle_radius", sc.particle_radius);
   s.check_range("particle_radius", sc.particle_radius, 1e-4, 1.0);
+
+  const std::int64_t ensemble = s.integer_or("ensemble", 1);
+  s.check_range("ensemble", static_cast<double>(ensemble), 1, 1024);
+  sc.ensemble = static_cast<int>(ensemble);
+  // A fifth of a radius: the copies' lattices stay lattices (spacing 2r), yet after an impact the
+  // chaotic splash differs between them (what the average is for).
+  sc.ensemble_jitter = s.number_or("ensemble_jitter", 0.2 * sc.particle_radius);
+  s.check_range("ensemble_jitter", sc.ensemble_jitter, 0.0, sc.particle_radius);
+  sc.ensemble_seed = static_cast<std::uint64_t>(p.seed);
 
   if (s.has("fluid") == s.has("particles"))
     s.fail_at(s.has("fluid") ? "particles" : "fluid",
@@ -534,13 +545,20 @@ SphSceneParts sph_scene_parts(const SceneSpec& scene, sdf::SdfPtr design_surface
   return out;
 }
 
-void initial_state(const SceneSpec& scene, Positions& x, Positions& v) {
+void initial_state(const SceneSpec& scene, Positions& x, Positions& v, int copy) {
+  if (copy < 0 || copy >= scene.ensemble)
+    fail("initial_state: ensemble copy {} is outside 0..{}", copy, scene.ensemble - 1);
   if (scene.particles) {
     x = *scene.particles;
     v = *scene.particle_velocities;
-    return;
+  } else {
+    sph::blocks_initial_state(scene.fluid, scene.particle_radius, x, v);
   }
-  sph::blocks_initial_state(scene.fluid, scene.particle_radius, x, v);
+  if (copy == 0) return;
+  std::mt19937_64 rng(scene.ensemble_seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(copy));
+  std::uniform_real_distribution<double> u(-scene.ensemble_jitter, scene.ensemble_jitter);
+  for (Eigen::Index i = 0; i < x.rows(); ++i)
+    for (int a = 0; a < 3; ++a) x(i, a) += u(rng);
 }
 
 }  // namespace surfsup::design

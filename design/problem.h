@@ -24,6 +24,11 @@
 //   particles_frame = 0                 # trajectory file (sph/trajectory.h) at this frame, with
 //                                       # velocities from the frame before (zero at frame 0)
 //   [[scene.surfaces]]                  # optional fixed surfaces (SDF trees, sdf/surface_toml.h)
+//   ensemble = 1                        # optional: K copies of the initial state, J and gradients
+//   ensemble_jitter = 0.005             # averaged over them (model and SPH alike); copy 0 is the
+//                                       # state as written, copy k >= 1 moves every particle by
+//                                       # U(-a, a) per axis, a = ensemble_jitter (m, default 0.2 r),
+//                                       # seeded by (seed, k). K = 1 is bitwise the single rollout.
 //   [scene.sph]                         # optional ground-truth settings used to verify designs
 //   viscosity = 0.01, artificial_viscosity = 2.0, cfl = 0.4, max_density_error = 1e-4, max_divergence_error = 1e-3,
 //   gravity = [0, 0, -9.81], map_spacing = 0 (volume-map nodes, m; 0 = r; coarser is cheaper)
@@ -113,6 +118,9 @@ struct SceneSpec {
   // From a trajectory file (instead of fluid blocks): positions (m) and velocities (m/s).
   std::optional<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> particles, particle_velocities;
   std::vector<std::string> fixed_surfaces_toml;  // "[surface]" text per fixed surface
+  int ensemble = 1;                              // copies of the initial state (>= 1)
+  double ensemble_jitter = 0.0;                  // m, per-axis half-width of the copies' jitter
+  std::uint64_t ensemble_seed = 0;               // the problem's seed
   sph::SolverSettings sph;                       // ground truth for verification (radius, dt set)
   std::string where;                             // "file:line:col" of [scene]
 };
@@ -240,9 +248,11 @@ struct SphSceneParts {
 };
 SphSceneParts sph_scene_parts(const SceneSpec& scene, sdf::SdfPtr design_surface);
 // Initial particles: those of the trajectory file, or of all blocks (sph::block_particles,
-// ids = rows), and their velocities (m/s).
+// ids = rows), and their velocities (m/s). `copy` selects an ensemble member (see [scene]
+// ensemble): 0 is the state as written, copy k in 1..ensemble-1 adds the jitter drawn for
+// (ensemble_seed, k); the velocities are not jittered. Error if copy is outside 0..ensemble-1.
 void initial_state(const SceneSpec& scene, Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& x,
-                   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& v);
+                   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& v, int copy = 0);
 
 // Parses "a r1 - 2 * r2 + r3 >= 0.02" (also "<="; a number may stand before a name with or
 // without '*') over `names` into a . theta >= lower. Throws Error (plain message) if malformed or

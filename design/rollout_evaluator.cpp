@@ -1,5 +1,7 @@
 #include "design/rollout_evaluator.h"
 
+#include <limits>
+
 #include <fmt/format.h>
 
 #include "core/error.h"
@@ -19,6 +21,11 @@ RolloutEvaluator<T>::RolloutEvaluator(const Problem& problem, const model::Model
     constraints_.emplace_back(std::vector<TermSpec>{t}, problem.scene.steps);
     bounds_.emplace_back(c.lower, c.upper);
   }
+  for (const auto& [name, spec] : problem.output.metrics) {
+    TermSpec t = spec;
+    t.weight = 1.0;
+    metrics_.emplace_back(std::vector<TermSpec>{t}, problem.scene.steps);
+  }
   design_ = problem.design.make_surface();
   SphSceneParts parts = sph_scene_parts(problem.scene, nullptr);
   int offset = 0;
@@ -33,8 +40,12 @@ RolloutEvaluator<T>::RolloutEvaluator(const Problem& problem, const model::Model
     offset = solid_->num_params() - in_children;  // the union's own parameters come first
   }
   for (int i : space_.sdf_indices()) which_.push_back(offset + i);
-  initial_state(problem.scene, x0_, v0_);
-  v0_ *= problem.scene.dt;
+  x0_.resize(static_cast<std::size_t>(problem.scene.ensemble));
+  v0_.resize(x0_.size());
+  for (int k = 0; k < problem.scene.ensemble; ++k) {
+    initial_state(problem.scene, x0_[static_cast<std::size_t>(k)], v0_[static_cast<std::size_t>(k)], k);
+    v0_[static_cast<std::size_t>(k)] *= problem.scene.dt;
+  }
   options_.simulator.project = true;
   options_.stop_on_leave = false;
 }
@@ -80,11 +91,27 @@ EvalStatus status_of(const model::RolloutStatus& s) {
 }  // namespace
 
 template <class T>
-model::RolloutResult RolloutEvaluator<T>::rollout_at(const Eigen::VectorXd& theta) {
+model::RolloutResult RolloutEvaluator<T>::rollout_at(const Eigen::VectorXd& theta, int copy) {
+  if (copy < 0 || copy >= static_cast<int>(x0_.size()))
+    fail("rollout_at: ensemble copy {} is outside 0..{}", copy, x0_.size() - 1);
   space_.apply(theta, *design_);
+  const auto k = static_cast<std::size_t>(copy);
   const std::vector<Positions> history =
-      model::history_from_velocity(x0_, v0_, model_.config().features.num_velocities);
+      model::history_from_velocity(x0_[k], v0_[k], model_.config().features.num_velocities);
   return model::rollout(model_, solid_.get(), std::span<const Positions>(history), problem_.scene.steps, options_);
+}
+
+template <class T>
+std::vector<double> RolloutEvaluator<T>::metrics_at(const Eigen::VectorXd& theta) {
+  std::vector<double> sum(metrics_.size(), 0.0);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int k = 0; k < static_cast<int>(x0_.size()); ++k) {
+    const model::RolloutResult ro = rollout_at(theta, k);
+    if (ro.frames.size() != static_cast<std::size_t>(problem_.scene.steps) + 1) return std::vector<double>(metrics_.size(), nan);
+    for (std::size_t j = 0; j < metrics_.size(); ++j) sum[j] += metrics_[j].eval(ro.frames, nullptr);
+  }
+  for (double& v : sum) v /= static_cast<double>(x0_.size());
+  return sum;
 }
 
 template <class T>
@@ -98,40 +125,54 @@ EvaluatorResult RolloutEvaluator<T>::evaluate(const Eigen::VectorXd& theta, bool
     return r;
   }
   const int m = num_constraints(), n = space_.dim();
-  r.constraints.resize(m);
+  const int copies = static_cast<int>(x0_.size());
+  const auto copy_tag = [&](int k) { return copies > 1 ? fmt::format("ensemble copy {}: ", k) : std::string(); };
+  r.value = 0.0;
+  r.constraints = Eigen::VectorXd::Zero(m);
   if (!gradient) {
-    const model::RolloutResult ro = rollout_at(theta);
-    if (!ro.status.ok() && ro.status.code == model::RolloutStatusCode::kNonFinite) {
-      r.status = status_of(ro.status);
-      r.message = ro.status.describe();
-      return r;
+    for (int k = 0; k < copies; ++k) {
+      const model::RolloutResult ro = rollout_at(theta, k);
+      if (!ro.status.ok() && ro.status.code == model::RolloutStatusCode::kNonFinite) {
+        r.status = status_of(ro.status);
+        r.message = copy_tag(k) + ro.status.describe();
+        return r;
+      }
+      r.value += objective_.eval(ro.frames, nullptr);
+      for (int j = 0; j < m; ++j) r.constraints[j] += constraints_[static_cast<std::size_t>(j)].eval(ro.frames, nullptr);
     }
-    r.value = objective_.eval(ro.frames, nullptr);
-    for (int j = 0; j < m; ++j) r.constraints[j] = constraints_[static_cast<std::size_t>(j)].eval(ro.frames, nullptr);
+    r.value /= copies;
+    r.constraints /= copies;
     return r;
   }
   model::AdjointOptions opts;
   opts.rollout = options_;
-  const auto run = [&](const TrajectoryObjective& J, double& value, Eigen::Ref<Eigen::VectorXd> grad) {
-    const model::AdjointResult a = model::adjoint_rollout_from_velocity(model_, solid_.get(), which_, x0_, v0_,
+  const auto run = [&](int k, const TrajectoryObjective& J, double& value, Eigen::Ref<Eigen::VectorXd> grad) {
+    const auto c = static_cast<std::size_t>(k);
+    const model::AdjointResult a = model::adjoint_rollout_from_velocity(model_, solid_.get(), which_, x0_[c], v0_[c],
                                                                         problem_.scene.steps, as_model_objective(J), opts);
     if (!a.completed) {
       r.status = status_of(a.status);
-      r.message = a.status.describe();
+      r.message = copy_tag(k) + a.status.describe();
       return false;
     }
-    value = a.J;
-    grad = a.dJ_dtheta;
+    value += a.J;
+    grad += a.dJ_dtheta;
     return true;
   };
-  r.grad.resize(n);
-  if (!run(objective_, r.value, r.grad)) return r;
-  r.constraint_grad.resize(m, n);
-  for (int j = 0; j < m; ++j) {
-    Eigen::VectorXd g(n);
-    if (!run(constraints_[static_cast<std::size_t>(j)], r.constraints[j], g)) return r;
-    r.constraint_grad.row(j) = g.transpose();
+  r.grad = Eigen::VectorXd::Zero(n);
+  r.constraint_grad = Eigen::MatrixXd::Zero(m, n);
+  for (int k = 0; k < copies; ++k) {
+    if (!run(k, objective_, r.value, r.grad)) return r;
+    for (int j = 0; j < m; ++j) {
+      Eigen::VectorXd g = r.constraint_grad.row(j).transpose();
+      if (!run(k, constraints_[static_cast<std::size_t>(j)], r.constraints[j], g)) return r;
+      r.constraint_grad.row(j) = g.transpose();
+    }
   }
+  r.value /= copies;
+  r.grad /= copies;
+  r.constraints /= copies;
+  r.constraint_grad /= copies;
   return r;
 }
 

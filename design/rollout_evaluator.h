@@ -10,6 +10,9 @@
 // surface (child 0) and the problem's fixed surfaces; dJ/dtheta is restricted to the free
 // parameters. Initial state: the fluid blocks at rest or with their velocity (m/s, converted to
 // m per frame), history by constant velocity (model::history_from_velocity).
+// Ensemble ([scene] ensemble = K): J, g_j and their gradients are the means over K rollouts from
+// the K initial states of design::initial_state; the first failing copy's status fails the
+// evaluation. K = 1 is bitwise the single rollout.
 // Statuses: a shape that set_params rejects is kInvalidShape; a non-finite rollout kNonFinite.
 // Particles leaving the container are recorded by the model's rollout but do not fail an
 // evaluation (the projection keeps particles out of the solid).
@@ -41,12 +44,15 @@ class RolloutEvaluator final : public Evaluator {
   const TrajectoryObjective& objective() const { return objective_; }
   const std::vector<TrajectoryObjective>& constraints() const { return constraints_; }
 
-  // The forward rollout at theta (all frames), e.g. for pictures and ParaView files. Throws Error
-  // if theta is not a valid shape.
-  model::RolloutResult rollout_at(const Eigen::VectorXd& theta);
+  // The forward rollout at theta (all frames) from ensemble copy `copy`, e.g. for pictures and
+  // ParaView files. Throws Error if theta is not a valid shape.
+  model::RolloutResult rollout_at(const Eigen::VectorXd& theta, int copy = 0);
+  // The problem's [[output.metrics]] at theta, each the mean over the ensemble's rollouts; NaN
+  // where a rollout is non-finite. Throws Error if theta is not a valid shape.
+  std::vector<double> metrics_at(const Eigen::VectorXd& theta);
   // The design surface at theta (a fresh copy).
   sdf::SdfPtr surface_at(const Eigen::VectorXd& theta) const;
-  const Positions& initial_positions() const { return x0_; }
+  const Positions& initial_positions() const { return x0_.front(); }
 
  private:
   const Problem& problem_;
@@ -54,11 +60,12 @@ class RolloutEvaluator final : public Evaluator {
   DesignSpace space_;
   TrajectoryObjective objective_;
   std::vector<TrajectoryObjective> constraints_;
+  std::vector<TrajectoryObjective> metrics_;  // [[output.metrics]], weight 1
   std::vector<std::pair<std::optional<double>, std::optional<double>>> bounds_;
   sdf::SdfPtr design_;  // mutated by set_params
   sdf::SdfPtr solid_;   // design_ or the union with the fixed surfaces
   std::vector<int> which_;
-  Positions x0_, v0_;  // v0 in m per frame
+  std::vector<Positions> x0_, v0_;  // per ensemble copy; v0 in m per frame
   model::RolloutOptions options_;
 };
 

@@ -202,52 +202,55 @@ History read_history(const fs::path& h5) {
 
 SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface) {
   const SphSceneParts parts = sph_scene_parts(problem.scene, std::move(design_surface));
-  Positions x0, v0;
-  initial_state(problem.scene, x0, v0);
-  SphEvaluation out;
-  // A design may reach into the starting water, closer than the solver's standoff: the ground truth
-  // cannot run that scene, which is this design's outcome (a status), not an error of the run.
-  std::optional<sph::Solver> made;
-  try {
-    made.emplace(problem.scene.sph, parts.container, parts.surfaces, x0, v0);
-  } catch (const Error& e) {
-    out.status = fmt::format("not simulated: {}", e.what());
-    out.J = kNaN;
-    return out;
-  }
-  sph::Solver& solver = *made;
-  out.frames.push_back(solver.positions());
-  out.status = "ok";
-  for (int t = 1; t <= problem.scene.steps; ++t) {
-    const sph::FrameDiagnostics d = solver.step_frame();
-    if (d.status != sph::RunStatus::kOk) {
-      out.status = fmt::format("{} at frame {}", sph::to_string(d.status), t);
-      out.J = kNaN;
-      return out;
-    }
-    out.frames.push_back(solver.positions());
-  }
   const TrajectoryObjective J(problem.objective.terms, problem.scene.steps);
-  out.J = J.eval(out.frames, nullptr);
+  std::vector<TrajectoryObjective> metrics;
+  for (const auto& [name, spec] : problem.output.metrics) {
+    TermSpec t = spec;
+    t.weight = 1.0;
+    metrics.emplace_back(std::vector<TermSpec>{t}, problem.scene.steps);
+  }
+  SphEvaluation out;
+  out.J = 0.0;
+  out.metrics.assign(metrics.size(), 0.0);
+  out.status = "ok";
+  const int copies = problem.scene.ensemble;
+  const auto failed = [&](std::string why) {
+    out.status = std::move(why);
+    out.J = kNaN;
+    out.metrics.assign(metrics.size(), kNaN);
+    return out;
+  };
+  for (int k = 0; k < copies; ++k) {
+    const std::string tag = copies > 1 ? fmt::format("ensemble copy {}: ", k) : std::string();
+    Positions x0, v0;
+    initial_state(problem.scene, x0, v0, k);
+    // A design may reach into the starting water, closer than the solver's standoff: the ground
+    // truth cannot run that scene, which is this design's outcome (a status), not an error of the run.
+    std::optional<sph::Solver> made;
+    try {
+      made.emplace(problem.scene.sph, parts.container, parts.surfaces, x0, v0);
+    } catch (const Error& e) {
+      return failed(fmt::format("{}not simulated: {}", tag, e.what()));
+    }
+    sph::Solver& solver = *made;
+    std::vector<Positions> frames{solver.positions()};
+    for (int t = 1; t <= problem.scene.steps; ++t) {
+      const sph::FrameDiagnostics d = solver.step_frame();
+      if (d.status != sph::RunStatus::kOk) return failed(fmt::format("{}{} at frame {}", tag, sph::to_string(d.status), t));
+      frames.push_back(solver.positions());
+    }
+    out.J += J.eval(frames, nullptr);
+    for (std::size_t j = 0; j < metrics.size(); ++j) out.metrics[j] += metrics[j].eval(frames, nullptr);
+    if (k == 0) out.frames = std::move(frames);
+  }
+  out.J /= copies;
+  for (double& v : out.metrics) v /= copies;
   return out;
 }
 
 // ---- outputs ------------------------------------------------------------------------------
 
 namespace {
-
-// The [[output.metrics]] of a trajectory (frames 0..steps), in order.
-std::vector<double> metric_values(const Problem& p, const std::vector<Positions>& frames) {
-  std::vector<double> out;
-  if (frames.size() != static_cast<std::size_t>(p.scene.steps) + 1)  // a failed run: no values
-    return std::vector<double>(p.output.metrics.size(), kNaN);
-  for (const auto& [name, spec] : p.output.metrics) {
-    TermSpec t = spec;
-    t.weight = 1.0;
-    out.push_back(TrajectoryObjective({t}, p.scene.steps).eval(frames, nullptr));
-  }
-  return out;
-}
 
 io::TriangleMesh mesh_of(const sdf::Sdf& s, const Problem& p) {
   sdf::Aabb b = s.bounds();
@@ -518,7 +521,7 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
         const model::RolloutResult ro = evaluator.rollout_at(theta);
         write_rollout_files(s.dir, tag, ro.frames, solid_of(problem, surf), mesh, problem, s.files);
         if (ro.frames.size() == static_cast<std::size_t>(problem.scene.steps) + 1) {
-          const std::vector<double> v = metric_values(problem, ro.frames);
+          const std::vector<double> v = evaluator.metrics_at(theta);
           for (std::size_t k = 0; k < v.size(); ++k) {
             if (s.model_metrics.size() <= k) s.model_metrics.push_back({problem.output.metrics[k].first, {kNaN, kNaN}});
             (tag == "initial" ? s.model_metrics[k].second.first : s.model_metrics[k].second.second) = v[k];
@@ -533,9 +536,8 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       const SphEvaluation b = sph_objective(problem, evaluator.surface_at(s.theta_final));
       s.sph = {true, a.J, b.J, {}, a.status, b.status,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count()};
-      const std::vector<double> ma = metric_values(problem, a.frames), mb = metric_values(problem, b.frames);
       for (std::size_t k = 0; k < problem.output.metrics.size(); ++k)
-        s.sph.metrics.push_back({problem.output.metrics[k].first, {ma[k], mb[k]}});
+        s.sph.metrics.push_back({problem.output.metrics[k].first, {a.metrics[k], b.metrics[k]}});
       if (options.verbose)
         fmt::print(stderr, "{}: SPH objective: initial {:.6g} ({}), final {:.6g} ({})  [{:.1f} s]\n", options.log_prefix,
                    a.J, a.status, b.J, b.status, s.sph.seconds);

@@ -102,9 +102,13 @@ struct History {
 // Error naming the file if it is missing or malformed.
 History read_history(const std::filesystem::path& h5);
 
-// SPH verification of one design: the objective on the ground-truth trajectory.
+// SPH verification of one design: the objective and the [[output.metrics]] on the ground-truth
+// trajectories, each the mean over the scene's ensemble copies (design/problem.h); `frames` are
+// copy 0's. A copy that fails (a solver status, or a start the solver refuses) makes J and every
+// metric NaN, with the reason in `status` ("ok" otherwise).
 struct SphEvaluation {
   double J = 0.0;
+  std::vector<double> metrics;
   std::string status;
   std::vector<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> frames;
 };

@@ -4,59 +4,19 @@
 #include <cmath>
 
 #include <fmt/format.h>
-#include <stb/stb_easy_font.h>
 
 #include "core/error.h"
+#include "io/draw.h"
 
 namespace surfsup::io {
-namespace {
 
-constexpr Rgb kBlack{30, 30, 30}, kGrid{225, 225, 225};
-
-void fill_rect(Image& img, int x0, int y0, int x1, int y1, Rgb c) {
-  for (int y = std::max(0, y0); y < std::min(img.height, y1); ++y)
-    for (int x = std::max(0, x0); x < std::min(img.width, x1); ++x) img.set(x, y, c);
-}
-
-// Text at (x, y) (top-left), scaled by `s`; stb_easy_font emits axis-aligned quads.
-void text(Image& img, int x, int y, const std::string& t, Rgb c, int s = 2) {
-  static thread_local std::vector<char> buf(1 << 16);
-  const int quads = stb_easy_font_print(0, 0, const_cast<char*>(t.c_str()), nullptr, buf.data(), static_cast<int>(buf.size()));
-  for (int q = 0; q < quads; ++q) {
-    const float* v0 = reinterpret_cast<const float*>(buf.data() + q * 64);
-    const float* v2 = reinterpret_cast<const float*>(buf.data() + q * 64 + 32);
-    fill_rect(img, x + static_cast<int>(v0[0] * s), y + static_cast<int>(v0[1] * s), x + static_cast<int>(v2[0] * s),
-              y + static_cast<int>(v2[1] * s), c);
-  }
-}
-int text_width(const std::string& t, int s = 2) { return stb_easy_font_width(const_cast<char*>(t.c_str())) * s; }
-
-void line(Image& img, double x0, double y0, double x1, double y1, Rgb c, int thick = 2) {
-  const int n = static_cast<int>(std::max(std::abs(x1 - x0), std::abs(y1 - y0))) + 1;
-  for (int i = 0; i <= n; ++i) {
-    const double t = static_cast<double>(i) / n;
-    const int x = static_cast<int>(std::lround(x0 + t * (x1 - x0))), y = static_cast<int>(std::lround(y0 + t * (y1 - y0)));
-    fill_rect(img, x - thick / 2, y - thick / 2, x - thick / 2 + thick, y - thick / 2 + thick, c);
-  }
-}
-
-// About five round tick values covering [lo, hi].
-std::vector<double> ticks(double lo, double hi) {
-  const double span = hi - lo;
-  const double raw = span / 5;
-  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-  double step = mag;
-  for (double m : {1.0, 2.0, 2.5, 5.0, 10.0})
-    if (m * mag >= raw) {
-      step = m * mag;
-      break;
-    }
-  std::vector<double> t;
-  for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
-  return t;
-}
-
-}  // namespace
+using draw::fill_rect;
+using draw::kBlack;
+using draw::kGrid;
+using draw::line;
+using draw::text;
+using draw::text_width;
+using draw::ticks;
 
 std::string log_tick_label(double t) {
   // Ticks between decades as values (0.631, not 1e-0.2); decades far from 1 as 1eN.

@@ -286,5 +286,21 @@ TEST(Problem, ShippedProblemsLoad) {
   EXPECT_EQ(sweep.sweep->starts, 8);
 }
 
+TEST(Problem, EnsembleKeys) {
+  const Problem p = load_problem_text(base_problem(), "p.toml");
+  EXPECT_EQ(p.scene.ensemble, 1);
+  EXPECT_DOUBLE_EQ(p.scene.ensemble_jitter, 0.2 * 0.025);
+  const Problem q = load_problem_text(edit(base_problem(), "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = 4\nensemble_jitter = 0.01\n"), "p.toml");
+  EXPECT_EQ(q.scene.ensemble, 4);
+  EXPECT_DOUBLE_EQ(q.scene.ensemble_jitter, 0.01);
+  const std::string zero = error_of(edit(base_problem(), "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = 0\n"));
+  EXPECT_HAS(zero, "p.toml:");
+  EXPECT_HAS(zero, "scene.ensemble");
+  const std::string wide = error_of(edit(base_problem(), "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble_jitter = 0.03\n"));
+  EXPECT_HAS(wide, "scene.ensemble_jitter");
+  const std::string type = error_of(edit(base_problem(), "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = \"two\"\n"));
+  EXPECT_HAS(type, "scene.ensemble");
+}
+
 }  // namespace
 }  // namespace surfsup::design

@@ -1,6 +1,10 @@
 #pragma once
 // A valid design problem (the funnel, small) for tests, and a helper that edits one line of it.
+#include <filesystem>
 #include <string>
+
+#include <fmt/format.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -59,6 +63,28 @@ inline std::string edit(std::string text, const std::string& from, const std::st
   EXPECT_NE(at, std::string::npos) << "'" << from << "' is not in the problem text";
   if (at != std::string::npos) text.replace(at, from.size(), to);
   return text;
+}
+
+// The base problem made small for runs (4 steps, the water inside the funnel's opening, a coarse
+// SPH map, light outputs in `dir`, one metric "held").
+inline std::string run_problem(const std::filesystem::path& dir, const std::string& optimizer =
+                                                 "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 3\n[optimizer.options]\nxtol_rel = 1e-12\n") {
+  std::string t = test::base_problem(optimizer);
+  t = test::edit(t, "steps = 10", "steps = 4");
+  t = test::edit(t, "min = [0.4, 0.4, 0.7]\nmax = [0.6, 0.6, 0.8]", "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]\nvelocity = [0.0, 0.0, -1.0]");
+  // The water starts inside the funnel's opening, where F depends on r1 and r2 (above the funnel
+  // the CSG bound is the flat top's distance, which does not).
+  t = test::edit(t, "frames = [-1]", "frames = [2, -1]\nground = 0.3\nband = 0.05\nsoftness = 0.02");
+  t = test::edit(t, "particle_radius = 0.025\n", "particle_radius = 0.025\n[scene.sph]\nmap_spacing = 0.05\n");
+  t += "\n[output]\ndir = \"" + dir.string() + "\"\npng_frames = 2\nmesh_resolution = 24\n"
+       "[[output.metrics]]\nname = \"held\"\ntype = \"box_fraction\"\nmin = [0.2, 0.2, 0.2]\nmax = [0.8, 0.8, 0.45]\n";
+  return t;
+}
+
+inline std::filesystem::path temp_dir(const std::string& name) {
+  const std::filesystem::path d = std::filesystem::temp_directory_path() / fmt::format("surfsup_design_{}_{}", name, ::getpid());
+  std::filesystem::remove_all(d);
+  return d;
 }
 
 }  // namespace surfsup::design::test

@@ -16,6 +16,7 @@
 #include "design/rollout_evaluator.h"
 #include "design/run.h"
 #include "design/sweep.h"
+#include "model/adjoint_rollout.h"
 #include "tests/design/problem_text.h"
 #include "tests/design/tiny_model.h"
 
@@ -23,25 +24,8 @@ namespace surfsup::design {
 namespace {
 namespace fs = std::filesystem;
 
-std::string run_problem(const fs::path& dir, const std::string& optimizer =
-                                                 "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 3\n[optimizer.options]\nxtol_rel = 1e-12\n") {
-  std::string t = test::base_problem(optimizer);
-  t = test::edit(t, "steps = 10", "steps = 4");
-  t = test::edit(t, "min = [0.4, 0.4, 0.7]\nmax = [0.6, 0.6, 0.8]", "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]\nvelocity = [0.0, 0.0, -1.0]");
-  // The water starts inside the funnel's opening, where F depends on r1 and r2 (above the funnel
-  // the CSG bound is the flat top's distance, which does not).
-  t = test::edit(t, "frames = [-1]", "frames = [2, -1]\nground = 0.3\nband = 0.05\nsoftness = 0.02");
-  t = test::edit(t, "particle_radius = 0.025\n", "particle_radius = 0.025\n[scene.sph]\nmap_spacing = 0.05\n");
-  t += "\n[output]\ndir = \"" + dir.string() + "\"\npng_frames = 2\nmesh_resolution = 24\n"
-       "[[output.metrics]]\nname = \"held\"\ntype = \"box_fraction\"\nmin = [0.2, 0.2, 0.2]\nmax = [0.8, 0.8, 0.45]\n";
-  return t;
-}
-
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / fmt::format("surfsup_design_{}_{}", name, ::getpid());
-  fs::remove_all(d);
-  return d;
-}
+using test::run_problem;
+using test::temp_dir;
 
 TEST(RolloutEvaluator, GradientMatchesFiniteDifferences) {
   std::string text = run_problem("unused");
@@ -77,6 +61,93 @@ lower = 0.1
   }
   // An invalid shape is a failed evaluation, not an exception.
   EXPECT_EQ(ev.evaluate(Eigen::Vector2d(0.1, 0.15), true).status, EvalStatus::kInvalidShape);
+}
+
+// J and dJ/dtheta of ensemble copy `copy`, computed here without the evaluator: the design
+// surface alone (the problem has no fixed surfaces), the adjoint rollout from the copy's state.
+std::pair<double, Eigen::VectorXd> direct_adjoint(const Problem& p, const model::Model<double>& m,
+                                                  const Eigen::VectorXd& theta, int copy) {
+  const DesignSpace space(p.design);
+  sdf::SdfPtr s = p.design.make_surface();
+  space.apply(theta, *s);
+  Positions x, v;
+  initial_state(p.scene, x, v, copy);
+  v *= p.scene.dt;
+  const TrajectoryObjective J(p.objective.terms, p.scene.steps);
+  model::TrajectoryObjective mj;
+  mj.frames = J.frames();
+  mj.evaluate = [&](std::span<const Positions> xs, std::span<Positions> g) {
+    double value = 0;
+    Positions gi;
+    for (std::size_t i = 0; i < mj.frames.size(); ++i) {
+      value += J.eval_frame(mj.frames[i], xs[i], &gi);
+      g[i] += gi;
+    }
+    return value;
+  };
+  model::AdjointOptions o;
+  o.rollout.simulator.project = true;
+  o.rollout.stop_on_leave = false;
+  const model::AdjointResult a = model::adjoint_rollout_from_velocity(m, s.get(), space.sdf_indices(), x, v, p.scene.steps, mj, o);
+  EXPECT_TRUE(a.completed);
+  return {a.J, a.dJ_dtheta};
+}
+
+TEST(RolloutEvaluator, EnsembleOfOneIsBitwiseTheSingleRollout) {
+  const std::string text = test::edit(run_problem("unused"), "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = 1\n");
+  const Problem p = load_problem_text(text, "run.toml");
+  const model::Model<double> m = test::tiny_model<double>();
+  RolloutEvaluator<double> ev(p, m);
+  const Eigen::Vector2d theta(0.2, 0.08);
+  const EvaluatorResult r = ev.evaluate(theta, true);
+  ASSERT_EQ(r.status, EvalStatus::kOk) << r.message;
+  const auto [J, g] = direct_adjoint(p, m, theta, 0);
+  EXPECT_EQ(r.value, J);
+  EXPECT_EQ(r.grad, g);
+  EXPECT_EQ(ev.evaluate(theta, false).value, ev.evaluate(theta, false).value);
+}
+
+TEST(RolloutEvaluator, EnsembleAveragesItsCopiesAndItsGradientMatchesFiniteDifferences) {
+  const std::string text = test::edit(run_problem("unused"), "particle_radius = 0.025\n",
+                                      "particle_radius = 0.025\nensemble = 3\nensemble_jitter = 0.004\n");
+  const Problem p = load_problem_text(text, "run.toml");
+  ASSERT_EQ(p.scene.ensemble, 3);
+  // The copies: copy 0 as written, the others jittered within +-0.004 m, reproducibly.
+  Positions x0, v0, x1, v1, x1b, v1b, x2, v2;
+  initial_state(p.scene, x0, v0, 0);
+  initial_state(p.scene, x1, v1, 1);
+  initial_state(p.scene, x1b, v1b, 1);
+  initial_state(p.scene, x2, v2, 2);
+  EXPECT_EQ(x1, x1b);
+  EXPECT_GT((x1 - x0).cwiseAbs().maxCoeff(), 0.003);
+  EXPECT_LE((x1 - x0).cwiseAbs().maxCoeff(), 0.004);
+  EXPECT_GT((x2 - x1).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(v1, v0);
+  EXPECT_THROW(initial_state(p.scene, x2, v2, 3), Error);
+
+  const model::Model<double> m = test::tiny_model<double>();
+  RolloutEvaluator<double> ev(p, m);
+  const Eigen::Vector2d theta(0.2, 0.08);
+  const EvaluatorResult r = ev.evaluate(theta, true);
+  ASSERT_EQ(r.status, EvalStatus::kOk) << r.message;
+  double sum = 0;
+  Eigen::VectorXd gsum = Eigen::VectorXd::Zero(2);
+  for (int k = 0; k < 3; ++k) {
+    const auto [J, g] = direct_adjoint(p, m, theta, k);
+    sum += J;
+    gsum += g;
+  }
+  EXPECT_NEAR(r.value, sum / 3, 1e-14 * std::abs(sum));
+  EXPECT_LT((r.grad - gsum / 3).norm(), 1e-12 * gsum.norm());
+  EXPECT_NE(r.value, direct_adjoint(p, m, theta, 0).first);  // the copies differ
+  for (int i = 0; i < 2; ++i) {
+    const double h = 1e-6;
+    Eigen::Vector2d a = theta, b = theta;
+    a[i] += h;
+    b[i] -= h;
+    const double fd = (ev.evaluate(a, false).value - ev.evaluate(b, false).value) / (2 * h);
+    EXPECT_NEAR(r.grad[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "dJ/dtheta_" << i;
+  }
 }
 
 TEST(RolloutEvaluator, ObjectiveGradientInOptimiserUnitsMatchesFiniteDifferences) {

@@ -1,0 +1,176 @@
+// Landscapes (design/landscape.h) with the tiny random model: grid specs and their errors, the
+// files, results independent of the number of workers (a landscape correlates with itself at 1),
+// resume after an interruption bitwise equal to an uninterrupted run, SPH columns.
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/statistics.h"
+#include "design/landscape.h"
+#include "design/optimizers.h"
+#include "tests/design/problem_text.h"
+#include "tests/design/tiny_model.h"
+
+namespace surfsup::design {
+namespace {
+namespace fs = std::filesystem;
+
+void expect_error(const std::string& spec, const Problem& p, const std::string& part) {
+  try {
+    parse_grid_spec(spec, p);
+    ADD_FAILURE() << "no error for --grid '" << spec << "'";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("--grid '" + spec + "'"), std::string::npos) << m;
+    EXPECT_NE(m.find(part), std::string::npos) << m;
+  }
+}
+
+TEST(Landscape, GridSpecsAndTheirErrors) {
+  const Problem p = load_problem_text(test::run_problem("unused"), "ls.toml");
+  const std::vector<GridAxis> g = parse_grid_spec("r1=0.08:0.28:11,r2=0.02:0.12:6", p);
+  ASSERT_EQ(g.size(), 2u);
+  EXPECT_EQ(g[0].name, "r1");
+  EXPECT_EQ(g[0].parameter, 0);
+  EXPECT_EQ(g[1].parameter, 1);
+  EXPECT_EQ(g[0].points, 11);
+  EXPECT_DOUBLE_EQ(g[0].value(0), 0.08);
+  EXPECT_DOUBLE_EQ(g[0].value(10), 0.28);
+  EXPECT_NEAR(g[1].value(1), 0.04, 1e-15);
+  EXPECT_EQ(parse_grid_spec("r2=0.05:0.05:1", p)[0].value(0), 0.05);
+
+  expect_error("r3=0.1:0.2:3", p, "'r3' is not a free parameter");
+  expect_error("r3=0.1:0.2:3", p, "free: r1, r2");
+  expect_error("r1=0.01:0.2:3", p, "outside the parameter's bounds [0.06, 0.28]");
+  expect_error("r1=0.1:0.3:3", p, "outside the parameter's bounds");
+  expect_error("r1=0.1:0.2:0", p, "0 points");
+  expect_error("r1=0.1:0.2:x", p, "points 'x' is not an integer");
+  expect_error("r1=0.1:0.2", p, "is not NAME=FIRST:LAST:POINTS");
+  expect_error("r1", p, "is not NAME=FIRST:LAST:POINTS");
+  expect_error("r1=a:0.2:3", p, "first value 'a' is not a number");
+  expect_error("r1=0.2:0.1:3", p, "exceeds last value");
+  expect_error("r1=0.1:0.2:1", p, "one point needs first = last");
+  expect_error("r1=0.1:0.2:3,r1=0.1:0.2:3", p, "given twice");
+  expect_error("", p, "give one or two axes");
+}
+
+LandscapeSummary landscape(const Problem& p, const fs::path& dir, int workers, bool resume = false,
+                           std::function<bool(const LandscapePoint&)> progress = {}, bool sph = false) {
+  static const model::Model<float> m = test::tiny_model<float>();
+  LandscapeOptions o;
+  o.dir = dir;
+  o.workers = workers;
+  o.resume = resume;
+  o.fd_step = 0.01;
+  o.sph = sph;
+  o.verbose = std::getenv("VERBOSE") != nullptr;
+  o.progress = std::move(progress);
+  return run_landscape(p, m, parse_grid_spec("r1=0.12:0.2:3,r2=0.02:0.08:3", p), o);
+}
+
+TEST(Landscape, FilesWorkersAndResume) {
+  const fs::path d1 = test::temp_dir("ls_one"), d2 = test::temp_dir("ls_two"), d3 = test::temp_dir("ls_resume");
+  const Problem p = load_problem_text(test::run_problem("unused"), "ls.toml");
+  const LandscapeSummary a = landscape(p, d1, 1);
+  ASSERT_EQ(a.points.size(), 9u);
+  EXPECT_TRUE(a.complete);
+  // r1 - r2 >= 0.02 drops no point here; every point has J, gradient, the FD and the metric.
+  for (const LandscapePoint& q : a.points) {
+    ASSERT_TRUE(q.feasible);
+    EXPECT_EQ(q.model_status, "ok");
+    EXPECT_TRUE(std::isfinite(q.model_J));
+    EXPECT_TRUE(q.model_grad.allFinite());
+    EXPECT_TRUE(q.model_fd.allFinite());
+    ASSERT_EQ(q.model_metrics.size(), 1u);
+    EXPECT_TRUE(std::isfinite(q.model_metrics[0]));
+    EXPECT_FALSE(q.sph_done);
+  }
+  EXPECT_EQ(a.points[5].index, (std::vector<int>{1, 2}));  // the last axis fastest
+  EXPECT_DOUBLE_EQ(a.points[5].theta[0], 0.16);
+  EXPECT_DOUBLE_EQ(a.points[5].theta[1], 0.08);
+  for (const char* f : {"landscape.h5", "landscape.csv", "landscape.png", "metric_held.png", "landscape.md", "summary.json", "problem.toml"})
+    EXPECT_TRUE(fs::exists(d1 / f)) << f;
+  EXPECT_TRUE(std::isnan(a.rank_correlation));  // no SPH
+  EXPECT_GT(a.gradient_sign_pairs, 0);
+  EXPECT_GE(a.model_best, 0);
+
+  // Two workers: the same numbers bitwise, so the landscape correlates with itself at 1.
+  const LandscapeSummary b = landscape(p, d2, 2);
+  std::vector<double> ja, jb;
+  for (std::size_t i = 0; i < a.points.size(); ++i) {
+    EXPECT_EQ(a.points[i].model_J, b.points[i].model_J) << i;
+    EXPECT_EQ(a.points[i].model_grad, b.points[i].model_grad) << i;
+    ja.push_back(a.points[i].model_J);
+    jb.push_back(b.points[i].model_J);
+  }
+  EXPECT_DOUBLE_EQ(spearman(ja, jb), 1.0);
+
+  // Interrupted after 4 points, then resumed: 5 more computed, the result bitwise the same.
+  int seen = 0;
+  const LandscapeSummary c = landscape(p, d3, 1, false, [&](const LandscapePoint&) { return ++seen < 4; });
+  EXPECT_FALSE(c.complete);
+  EXPECT_EQ(c.evaluated, 4);
+  EXPECT_TRUE(fs::exists(d3 / "landscape.md"));
+  const LandscapeSummary r = landscape(p, d3, 1, true);
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.resumed, 4);
+  EXPECT_EQ(r.evaluated, 5);
+  for (std::size_t i = 0; i < a.points.size(); ++i) {
+    EXPECT_EQ(r.points[i].model_J, a.points[i].model_J) << i;
+    EXPECT_EQ(r.points[i].model_fd, a.points[i].model_fd) << i;
+    EXPECT_EQ(r.points[i].model_metrics, a.points[i].model_metrics) << i;
+  }
+  // Resuming with another grid or problem text is refused.
+  LandscapeOptions o;
+  o.dir = d3;
+  o.resume = true;
+  o.verbose = false;
+  const model::Model<float> m = test::tiny_model<float>();
+  EXPECT_THROW(run_landscape(p, m, parse_grid_spec("r1=0.12:0.2:4", p), o), Error);
+  const Problem q = load_problem_text(test::edit(test::run_problem("unused"), "seed = 3", "seed = 4"), "ls.toml");
+  EXPECT_THROW(run_landscape(q, m, parse_grid_spec("r1=0.12:0.2:3,r2=0.02:0.08:3", q), o), Error);
+  for (const auto& d : {d1, d2, d3}) fs::remove_all(d);
+}
+
+TEST(Landscape, SphColumnsAndInfeasiblePoints) {
+  // Water above the funnel (the SPH solver refuses water within its standoff of a solid), a grid
+  // crossing r1 - r2 >= 0.02.
+  std::string t = test::run_problem("unused");
+  t = test::edit(t, "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]", "min = [0.42, 0.42, 0.5]\nmax = [0.58, 0.58, 0.6]");
+  const Problem p = load_problem_text(t, "ls.toml");
+  const fs::path d = test::temp_dir("ls_sph");
+  static const model::Model<float> m = test::tiny_model<float>();
+  LandscapeOptions o;
+  o.dir = d;
+  o.sph = true;
+  o.verbose = std::getenv("VERBOSE") != nullptr;
+  const LandscapeSummary s = run_landscape(p, m, parse_grid_spec("r1=0.08:0.12:3,r2=0.04:0.1:3", p), o);
+  ASSERT_EQ(s.points.size(), 9u);
+  int infeasible = 0;
+  for (const LandscapePoint& q : s.points) {
+    const bool ok = q.theta[0] - q.theta[1] >= 0.02 - 1e-12;
+    EXPECT_EQ(q.feasible, ok) << q.theta.transpose();
+    infeasible += !q.feasible;
+    if (!q.feasible) {
+      EXPECT_EQ(q.model_status, "infeasible");
+      EXPECT_FALSE(q.model_done);
+      continue;
+    }
+    EXPECT_TRUE(q.sph_done);
+    EXPECT_EQ(q.sph_status, "ok");
+    EXPECT_TRUE(std::isfinite(q.sph_J));
+    ASSERT_EQ(q.sph_metrics.size(), 1u);
+    EXPECT_GE(q.sph_metrics[0], 0.0);
+  }
+  EXPECT_EQ(infeasible, 3);  // (0.08, 0.07), (0.08, 0.10) and (0.10, 0.10)
+  EXPECT_EQ(s.sph_ranked, 6);
+  EXPECT_GE(s.sph_rank_of_model_best, 1);
+  EXPECT_LE(s.sph_rank_of_model_best, 6);
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace surfsup::design
