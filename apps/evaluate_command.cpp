@@ -8,7 +8,9 @@
 // surface (mean over scenes of each rollout's sum over frames), inside (mean over scenes of the
 // particle-frames with F < 0), mean F inside (over all inside particle-frames of the set),
 // free flight (model/free_flight.h: the acceleration of predicted particles that touch nothing,
-// against g, over all such particle-frames of the set, with the ground truth's beside it),
+// against g, over all such particle-frames of the set, with the ground truth's beside it), the
+// free-fall window (model/free_fall_window.h: the centre of mass's acceleration and the mean
+// Chamfer while the truth touches nothing, over the scenes that have such a window),
 // diverged (rollouts that ended early: a non-finite coordinate or a particle out of the
 // container), the mean wall time per step and graph size. The JSON also holds every rollout's
 // own metrics and status ("per_scene", in scene order). Rollouts run two at a time, one per
@@ -64,6 +66,13 @@ struct Horizon {
   double surface_frames = 0, surface = 0;  // frames Chamfer surface counts, and its sum (m)
 };
 
+// Sums over the rollouts of a set that have a free-fall window (apps/learned_rollout.h).
+struct FreeFall {
+  int scenes = 0;
+  double accel = 0, accel_error_sq = 0, truth_accel = 0;  // in g; (a - 1)^2
+  double frames = 0, chamfer = 0;                         // predicted frames in the windows, Chamfer summed (m)
+};
+
 struct Cell {
   int scenes = 0, diverged = 0;
   double chamfer = 0, chamfer_surface = 0, inside = 0, f_inside_sum = 0;
@@ -72,6 +81,7 @@ struct Cell {
   std::int64_t inside_count = 0;
   std::array<Horizon, kHorizons.size()> horizons;
   model::FreeFlightStats free_flight;  // pooled over the set's rollouts
+  FreeFall free_fall;                  // over the scenes with a free-fall window
   double step_seconds = 0, nodes = 0, edges = 0;
   std::vector<std::string> failures;
   std::map<int, nlohmann::json> per_scene;  // scene index -> that rollout's metrics
@@ -213,6 +223,15 @@ void run(const Args& a) {
         if (c == 0 && r.truth_free_flight) truth_free[si] = model::pool(truth_free[si], *r.truth_free_flight);
         const auto& ff = r.free_flight;
         cell.free_flight = model::pool(cell.free_flight, ff);
+        if (r.free_fall) {
+          FreeFall& w = cell.free_fall;
+          ++w.scenes;
+          w.accel += r.free_fall->predicted_accel;
+          w.accel_error_sq += (r.free_fall->predicted_accel - 1) * (r.free_fall->predicted_accel - 1);
+          w.truth_accel += r.free_fall->truth_accel;
+          w.frames += r.free_fall->last;
+          w.chamfer += r.free_fall->mean_chamfer * r.free_fall->last;
+        }
         cell.step_seconds += r.mean_step_seconds;
         cell.nodes += r.mean_nodes;
         cell.edges += r.mean_edges;
@@ -224,6 +243,11 @@ void run(const Args& a) {
                {"nodes", r.mean_nodes},
                {"edges", r.mean_edges},
                {"free_flight", free_flight_json(ff)}};
+        if (r.free_fall)
+          one["free_fall_window"] = {{"last_frame", r.free_fall->last},
+                                     {"accel_g", r.free_fall->predicted_accel},
+                                     {"truth_accel_g", r.free_fall->truth_accel},
+                                     {"mean_chamfer", r.free_fall->mean_chamfer}};
         if (r.metrics) {
           one["mean_chamfer"] = r.metrics->mean_chamfer;
           one["chamfer_surface"] = r.metrics->chamfer_surface;
@@ -334,6 +358,28 @@ void run(const Args& a) {
        }},
       {"Free flight: acceleration along g of particles touching nothing, in g (rms error)",
        [&](const Cell& c) { return free_flight_text(c.free_flight); }, truth_note},
+      {fmt::format("Free-fall window: centre-of-mass acceleration in g (rms of a - 1 over the scenes) / mean Chamfer (cm) / "
+                   "scenes with a window of at least {} frames",
+                   kMinFreeFallFrames),
+       [&](const Cell& c) {
+         const FreeFall& w = c.free_fall;
+         if (w.scenes == 0) return std::string("-");
+         return fmt::format("{:.3f} ({:.3f}) / {:.2f} / {}", w.accel / w.scenes, std::sqrt(w.accel_error_sq / w.scenes),
+                            w.frames > 0 ? 100 * w.chamfer / w.frames : 0.0, w.scenes);
+       },
+       "The window of a scene runs from the last given frame until the ground truth first has a particle within R of "
+       "the surface or a wall (model/free_fall_window.h): nothing outside the water acts on it, so its centre of mass "
+       "falls at g; the acceleration is a least-squares parabola through the centre of mass over the window. The "
+       "ground truth's own (first column's scenes):" +
+           [&] {
+             std::string t;
+             for (std::size_t si = 0; si < sets.size(); ++si) {
+               const FreeFall& w = table[si].empty() ? FreeFall{} : table[si][0].free_fall;
+               t += fmt::format(" {} {}{}", sets[si].label, w.scenes ? fmt::format("{:.4f} g", w.truth_accel / w.scenes) : "-",
+                                si + 1 < sets.size() ? ";" : ".");
+             }
+             return t;
+           }()},
       {"Diverged rollouts (of scenes)", [&](const Cell& c) { return fmt::format("{} / {}", c.diverged, c.scenes); }},
       {"Wall time per step (ms)", [&](const Cell& c) { return fmt::format("{:.2f}", 1e3 * per_scene(c, c.step_seconds)); }},
       {"Graph nodes per step", [&](const Cell& c) { return fmt::format("{:.0f}", per_scene(c, c.nodes)); }},
@@ -395,6 +441,12 @@ void run(const Args& a) {
                                       {"nodes", cell.nodes / k},
                                       {"edges", cell.edges / k},
                                       {"free_flight", free_flight_json(cell.free_flight)},
+                                      {"free_fall_window",
+                                       {{"scenes", cell.free_fall.scenes},
+                                        {"accel_g", cell.free_fall.scenes ? cell.free_fall.accel / cell.free_fall.scenes : 0.0},
+                                        {"accel_rms_error", cell.free_fall.scenes ? std::sqrt(cell.free_fall.accel_error_sq / cell.free_fall.scenes) : 0.0},
+                                        {"truth_accel_g", cell.free_fall.scenes ? cell.free_fall.truth_accel / cell.free_fall.scenes : 0.0},
+                                        {"mean_chamfer", cell.free_fall.frames > 0 ? cell.free_fall.chamfer / cell.free_fall.frames : 0.0}}},
                                       {"by_horizon", horizons},
                                       {"per_scene", scenes}};
     }

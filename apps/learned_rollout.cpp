@@ -96,6 +96,12 @@ LearnedRollout rollout_from_trajectory(const model::Model<float>& m, const sph::
   r.truth_free_flight = free_flight_of(
       compared + 1, [&](int i) { return frame_of(truth.positions, K + i); }, r.surface.get(), m.config(),
       truth.container_min, truth.container_max, truth.settings.gravity);
+  std::vector<model::Positions> true_frames;
+  for (int t = 0; t <= max_steps; ++t) true_frames.push_back(frame_of(truth.positions, K + t));
+  const int last = model::free_fall_window_end(true_frames, r.surface.get(), truth.container_min, truth.container_max,
+                                               m.config().features.radius);
+  if (last >= kMinFreeFallFrames && last <= r.result.steps_run())
+    r.free_fall = model::free_fall_stats(r.result.frames, true_frames, last, truth.settings.gravity * (m.config().dt * m.config().dt));
   summarize(r);
   return r;
 }

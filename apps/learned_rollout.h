@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "model/free_fall_window.h"
 #include "model/free_flight.h"
 #include "model/metrics.h"
 #include "model/model.h"
@@ -14,6 +15,8 @@
 
 namespace surfsup::apps {
 
+inline constexpr int kMinFreeFallFrames = 10;
+
 struct LearnedRollout {
   model::RolloutResult result;      // frames[0] = the last history frame
   int first_frame = 0;              // frame index of result.frames[0] in the output trajectory
@@ -22,6 +25,9 @@ struct LearnedRollout {
   std::optional<model::RolloutMetrics> metrics;  // against the ground truth, when known
   model::FreeFlightStats free_flight;              // of the predicted frames (radius: the model's R)
   std::optional<model::FreeFlightStats> truth_free_flight;  // of the true frames compared, when known
+  // Over the truth's free-fall window (model/free_fall_window.h, radius the model's R), when the
+  // truth is known, the window holds at least kMinFreeFallFrames frames and the rollout ran through it.
+  std::optional<model::FreeFallStats> free_fall;
   double mean_step_seconds = 0.0;
   double mean_nodes = 0.0, mean_edges = 0.0;
 };

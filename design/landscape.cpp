@@ -61,7 +61,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
 
 std::string canonical(const std::vector<GridAxis>& axes) {
   std::vector<std::string> parts;
-  for (const GridAxis& a : axes) parts.push_back(fmt::format("{}={:.17g}:{:.17g}:{}", a.name, a.first, a.last, a.points));
+  for (const GridAxis& a : axes) parts.push_back(fmt::format("{}={}:{}:{}", a.name, a.first, a.last, a.points));  // shortest round-trip
   return fmt::format("{}", fmt::join(parts, ","));
 }
 

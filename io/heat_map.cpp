@@ -56,16 +56,24 @@ Image heat_map(const HeatMap& m, int width, int height) {
     outline_rect(img, cell_x0(ix) + in, cell_y0(iy) + in, cell_x0(ix + 1) - in, cell_y0(iy - 1) - in, o.color, 3);
   }
   if (!m.arrows.empty()) {
-    double longest = 0;
+    // Scaled by the 80th percentile of the lengths, longer ones clipped to that length: one steep
+    // cell must not shrink every other arrow to a dot.
+    std::vector<double> lengths;
     for (const auto& a : m.arrows)
-      if (std::isfinite(a[0]) && std::isfinite(a[1])) longest = std::max(longest, std::hypot(a[0], a[1]));
-    if (longest > 0) {
-      const double k = m.arrow_cells / longest;
+      if (std::isfinite(a[0]) && std::isfinite(a[1])) lengths.push_back(std::hypot(a[0], a[1]));
+    double ref = 0;
+    if (!lengths.empty()) {
+      auto at = lengths.begin() + static_cast<std::ptrdiff_t>(0.8 * static_cast<double>(lengths.size() - 1));
+      std::nth_element(lengths.begin(), at, lengths.end());
+      ref = *at > 0 ? *at : *std::max_element(lengths.begin(), lengths.end());
+    }
+    if (ref > 0) {
       for (std::size_t c = 0; c < cells; ++c) {
         const auto& a = m.arrows[c];
         if (!std::isfinite(a[0]) || !std::isfinite(a[1])) continue;
         const int ix = static_cast<int>(c) % m.nx, iy = static_cast<int>(c) / m.nx;
         const double x0 = left + (ix + 0.5) * cw, y0 = bottom - (iy + 0.5) * ch;
+        const double k = m.arrow_cells / std::max(ref, std::hypot(a[0], a[1]));
         const double dx = a[0] * k * cw, dy = -a[1] * k * ch;  // image y grows downwards
         const double len = std::hypot(dx, dy);
         if (len < 1.0) {

@@ -16,7 +16,8 @@ struct HeatMap {
   double x_lo = 0, x_hi = 1;   // the coordinates of the first and last column's centres
   double y_lo = 0, y_hi = 1;   // of the first (bottom) and last (top) row's centres
   // Empty, or nx * ny directions in cell units (dx, dy), drawn from each cell's centre, scaled
-  // together so that the longest is `arrow_cells` cells long; non-finite ones are skipped.
+  // together so that the 80th percentile of their lengths is `arrow_cells` cells long (longer
+  // ones are clipped to that length); non-finite ones are skipped.
   std::vector<std::array<double, 2>> arrows;
   double arrow_cells = 0.45;
   struct Outline {

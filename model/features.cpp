@@ -16,6 +16,11 @@ constexpr Index kParallelMinNodes = 2048;
 double clip_unit(double x) { return std::clamp(x, -1.0, 1.0); }
 // d clip(x, -1, 1) / dx.
 double clip_unit_slope(double x) { return std::abs(x) <= 1 ? 1.0 : 0.0; }
+// FeatureConfig::smooth_clip: clip(x, -1, 1) with its upper corner rounded off on [0, 1] by
+// x + x^2 - x^3 (value 0 and slope 1 at 0, value 1 and slope 0 at 1), so the feature is C1 where a
+// particle is R from the solid or a wall. The lower corner (R inside) is left: particles are not there.
+double smooth_clip_unit(double x) { return x <= 0 ? std::max(x, -1.0) : x >= 1 ? 1.0 : x + x * x * (1.0 - x); }
+double smooth_clip_unit_slope(double x) { return x < -1 ? 0.0 : x <= 0 ? 1.0 : x >= 1 ? 0.0 : (1.0 + 3.0 * x) * (1.0 - x); }
 
 // The grad F taper s(x) of FeatureConfig::sdf_gradient_taper, x = F / R, and ds/dx.
 double taper(double x) {
@@ -109,6 +114,7 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
   }
   const Positions& p = in.history.back();
   const double inv_r = 1 / config_.radius;
+  const auto clip = config_.smooth_clip ? smooth_clip_unit : clip_unit;
   const Eigen::Array3d inv_std = config_.vel_std.array().inverse();
   const Eigen::Array3d mean = config_.vel_mean.array();
 
@@ -122,13 +128,13 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
     }
     if (layout_.walls >= 0) {
       for (int d = 0; d < 3; ++d) {
-        row(layout_.walls + d) = static_cast<T>(clip_unit((p(i, d) - config_.container_lo[d]) * inv_r));
-        row(layout_.walls + 3 + d) = static_cast<T>(clip_unit((config_.container_hi[d] - p(i, d)) * inv_r));
+        row(layout_.walls + d) = static_cast<T>(clip((p(i, d) - config_.container_lo[d]) * inv_r));
+        row(layout_.walls + 3 + d) = static_cast<T>(clip((config_.container_hi[d] - p(i, d)) * inv_r));
       }
     }
     if (layout_.sdf >= 0) {
       const double f = (*in.sdf_values)[i] * inv_r;
-      row(layout_.sdf) = static_cast<T>(clip_unit(f));
+      row(layout_.sdf) = static_cast<T>(clip(f));
       // 1.0 * grad F is grad F bit for bit: untapered models see the features they were trained on.
       const double s = config_.sdf_gradient_taper ? taper(f) : 1.0;
       row.template segment<3>(layout_.sdf + 1) = (s * in.sdf_gradients->row(i)).template cast<T>();
@@ -180,6 +186,7 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
 
   const Positions& p = in.history.back();
   const double inv_r = 1 / config_.radius;
+  const auto clip_slope = config_.smooth_clip ? smooth_clip_unit_slope : clip_unit_slope;
   const Eigen::RowVector3d inv_std = config_.vel_std.cwiseInverse().transpose();
   const std::size_t last = in.history.size() - 1;
 
@@ -198,8 +205,8 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
         for (int d = 0; d < 3; ++d) {
           const double lower = (p(i, d) - config_.container_lo[d]) * inv_r;
           const double upper = (config_.container_hi[d] - p(i, d)) * inv_r;
-          out.history[last](i, d) += (g(layout_.walls + d) * clip_unit_slope(lower) -
-                                      g(layout_.walls + 3 + d) * clip_unit_slope(upper)) * inv_r;
+          out.history[last](i, d) += (g(layout_.walls + d) * clip_slope(lower) -
+                                      g(layout_.walls + 3 + d) * clip_slope(upper)) * inv_r;
         }
       }
     }
@@ -207,7 +214,7 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
       const double f = (*in.sdf_values)[i] * inv_r;
       const Eigen::RowVector3d g_grad = g.template segment<3>(layout_.sdf + 1);
       if (out.sdf_values) {
-        double dF = g(layout_.sdf) * clip_unit_slope(f);
+        double dF = g(layout_.sdf) * clip_slope(f);
         if (config_.sdf_gradient_taper) dF += g_grad.dot(in.sdf_gradients->row(i)) * taper_slope(f);
         (*out.sdf_values)[i] += dF * inv_r;
       }

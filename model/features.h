@@ -10,7 +10,7 @@
 //                                 each stored as (v_k - vel_mean) / vel_std per dimension
 //   walls       6 (wall_features) clip((p - lo) / R, -1, 1) for x, y, z, then
 //                                 clip((hi - p) / R, -1, 1); p the current position, [lo, hi] the
-//                                 container
+//                                 container (smooth_clip: the C1 clip, see below)
 //   SURFSUP:    sdf 4             clip(F / R, -1, 1), then grad F (3, as given), or with
 //                                 sdf_gradient_taper s(F / R) grad F, s(x) = 1 for x <= 0,
 //                                 1 - 3x^2 + 2x^3 on [0, 1], 0 for x >= 1: the features then
@@ -63,6 +63,10 @@ struct FeatureConfig {
   // models trained before it (tenth session): their grad F reaches every particle, and a far
   // obstacle's direction changes their free flight (results/models/README.md).
   bool sdf_gradient_taper = false;
+  // The clipped features (F / R and the six wall distances / R) reach 1 at R with zero slope
+  // (x + x^2 - x^3 on [0, 1] instead of the clip's corner), so a step is C1 where a particle is R
+  // from a solid or a wall. Off reproduces the models trained before it (fourteenth session).
+  bool smooth_clip = false;
 
   // Throws Error naming the offending field.
   void validate() const;

@@ -12,9 +12,10 @@ namespace {
 using ad::Mat;
 using ad::ParamBuffer;
 
-FeatureConfig config(FeatureMode mode, bool walls, bool taper = false) {
+FeatureConfig config(FeatureMode mode, bool walls, bool taper = false, bool smooth = false) {
   FeatureConfig c;
   c.sdf_gradient_taper = taper;
+  c.smooth_clip = smooth;
   c.mode = mode;
   c.radius = 0.1;
   c.vel_mean = Eigen::Vector3d(1e-3, -2e-3, 0.5e-3);
@@ -119,6 +120,28 @@ TEST(Features, TaperScalesTheGradientByHand) {
   EXPECT_EQ(node.row(2).tail(3), Eigen::RowVector3d::Zero());  // at F = R: nothing of the surface
 }
 
+// smooth_clip: x + x^2 - x^3 on [0, 1] for F / R and the wall distances / R, as the clip elsewhere.
+TEST(Features, SmoothClipByHand) {
+  const FeatureBuilder fb(config(FeatureMode::kSurfsup, true, true, true));
+  // One particle at (0.03, 0.3, 0.65) in [0, 0.5] x [0, 0.6] x [0, 0.7], R = 0.1.
+  std::vector<Positions> history(6, (Positions(3, 3) << 0.03, 0.3, 0.65, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2).finished());
+  const Eigen::VectorXd F = (Eigen::VectorXd(3) << 0.05, -0.05, 0.2).finished();
+  const Positions grad = (Positions(3, 3) << 0, 0, 1, 1, 0, 0, 0, 0.6, 0.8).finished();
+  const Graph g{3, {0, 1, 2}, {0, 1, 2}};
+  Mat<double> node(3, fb.node_dim()), edge(3, kEdgeFeatureDim);
+  fb.forward<double>({history, &F, &grad, {}}, g, node, edge);
+  const auto smooth = [](double x) { return x + x * x - x * x * x; };
+  const NodeFeatureLayout& l = fb.layout();
+  EXPECT_NEAR(node(0, l.walls + 0), smooth(0.3), 1e-12);   // x - lo = 0.03
+  EXPECT_EQ(node(0, l.walls + 1), 1.0);                     // y - lo = 0.3 > R
+  EXPECT_NEAR(node(0, l.walls + 5), smooth(0.5), 1e-12);   // hi - z = 0.05
+  EXPECT_NEAR(node(0, l.sdf), smooth(0.5), 1e-12);
+  EXPECT_NEAR(node(1, l.sdf), -0.5, 1e-12);                 // inside: linear, as the clip
+  EXPECT_EQ(node(2, l.sdf), 1.0);
+  // Near R the smooth feature is flat: 1 - g(1 - e) = e^2 + O(e^3), where the clip gives e.
+  EXPECT_NEAR(1 - smooth(0.999), 2e-6, 1e-7);
+}
+
 TEST(Features, BaselineWritesOneHotTypes) {
   const FeatureBuilder fb(config(FeatureMode::kGnsBaseline, false));
   const std::vector<Positions> history = test::random_history(3, 6, 0.1, 0.3, 1e-3, 1);
@@ -159,7 +182,7 @@ struct FeatureCase {
   Graph graph;
   ad::Index n = 0;
 
-  FeatureCase(FeatureMode mode, bool walls, bool taper = false) : fb(config(mode, walls, taper)) {
+  FeatureCase(FeatureMode mode, bool walls, bool taper = false, bool smooth = false) : fb(config(mode, walls, taper, smooth)) {
     // Particles in [-0.05, 0.55]^3 around a container of [0, 0.5] x [0, 0.6] x [0, 0.7] and R 0.1:
     // some wall features are clipped, some not; F / R spans beyond [-1, 1] as well.
     const std::vector<Positions> history = test::random_history(24, 6, -0.05, 0.6, 4e-3, 17);
@@ -173,9 +196,9 @@ struct FeatureCase {
       const test::SdfSample s = test::sphere_sdf(history.back());
       f = at.add("F", n, 1);
       grad = at.add("grad_F", n, 3);
-      // The features take F and grad F as independent inputs; with the taper F is scaled so that
-      // many particles fall in its range (0, R).
-      at.view(f) = taper ? Eigen::VectorXd(0.25 * s.values) : s.values;
+      // The features take F and grad F as independent inputs; with the taper or the smooth clip
+      // F is scaled so that many particles fall in their range (0, R).
+      at.view(f) = taper || smooth ? Eigen::VectorXd(0.25 * s.values) : s.values;
       at.view(grad) = s.gradients;
     } else {
       for (ad::Index i = 0; i < n; ++i) types.push_back(i % 3 ? ParticleType::kFluid : ParticleType::kSurface);
@@ -262,6 +285,19 @@ TEST(Features, TaperedGradientVjpMatchesFiniteDifferences) {
   const double r = c.fb.config().radius;
   const auto tapered = (u.F.array() > 0 && u.F.array() < r).count();
   ASSERT_GE(tapered, 3) << "too few particles in the taper's range for the check to mean anything";
+  ad::GradcheckOptions options;
+  options.rel_step = 1e-6;
+  ad::test::expect_vjp_matches_fd(
+      c.at, [&](const ParamBuffer<double>& p) { return c.forward(p); },
+      [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); },
+      options);
+}
+
+TEST(Features, SmoothClipVjpMatchesFiniteDifferences) {
+  const FeatureCase c(FeatureMode::kSurfsup, true, true, true);
+  const FeatureCase::Unpacked u = c.unpack(c.at);
+  const double r = c.fb.config().radius;
+  ASSERT_GE((u.F.array() > 0 && u.F.array() < r).count(), 3) << "too few particles in the smooth range";
   ad::GradcheckOptions options;
   options.rel_step = 1e-6;
   ad::test::expect_vjp_matches_fd(

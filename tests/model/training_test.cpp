@@ -394,6 +394,7 @@ TEST(Checkpoint, RoundTripKeepsConfigAndWeights) {
 TEST(Checkpoint, LaterFlagsRoundTripAndDefaultToOffInOlderFiles) {
   ModelConfig config = tiny_config();
   config.features.sdf_gradient_taper = true;
+  config.features.smooth_clip = true;
   config.gnn.edge_envelope = true;
   Model<float> m(config);
   m.init(9);
@@ -401,16 +402,19 @@ TEST(Checkpoint, LaterFlagsRoundTripAndDefaultToOffInOlderFiles) {
   save_checkpoint(file, m);
   const ModelConfig loaded = load_model(file).config();
   EXPECT_TRUE(loaded.features.sdf_gradient_taper);
+  EXPECT_TRUE(loaded.features.smooth_clip);
   EXPECT_TRUE(loaded.gnn.edge_envelope);
   const fs::path older = fs::temp_directory_path() / "surfsup_checkpoint_no_flags.h5";
-  write_bad_checkpoint(older, m, "", 0);  // copies every attribute but the two flags
+  write_bad_checkpoint(older, m, "", 0);  // copies every attribute but the later flags
   {
     const io::H5File h = io::H5File::open(older, kModelSchema, kModelVersion);
     EXPECT_FALSE(h.group("config").has_attr("sdf_gradient_taper"));
     EXPECT_FALSE(h.group("config").has_attr("edge_envelope"));
+    EXPECT_FALSE(h.group("config").has_attr("smooth_clip"));
   }
   const ModelConfig old = load_model(older).config();
   EXPECT_FALSE(old.features.sdf_gradient_taper);
+  EXPECT_FALSE(old.features.smooth_clip);
   EXPECT_FALSE(old.gnn.edge_envelope);
   fs::remove(file);
   fs::remove(older);
