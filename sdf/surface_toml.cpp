@@ -10,6 +10,7 @@
 #include "io/mesh_io.h"
 #include "sdf/csg.h"
 #include "sdf/grid_sdf.h"
+#include "sdf/neural_sdf.h"
 #include "sdf/primitives.h"
 #include "sdf/transform.h"
 
@@ -120,7 +121,7 @@ std::vector<std::string> surface_types() {
   std::vector<std::string> out;
   for (const auto& e : primitives()) out.push_back(e.spec().type);
   for (const char* t : {"union", "intersection", "difference", "smooth_union", "smooth_intersection",
-                        "smooth_difference", "mesh", "grid"})
+                        "smooth_difference", "mesh", "grid", "neural"})
     out.emplace_back(t);
   return out;
 }
@@ -143,6 +144,16 @@ SdfPtr parse_surface(const TomlReader& r) {
         node = std::make_shared<Csg>(it->second.first, std::move(kids), k);
       } else {
         node = std::make_shared<Csg>(it->second.first, std::move(kids));
+      }
+    } else if (type == "neural") {
+      // { type = "neural", file = "x.h5" }: a network written by NeuralSdf::save (surfsup fit-sdf).
+      allowed.emplace_back("file");
+      r.allow_only(allowed);
+      const std::filesystem::path file = resolve(r, r.string("file"));
+      try {
+        node = NeuralSdf::load(file);
+      } catch (const Error& e) {
+        r.fail_at("file", e.what());
       }
     } else if (type == "mesh" || type == "grid") {
       for (const char* k : {"file", "resolution", "padding"})
