@@ -1,5 +1,6 @@
 surfsup_add_module(ad
   SOURCES
+    adam.cpp
     concat.cpp
     gather.cpp
     gradcheck.cpp

@@ -2,7 +2,6 @@ surfsup_add_module(model
   SOURCES
     features.cpp
     model.cpp
-    adam.cpp
     checkpoint.cpp
     training.cpp
     metrics.cpp

@@ -50,12 +50,16 @@
 #include <Eigen/Core>
 
 #include "io/hdf5.h"
-#include "model/adam.h"
+#include "ad/adam.h"
 #include "model/checkpoint.h"
 #include "model/model.h"
 #include "sdf/sdf.h"
 
 namespace surfsup::model {
+
+// Adam lives in ad/ (the SIREN fit in sdf/ uses it too).
+using ad::Adam;
+using ad::AdamSettings;
 
 // One trajectory held in memory.
 struct TrainingScene {

@@ -77,7 +77,7 @@ Feature closest_on_degenerate(const Eigen::Vector3d& p, const Eigen::Vector3d& a
 
 }  // namespace
 
-MeshDistance::MeshDistance(io::TriangleMesh mesh) : mesh_(std::move(mesh)) {
+MeshDistance::MeshDistance(io::TriangleMesh mesh, bool require_closed) : mesh_(std::move(mesh)) {
   const Eigen::Index V = mesh_.vertices.rows(), F = mesh_.faces.rows();
   if (F == 0) fail("MeshDistance: the mesh has no faces");
   if (!mesh_.vertices.allFinite()) fail("MeshDistance: the mesh has non-finite vertex coordinates");
@@ -123,6 +123,9 @@ MeshDistance::MeshDistance(io::TriangleMesh mesh) : mesh_(std::move(mesh)) {
     ++num_edges;
     if (j - i != 2) {
       ++bad_count;
+      Eigen::RowVector3d n = Eigen::RowVector3d::Zero();  // only used by open meshes, whose sign is not used
+      for (std::size_t k = i; k < j; ++k) n += face_normal_.row(std::get<2>(edges[k]));
+      for (std::size_t k = i; k < j; ++k) edge_normal_.row(3 * std::get<2>(edges[k]) + std::get<3>(edges[k])) = n;
     } else {
       const auto [u0, v0, f0, e0] = edges[i];
       const auto [u1, v1, f1, e1] = edges[i + 1];
@@ -134,7 +137,8 @@ MeshDistance::MeshDistance(io::TriangleMesh mesh) : mesh_(std::move(mesh)) {
     }
     i = j;
   }
-  if (bad_count > 0 || bad_orientation > 0)
+  closed_ = bad_count == 0 && bad_orientation == 0;
+  if (!closed_ && require_closed)
     fail("MeshDistance: the mesh is not closed and consistently oriented: {} of {} edges are not shared by "
          "exactly two faces, {} edges are traversed in the same direction by both faces",
          bad_count, num_edges, bad_orientation);
@@ -262,7 +266,7 @@ MeshDistance::Closest MeshDistance::closest(const Eigen::Vector3d& p) const {
   c.point = best_feature.point;
   c.face = t.face;
   c.distance = std::sqrt(best);
-  c.signed_distance = (p - c.point).dot(normal) < 0.0 ? -c.distance : c.distance;
+  c.signed_distance = closed_ && (p - c.point).dot(normal) < 0.0 ? -c.distance : c.distance;
   return c;
 }
 

@@ -24,16 +24,19 @@ namespace surfsup::sdf {
 class MeshDistance {
  public:
   // Takes the mesh (metres; faces CCW seen from outside). Throws Error if it has no faces, a
-  // vertex is not finite, a face index is out of range or repeats a vertex, or the mesh is not
-  // closed and consistently oriented: the message counts the edges not shared by exactly two
-  // faces and the edges whose two faces traverse them in the same direction.
-  explicit MeshDistance(io::TriangleMesh mesh);
+  // vertex is not finite, a face index is out of range or repeats a vertex, or (require_closed)
+  // the mesh is not closed and consistently oriented: the message counts the edges not shared by
+  // exactly two faces and the edges whose two faces traverse them in the same direction. With
+  // require_closed = false such a mesh is taken, closed() is false and signed_distance is the
+  // unsigned distance (the sign then comes from elsewhere, e.g. sdf/winding_number.h).
+  explicit MeshDistance(io::TriangleMesh mesh, bool require_closed = true);
+  bool closed() const { return closed_; }
 
   struct Closest {
     Eigen::Vector3d point = Eigen::Vector3d::Zero();  // nearest point on the mesh
     int face = -1;                                    // its triangle (mesh face index)
     double distance = 0.0;                            // |p - point| >= 0
-    double signed_distance = 0.0;                     // negative inside the mesh
+    double signed_distance = 0.0;                     // negative inside the mesh (closed meshes; else = distance)
   };
   // For a non-finite p: face -1 and NaN distances (a numerical outcome, not an Error).
   Closest closest(const Eigen::Vector3d& p) const;
@@ -57,6 +60,7 @@ class MeshDistance {
   int build(std::vector<int>& order, std::vector<Eigen::Vector3d>& centroids, int first, int count);
 
   io::TriangleMesh mesh_;
+  bool closed_ = true;
   std::vector<Tri> tris_;                  // in tree order
   std::vector<Node> nodes_;                // nodes_[0] is the root
   Points face_normal_;                     // F x 3 unit (zero if degenerate)

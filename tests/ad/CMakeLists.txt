@@ -1,5 +1,6 @@
 surfsup_add_test(surfsup_ad_tests
   SOURCES
+    adam_test.cpp
     concat_test.cpp
     gather_scatter_test.cpp
     gradcheck_test.cpp

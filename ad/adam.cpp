@@ -1,10 +1,10 @@
-#include "model/adam.h"
+#include "ad/adam.h"
 
 #include <cmath>
 
 #include "core/error.h"
 
-namespace surfsup::model {
+namespace surfsup::ad {
 
 double AdamSettings::learning_rate(std::int64_t step) const {
   return (lr_initial - lr_final) * std::pow(decay, static_cast<double>(step) / decay_steps) + lr_final;
@@ -57,4 +57,4 @@ void Adam::restore(std::int64_t step, const Eigen::VectorXf& m, const Eigen::Vec
   v_ = v;
 }
 
-}  // namespace surfsup::model
+}  // namespace surfsup::ad

@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-namespace surfsup::model {
+namespace surfsup::ad {
 
 struct AdamSettings {
   double lr_initial = 1e-4;
@@ -45,4 +45,4 @@ class Adam {
   Eigen::VectorXf m_, v_;
 };
 
-}  // namespace surfsup::model
+}  // namespace surfsup::ad
