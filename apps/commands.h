@@ -14,6 +14,7 @@ void add_evaluate_command(CLI::App& app);
 void add_probe_command(CLI::App& app);
 void add_design_command(CLI::App& app);
 void add_landscape_command(CLI::App& app);
+void add_fit_sdf_command(CLI::App& app);
 void add_contact_command(CLI::App& app);
 
 }  // namespace surfsup::apps

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("surfsup ") + surfsup::kVersion);
   app.require_subcommand(1);
   surfsup::apps::add_mesh_command(app);
+  surfsup::apps::add_fit_sdf_command(app);
   surfsup::apps::add_simulate_command(app);
   surfsup::apps::add_generate_command(app);
   surfsup::apps::add_train_command(app);

@@ -15,3 +15,6 @@ target_link_libraries(adjoint_bench PRIVATE surfsup_options surfsup_bench_suppor
 
 add_executable(volume_map_bench volume_map_bench.cpp)
 target_link_libraries(volume_map_bench PRIVATE surfsup_options surfsup_bench_support surfsup::sph)
+
+add_executable(neural_sdf_bench neural_sdf_bench.cpp)
+target_link_libraries(neural_sdf_bench PRIVATE surfsup_options surfsup_bench_support surfsup::sdf)

@@ -69,6 +69,8 @@ class SirenFitter {
   // One Adam step; returns the batch loss before the update.
   double step();
   int steps_done() const { return static_cast<int>(adam_.steps()); }
+  // Whether the mesh was closed (target signs from pseudo-normals) or not (winding numbers).
+  bool closed() const { return closed_; }
   const SirenFitSettings& settings() const { return settings_; }
 
   // The network now (double weights).

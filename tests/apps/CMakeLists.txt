@@ -77,3 +77,19 @@ set_tests_properties(cli.probe_height_at_lid PROPERTIES LABELS fast FIXTURES_REQ
 add_test(NAME cli.probe_bad_wall COMMAND surfsup probe --model build/tmp/tiny-model.h5 --wall w+ WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.probe_bad_wall PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
                      PASS_REGULAR_EXPRESSION "--wall: 'w\\+' is not one of x-, x\\+, y-, y\\+, z- or z\\+")
+
+# fit-sdf on the funnel mesh of cli.mesh_funnel: a short fit with its report, then a resume.
+set_tests_properties(cli.mesh_funnel PROPERTIES FIXTURES_SETUP funnel_mesh)
+add_test(NAME cli.fit_sdf_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${cli_out}/funnel_sdf.h5 ${cli_out}/funnel_sdf_report)
+set_tests_properties(cli.fit_sdf_clean PROPERTIES LABELS fast FIXTURES_SETUP fit_sdf_clean)
+add_test(NAME cli.fit_sdf
+         COMMAND surfsup fit-sdf ${cli_out}/funnel.ply -o ${cli_out}/funnel_sdf.h5 --width 16 --depth 2 --steps 60
+                 --batch 256 --omega 10)
+set_tests_properties(cli.fit_sdf PROPERTIES LABELS fast FIXTURES_REQUIRED "funnel_mesh;fit_sdf_clean" FIXTURES_SETUP fit_sdf
+                     PASS_REGULAR_EXPRESSION "closed: sign from pseudo-normals.*funnel_sdf.h5: 2 x 16 SIREN after 60 steps .*mean \\|F - d\\| [0-9.]+ mm within 5 cm.*report in .*funnel_sdf_report/fit_report.md")
+add_test(NAME cli.fit_sdf_resume
+         COMMAND surfsup fit-sdf ${cli_out}/funnel.ply -o ${cli_out}/funnel_sdf.h5 --width 16 --depth 2 --steps 80
+                 --batch 256 --omega 10 --resume)
+# --steps is part of the fit's settings (the learning-rate schedule spans it): another count refuses.
+set_tests_properties(cli.fit_sdf_resume PROPERTIES LABELS fast FIXTURES_REQUIRED fit_sdf
+                     PASS_REGULAR_EXPRESSION "the fit was started with other settings \\(width=16 depth=2 omegas=10,10 steps=60")

@@ -19,3 +19,12 @@ execute_process(COMMAND ${EXE} mesh problems/surfaces/funnel.toml --resolution 3
 if(NOT rc EQUAL 2)
   message(FATAL_ERROR "out-of-range option: exit code ${rc}, expected 2")
 endif()
+# A mesh with a non-finite vertex: fit-sdf refuses it before any work, naming the file.
+file(WRITE ${OUT}/nan.obj "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n")
+execute_process(COMMAND ${EXE} fit-sdf ${OUT}/nan.obj -o ${OUT}/nan_sdf.h5 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(NOT rc EQUAL 1 OR NOT err MATCHES "nan.obj")
+  message(FATAL_ERROR "fit-sdf on a NaN mesh: exit code ${rc}, message: ${err}")
+endif()
+if(EXISTS ${OUT}/nan_sdf.h5)
+  message(FATAL_ERROR "fit-sdf left an output file after a failed start")
+endif()

@@ -31,3 +31,10 @@ add_test(NAME design.cli_interrupt_resume
                  ${CMAKE_CURRENT_SOURCE_DIR}/c_example_problem.toml ${CMAKE_CURRENT_BINARY_DIR}/interrupt_test)
 set_tests_properties(design.cli_interrupt_resume PROPERTIES FIXTURES_REQUIRED design_tiny_model LABELS slow
                      ENVIRONMENT "OMP_NUM_THREADS=1" TIMEOUT 300)
+# surfsup landscape through the CLI (files, resume, a bad --grid).
+add_test(NAME design.landscape_cli
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:surfsup> -DMODEL=${tiny_model}
+                 -DPROBLEM=${CMAKE_CURRENT_SOURCE_DIR}/c_example_problem.toml -DWORK=${CMAKE_CURRENT_BINARY_DIR}/landscape_cli
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/landscape_cli.cmake)
+set_tests_properties(design.landscape_cli PROPERTIES FIXTURES_REQUIRED design_tiny_model LABELS fast
+                     ENVIRONMENT "OMP_NUM_THREADS=1")
