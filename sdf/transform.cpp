@@ -54,6 +54,56 @@ Aabb Transform::bounds() const {
   return out;
 }
 
+Points Transform::to_child(const Points& p, Eigen::Matrix3d& R, double& s) const {
+  R = Eigen::AngleAxisd(params_[3].value, axis_).toRotationMatrix();
+  s = params_[4].value;
+  const Eigen::RowVector3d t(params_[0].value, params_[1].value, params_[2].value);
+  return ((p.rowwise() - t) * R) / s;  // row form of R^T (p - t) / s
+}
+
+void Transform::values(const Points& p, Eigen::VectorXd& F) const {
+  Eigen::Matrix3d R;
+  double s = 1;
+  children_[0]->values(to_child(p, R, s), F);
+  F *= s;
+}
+
+void Transform::values_and_gradients(const Points& p, Eigen::VectorXd& F, Points& grad) const {
+  Eigen::Matrix3d R;
+  double s = 1;
+  Points g;
+  children_[0]->values_and_gradients(to_child(p, R, s), F, g);
+  F *= s;
+  grad = g * R.transpose();  // grad F = R grad_child
+}
+
+void Transform::hessian_times(const Points& p, const Points& u, Points& Hu) const {
+  Eigen::Matrix3d R;
+  double s = 1;
+  const Points q = to_child(p, R, s);
+  Points h;
+  children_[0]->hessian_times(q, Points((u * R) / s), h);  // H u = R H_child R^T u / s
+  Hu = h * R.transpose();
+}
+
+void Transform::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points& dL_dgrad, Points* dL_dp,
+                    Eigen::VectorXd* dL_dtheta, const std::vector<int>& which) const {
+  if (dL_dtheta) {
+    Sdf::vjp(p, dL_dF, dL_dgrad, dL_dp, dL_dtheta, which);
+    return;
+  }
+  if (!dL_dp) return;
+  if (dL_dF.size() != p.rows() || dL_dgrad.rows() != p.rows() || dL_dp->rows() != p.rows())
+    fail("Transform::vjp: {} points, {} dL_dF, {} dL_dgrad and {} dL_dp rows", p.rows(), dL_dF.size(), dL_dgrad.rows(),
+         dL_dp->rows());
+  Eigen::VectorXd F;
+  Points g, Hv;
+  values_and_gradients(p, F, g);
+  hessian_times(p, dL_dgrad, Hv);
+  dL_dp->array() += g.array().colwise() * dL_dF.array();
+  *dL_dp += Hv;
+}
+
 template <class T>
 T Transform::f(const Vec3<T>& p, int seed) const {
   using std::cos;

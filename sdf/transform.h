@@ -24,6 +24,15 @@ class Transform final : public SdfNode<Transform> {
   template <class T>
   T f(const Vec3<T>& p, int seed) const;
 
+  // Batched overrides: the points are mapped into the child's frame and handed to the child's own
+  // batched methods (a neural child then runs its GEMMs, not a Jet per point). The same values as
+  // the per-point path up to rounding. vjp takes this path when dL_dtheta is null.
+  void values(const Points& p, Eigen::VectorXd& F) const override;
+  void values_and_gradients(const Points& p, Eigen::VectorXd& F, Points& grad) const override;
+  void hessian_times(const Points& p, const Points& u, Points& Hu) const override;
+  void vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points& dL_dgrad, Points* dL_dp,
+           Eigen::VectorXd* dL_dtheta, const std::vector<int>& which = {}) const override;
+
  protected:
   std::string child_prefix(std::size_t) const override { return ""; }
   std::string own_prefix() const override { return "transform."; }
@@ -31,6 +40,8 @@ class Transform final : public SdfNode<Transform> {
  private:
   Eigen::Vector3d axis_given_;  // as constructed (written back to TOML, so a round trip is exact)
   Eigen::Vector3d axis_;        // unit
+  // The child's points q = R^T (p - t) / s, row-wise; R, s at the current parameters.
+  Points to_child(const Points& p, Eigen::Matrix3d& R, double& s) const;
 };
 
 }  // namespace surfsup::sdf

@@ -13,6 +13,7 @@
 #include "io/hdf5.h"
 #include "sdf/neural_sdf.h"
 #include "sdf/surface_toml.h"
+#include "sdf/transform.h"
 #include "sdf_checks.h"
 
 namespace surfsup::sdf {
@@ -158,6 +159,29 @@ children = [
     EXPECT_NE(std::string(e.what()).find("surface.file"), std::string::npos) << e.what();
   }
   fs::remove(file);
+}
+
+TEST(NeuralSdf, InsideATransformItRunsBatchedWithTheSameValues) {
+  const auto n = std::make_shared<NeuralSdf>(small_net(13));
+  const Transform t(n, Eigen::Vector3d(0.1, -0.05, 0.2), Eigen::Vector3d(1, 2, 3), 0.7, 1.3);
+  const Points p = testing::random_points(300, {-0.3, -0.3, -0.2}, {1.2, 1.2, 1.2}, 14);
+  const Points u = testing::random_points(300, {-1, -1, -1}, {1, 1, 1}, 15);
+  Eigen::VectorXd F, Fj, dFdummy;
+  Points G, Gj, Hu, Huj;
+  t.values_and_gradients(p, F, G);          // the child's GEMMs
+  t.Sdf::values_and_gradients(p, Fj, Gj);   // a Jet per point through the transform
+  t.hessian_times(p, u, Hu);
+  t.Sdf::hessian_times(p, u, Huj);
+  EXPECT_LT((F - Fj).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((G - Gj).cwiseAbs().maxCoeff(), 1e-10);
+  EXPECT_LT((Hu - Huj).cwiseAbs().maxCoeff(), 1e-8 * (1 + Huj.cwiseAbs().maxCoeff()));
+  // vjp without theta: dL_dF grad F + H dL_dgrad, added.
+  const Eigen::VectorXd w = Eigen::VectorXd::LinSpaced(300, -1, 1);
+  Points dp = Points::Ones(300, 3), dpj = Points::Ones(300, 3);
+  t.vjp(p, w, u, &dp, nullptr);
+  t.Sdf::vjp(p, w, u, &dpj, nullptr);
+  EXPECT_LT((dp - dpj).cwiseAbs().maxCoeff(), 1e-8 * (1 + dpj.cwiseAbs().maxCoeff()));
+  testing::expect_derivatives_match_fd(t, testing::random_points(30, {0.2, 0.2, 0.3}, {0.8, 0.8, 0.9}, 16));
 }
 
 }  // namespace
