@@ -73,9 +73,10 @@ void bm_gemms(benchmark::State& state, int threads) {
   for (auto _ : state) {
 #pragma omp parallel for schedule(dynamic, 1)
     for (int b = 0; b < blocks; ++b) {
-      Mat h = Mat::Random(kBlock, 3), out;
+      // Inputs of the block's size (Mat::Random would take rand()'s lock in every thread).
+      Mat h = Mat::Constant(kBlock, 3, S(0.1) * static_cast<S>(b % 7)), out;
       std::array<Mat, 3> t;
-      for (auto& m : t) m = Mat::Random(kBlock, 3);
+      for (auto& m : t) m = Mat::Constant(kBlock, 3, S(0.2));
       for (int l = 0; l < kDepth; ++l) {
         out.noalias() = h * W[static_cast<std::size_t>(l)].transpose();
         for (auto& m : t) {

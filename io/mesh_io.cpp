@@ -542,6 +542,66 @@ TriangleMesh read_ply(const fs::path& path) {
   return mesh;
 }
 
+TriangleMesh read_off(const fs::path& path) {
+  const std::string where = path.string();
+  const std::string text = read_file(path);
+  // Tokens with their line numbers, comments (#) removed.
+  std::vector<std::pair<std::string_view, int>> tokens;
+  std::size_t pos = 0;
+  for (int line_number = 1; pos < text.size(); ++line_number) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string_view line = std::string_view(text).substr(pos, end - pos);
+    pos = end + 1;
+    line = line.substr(0, line.find('#'));
+    for (const std::string_view t : split(line)) tokens.emplace_back(t, line_number);
+  }
+  std::size_t at = 0;
+  const auto line_of = [&] { return at < tokens.size() ? tokens[at].second : (tokens.empty() ? 1 : tokens.back().second); };
+  const auto next = [&](const char* what) -> std::string_view {
+    if (at >= tokens.size()) fail("{}:{}: the file ends where {} was expected", where, line_of(), what);
+    return tokens[at++].first;
+  };
+  const auto integer = [&](const char* what, long long lo, long long hi) {
+    const int line = line_of();
+    const std::string_view t = next(what);
+    const auto v = parse_integer(t);
+    if (!v || *v < lo || *v > hi) fail("{}:{}: expected {} (an integer in [{}, {}]), found '{}'", where, line, what, lo, hi, t);
+    return *v;
+  };
+  const std::string_view magic = next("the OFF keyword");
+  bool colours = false, normals = false;
+  if (magic == "COFF") colours = true;
+  else if (magic == "NOFF") normals = true;
+  else if (magic == "CNOFF" || magic == "NCOFF") colours = normals = true;
+  else if (magic != "OFF") fail("{}:1: not an OFF file (it starts with '{}', expected OFF, COFF, NOFF or CNOFF)", where, magic);
+  const long long nv = integer("the vertex count", 0, 100000000), nf = integer("the face count", 0, 100000000);
+  integer("the edge count", 0, 1LL << 40);
+  std::vector<Vec3> vertices(static_cast<std::size_t>(nv));
+  for (auto& v : vertices) {
+    for (int k = 0; k < 3; ++k) {
+      const int line = line_of();
+      const std::string_view t = next("a vertex coordinate");
+      const auto x = parse_double(t);
+      if (!x || !std::isfinite(*x)) fail("{}:{}: expected a finite vertex coordinate, found '{}'", where, line, t);
+      v[static_cast<std::size_t>(k)] = *x;
+    }
+    for (int k = 0; k < (normals ? 3 : 0) + (colours ? 4 : 0); ++k) next("a vertex normal or colour");  // not used
+  }
+  std::vector<Tri> faces;
+  for (long long f = 0; f < nf; ++f) {
+    const int line = line_of();
+    const long long n = integer("a face's vertex count", 3, 1000);
+    std::vector<int> polygon;
+    for (long long i = 0; i < n; ++i) polygon.push_back(static_cast<int>(integer("a vertex index", 0, nv - 1)));
+    for (std::size_t i = 1; i + 1 < polygon.size(); ++i) faces.push_back({polygon[0], polygon[i], polygon[i + 1]});
+    // An optional colour may follow on the face's line.
+    while (at < tokens.size() && tokens[at].second == line) ++at;
+  }
+  if (at < tokens.size()) fail("{}:{}: unexpected '{}' after the {} faces", where, tokens[at].second, tokens[at].first, nf);
+  return make_mesh(vertices, faces);
+}
+
 void write_mesh(const fs::path& path, const TriangleMesh& mesh) {
   const std::string ext = lower_extension(path);
   if (ext == ".stl") return write_stl(path, mesh);
@@ -556,7 +616,8 @@ TriangleMesh read_mesh(const fs::path& path) {
   if (ext == ".stl") return read_stl(path);
   if (ext == ".obj") return read_obj(path);
   if (ext == ".ply") return read_ply(path);
-  fail("{}: cannot read meshes with extension '{}' (expected .stl, .obj or .ply)", path.string(), ext);
+  if (ext == ".off") return read_off(path);
+  fail("{}: cannot read meshes with extension '{}' (expected .stl, .obj, .ply or .off)", path.string(), ext);
 }
 
 }  // namespace surfsup::io

@@ -16,6 +16,9 @@
 //        read:  ascii or binary_little_endian; vertex x, y, z of any scalar type; face
 //               vertex_indices (or vertex_index) lists, fan-triangulated; other elements and
 //               properties are skipped.
+//   OFF  read:  OFF, COFF, NOFF or CNOFF; "V F E" counts, V vertices (x y z, then normals and
+//               colours as the keyword says, unused), F faces "n i_1 .. i_n" (0-based, n in
+//               3..1000, fan-triangulated; a colour after the indices is skipped); # comments.
 #include <filesystem>
 #include <string>
 
@@ -32,7 +35,9 @@ TriangleMesh read_obj(const std::filesystem::path& path);
 void write_ply(const std::filesystem::path& path, const TriangleMesh& mesh);
 TriangleMesh read_ply(const std::filesystem::path& path);
 
-// By extension, case-insensitive: .stl, .obj, .ply, and .vtp (write only). Error otherwise.
+TriangleMesh read_off(const std::filesystem::path& path);
+
+// By extension, case-insensitive: .stl, .obj, .ply, .off (read only) and .vtp (write only). Error otherwise.
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh);
 TriangleMesh read_mesh(const std::filesystem::path& path);
 

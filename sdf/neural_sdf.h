@@ -13,7 +13,7 @@
 //   stays continuous and grows away from the box wherever the network is positive on its faces.
 // Derivatives are exact: grad F and H u by forward mode through the layers (one tangent per input
 // axis, and their directional derivatives along u). The batched methods evaluate whole blocks of
-// points as GEMMs (in double, or in float with set_float_kernels(true)); the per-point Jet
+// points as GEMMs (in float by default, in double with set_float_kernels(false)); the per-point Jet
 // evaluation (SdfNode) gives the same values at much higher cost per point and is what a
 // Transform or Csg parent calls. No design parameters (the weights are fixed). Exactness::kBound.
 //
@@ -82,8 +82,9 @@ class NeuralSdf : public SdfNode<NeuralSdf> {
   void vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points& dL_dgrad, Points* dL_dp,
            Eigen::VectorXd* dL_dtheta, const std::vector<int>& which = {}) const override;
 
-  // Float GEMMs in the batched methods (about twice as fast; values agree with double to about
-  // 1e-6 relative). Off by default: gradient checks and the adjoint want double.
+  // Float kernels in the batched methods (the default): vectorised sines and cosines and float
+  // GEMMs, about 20x faster than double (results/bench/neural_sdf.md), values within about 1e-6
+  // relative of double. Gradient checks against finite differences switch to double.
   void set_float_kernels(bool on) { float_kernels_ = on; }
   bool float_kernels() const { return float_kernels_; }
 
@@ -98,7 +99,7 @@ class NeuralSdf : public SdfNode<NeuralSdf> {
   std::vector<Eigen::MatrixXf> Wf_;  // float copies for the float kernels
   std::vector<Eigen::VectorXf> bf_;
   std::string file_;
-  bool float_kernels_ = false;
+  bool float_kernels_ = true;
 };
 
 template <class T>

@@ -222,6 +222,47 @@ TEST(MeshIo, PrefixesOfValidFilesAreErrorsOrSmallerMeshes) {
   }
 }
 
+TEST(MeshIo, OffWithCommentsColoursAndPolygons) {
+  TempDir dir;
+  const fs::path p = dir / "quad.off";
+  // A unit square as one quad (fan-triangulated) and a triangle with a face colour; vertex colours (COFF).
+  write_file_atomic(p, "COFF\n# a comment\n5 2 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 0 0 255 255\n"
+                       "0 1 0 9 9 9 255\n0.5 0.5 1 1 1 1 255\n4 0 1 2 3\n3 0 1 4 0.5 0.5 0.5\n");
+  const TriangleMesh m = read_mesh(p);
+  ASSERT_EQ(m.vertices.rows(), 5);
+  ASSERT_EQ(m.faces.rows(), 3);
+  EXPECT_EQ(m.faces.row(0), Eigen::RowVector3i(0, 1, 2));
+  EXPECT_EQ(m.faces.row(1), Eigen::RowVector3i(0, 2, 3));
+  EXPECT_EQ(m.faces.row(2), Eigen::RowVector3i(0, 1, 4));
+  EXPECT_EQ(m.vertices(4, 2), 1.0);
+  // The octahedron written as plain OFF reads back exactly.
+  const TriangleMesh o = octahedron();
+  std::string t = fmt::format("OFF\n{} {} 0\n", o.vertices.rows(), o.faces.rows());
+  for (Eigen::Index v = 0; v < o.vertices.rows(); ++v) t += fmt::format("{} {} {}\n", o.vertices(v, 0), o.vertices(v, 1), o.vertices(v, 2));
+  for (Eigen::Index f = 0; f < o.faces.rows(); ++f) t += fmt::format("3 {} {} {}\n", o.faces(f, 0), o.faces(f, 1), o.faces(f, 2));
+  write_file_atomic(p, t);
+  const TriangleMesh r = read_off(p);
+  EXPECT_EQ(r.vertices, o.vertices);
+  EXPECT_EQ(r.faces, o.faces);
+}
+
+TEST(MeshIo, MalformedOffNamesFileAndLine) {
+  TempDir dir;
+  const fs::path p = dir / "bad.off";
+  write_file_atomic(p, "PLY\n");
+  expect_error([&] { read_off(p); }, {p.string() + ":1:", "not an OFF file"});
+  write_file_atomic(p, "OFF\n3 1 0\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n");
+  expect_error([&] { read_off(p); }, {p.string() + ":4:", "finite vertex coordinate", "'nan'"});
+  write_file_atomic(p, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
+  expect_error([&] { read_off(p); }, {p.string() + ":6:", "vertex index", "[0, 2]", "'3'"});
+  write_file_atomic(p, "OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  expect_error([&] { read_off(p); }, {"the file ends", "face's vertex count"});
+  write_file_atomic(p, "OFF\n-3 1 0\n");
+  expect_error([&] { read_off(p); }, {p.string() + ":2:", "vertex count"});
+  write_file_atomic(p, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n");
+  expect_error([&] { read_off(p); }, {p.string() + ":6:", "vertex count"});
+}
+
 TEST(MeshIo, DispatchOnExtension) {
   TempDir dir;
   const TriangleMesh m = octahedron();

@@ -26,7 +26,9 @@ NeuralSdf small_net(std::uint64_t seed = 3) {
   SirenNetwork n = SirenNetwork::random(16, 2, seed, 10.0, 10.0);
   n.centre = Eigen::Vector3d(0.5, 0.5, 0.4);
   n.scale = 0.3;
-  return NeuralSdf(std::move(n));
+  NeuralSdf f(std::move(n));
+  f.set_float_kernels(false);  // double, for the comparisons with finite differences and Jets
+  return f;
 }
 
 fs::path temp(const std::string& name) { return fs::temp_directory_path() / fmt::format("surfsup_neural_{}_{}.h5", name, ::getpid()); }
@@ -58,9 +60,10 @@ TEST(NeuralSdf, BatchedGemmsEqualThePerPointJets) {
   Eigen::VectorXd F1;
   f.values(p, F1);
   EXPECT_EQ(F1, F);
-  // Float kernels: the same to float precision.
+  // Float kernels (the default): the same to float precision.
   NeuralSdf g = small_net();
   g.set_float_kernels(true);
+  EXPECT_TRUE(NeuralSdf(SirenNetwork::random(4, 1, 1)).float_kernels());
   Eigen::VectorXd Ff;
   Points Gf;
   g.values_and_gradients(p, Ff, Gf);
@@ -73,6 +76,7 @@ TEST(NeuralSdf, FilesRoundTripAndBadOnesAreNamed) {
   const fs::path file = temp("ok");
   f.save(file);
   const auto g = NeuralSdf::load(file);
+  g->set_float_kernels(false);
   const Points p = testing::random_points(50, {0, 0, 0}, {1, 1, 1}, 9);
   Eigen::VectorXd a, b;
   f.values(p, a);
@@ -146,7 +150,8 @@ children = [
   Eigen::VectorXd a, b;
   s->values(p, a);
   f.values(shifted, b);
-  for (Eigen::Index i = 0; i < p.rows(); ++i) EXPECT_NEAR(a[i], std::min(b[i], (p.row(i) - Eigen::RowVector3d(2, 2, 2)).norm() - 0.05), 1e-12);
+  // The file's network runs float kernels (the default), f here double.
+  for (Eigen::Index i = 0; i < p.rows(); ++i) EXPECT_NEAR(a[i], std::min(b[i], (p.row(i) - Eigen::RowVector3d(2, 2, 2)).norm() - 0.05), 1e-5);
   EXPECT_NE(surface_to_toml(*s).find("neural"), std::string::npos) << surface_to_toml(*s);
   EXPECT_NE(surface_to_toml(*s).find(file.string()), std::string::npos) << surface_to_toml(*s);
   // A missing file is an error at the key.
@@ -162,7 +167,7 @@ children = [
 }
 
 TEST(NeuralSdf, InsideATransformItRunsBatchedWithTheSameValues) {
-  const auto n = std::make_shared<NeuralSdf>(small_net(13));
+  const auto n = std::make_shared<NeuralSdf>(small_net(13));  // double kernels
   const Transform t(n, Eigen::Vector3d(0.1, -0.05, 0.2), Eigen::Vector3d(1, 2, 3), 0.7, 1.3);
   const Points p = testing::random_points(300, {-0.3, -0.3, -0.2}, {1.2, 1.2, 1.2}, 14);
   const Points u = testing::random_points(300, {-1, -1, -1}, {1, 1, 1}, 15);
