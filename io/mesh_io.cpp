@@ -86,6 +86,19 @@ std::vector<std::string_view> split(std::string_view line) {
   return tokens;
 }
 
+// Calls fn(line number, line without its # comment) for each line of a text file.
+template <class Fn>
+void for_each_line(const std::string& text, Fn&& fn) {
+  std::size_t pos = 0;
+  for (int line_number = 1; pos < text.size(); ++line_number) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    const std::string_view line = std::string_view(text).substr(pos, end - pos);
+    pos = end + 1;
+    fn(line_number, line.substr(0, line.find('#')));
+  }
+}
+
 // Whitespace-separated tokens of a text, with their line numbers (1-based).
 class Tokenizer {
  public:
@@ -433,15 +446,9 @@ TriangleMesh read_obj(const fs::path& path) {
   const std::string text = read_file(path);
   std::vector<Vec3> vertices;
   std::vector<Tri> faces;
-  std::size_t pos = 0;
-  for (int line_number = 1; pos < text.size(); ++line_number) {
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    std::string_view line = std::string_view(text).substr(pos, end - pos);
-    pos = end + 1;
-    line = line.substr(0, line.find('#'));
+  for_each_line(text, [&](int line_number, std::string_view line) {
     const std::vector<std::string_view> t = split(line);
-    if (t.empty()) continue;
+    if (t.empty()) return;
     if (t[0] == "v") {
       // x y z, optionally w or r g b: only x y z are used.
       if (t.size() < 4 || t.size() > 8) fail("{}:{}: expected 'v x y z', found '{}'", where, line_number, line);
@@ -470,7 +477,7 @@ TriangleMesh read_obj(const fs::path& path) {
                  t[0] == "l" || t[0] == "p" || t[0] == "usemtl" || t[0] == "mtllib")) {
       fail("{}:{}: unsupported OBJ statement '{}'", where, line_number, t[0]);
     }
-  }
+  });
   return make_mesh(vertices, faces);
 }
 
@@ -547,15 +554,9 @@ TriangleMesh read_off(const fs::path& path) {
   const std::string text = read_file(path);
   // Tokens with their line numbers, comments (#) removed.
   std::vector<std::pair<std::string_view, int>> tokens;
-  std::size_t pos = 0;
-  for (int line_number = 1; pos < text.size(); ++line_number) {
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    std::string_view line = std::string_view(text).substr(pos, end - pos);
-    pos = end + 1;
-    line = line.substr(0, line.find('#'));
+  for_each_line(text, [&](int line_number, std::string_view line) {
     for (const std::string_view t : split(line)) tokens.emplace_back(t, line_number);
-  }
+  });
   std::size_t at = 0;
   const auto line_of = [&] { return at < tokens.size() ? tokens[at].second : (tokens.empty() ? 1 : tokens.back().second); };
   const auto next = [&](const char* what) -> std::string_view {

@@ -61,8 +61,7 @@ NeuralSdf::NeuralSdf(SirenNetwork net, std::string file) : net_(std::move(net)),
   }
 }
 
-void NeuralSdf::save(const std::filesystem::path& path) {
-  io::H5File f = io::H5File::create(path, kSchema, kSchemaVersion);
+void NeuralSdf::write_to(io::H5File& f) const {
   f.set_attr("width", net_.width());
   f.set_attr("depth", net_.depth());
   f.set_attr("first_omega", net_.first_omega);
@@ -76,6 +75,11 @@ void NeuralSdf::save(const std::filesystem::path& path) {
     g.write("W", net_.W[l]);
     g.write("b", net_.b[l]);
   }
+}
+
+void NeuralSdf::save(const std::filesystem::path& path) {
+  io::H5File f = io::H5File::create(path, kSchema, kSchemaVersion);
+  write_to(f);
   f.commit();
   file_ = path.string();
 }

@@ -31,6 +31,10 @@
 
 #include "sdf/sdf.h"
 
+namespace surfsup::io {
+class H5File;
+}
+
 namespace surfsup::sdf {
 
 struct SirenNetwork {
@@ -62,6 +66,9 @@ class NeuralSdf : public SdfNode<NeuralSdf> {
 
   // Writes the network (atomically) and records `path` as this SDF's file.
   void save(const std::filesystem::path& path);
+  // Writes the network's attributes and layer groups into a created file's root (save() and the
+  // fitter's state files share it); the caller commits.
+  void write_to(io::H5File& file) const;
   // Reads a network written by save(). Throws Error naming the file and what is wrong.
   static std::shared_ptr<NeuralSdf> load(const std::filesystem::path& path);
 

@@ -330,21 +330,8 @@ NeuralSdf SirenFitter::network() const {
 }
 
 void SirenFitter::save(const std::filesystem::path& path) const {
-  NeuralSdf net = network();
-  const SirenNetwork& n = net.network();
   io::H5File f = io::H5File::create(path, NeuralSdf::kSchema, NeuralSdf::kSchemaVersion);
-  f.set_attr("width", n.width());
-  f.set_attr("depth", n.depth());
-  f.set_attr("first_omega", n.first_omega);
-  f.set_attr("hidden_omega", n.hidden_omega);
-  f.set_attr("scale", n.scale);
-  f.set_attr("centre", std::vector<double>{n.centre[0], n.centre[1], n.centre[2]});
-  f.set_attr("source", n.source);
-  for (std::size_t l = 0; l < n.W.size(); ++l) {
-    io::Group g = f.create_group(fmt::format("layer_{}", l + 1));
-    g.write("W", n.W[l]);
-    g.write("b", n.b[l]);
-  }
+  network().write_to(f);
   io::Group st = f.create_group("fit_state");
   st.set_attr("step", static_cast<std::int64_t>(adam_.steps()));
   st.set_attr("settings", settings_text(settings_));

@@ -279,12 +279,12 @@ INSTANTIATE_TEST_SUITE_P(Modes, FeatureVjpTest,
                                   (std::get<1>(info.param) ? "_walls" : "_no_walls");
                          });
 
-TEST(Features, TaperedGradientVjpMatchesFiniteDifferences) {
-  const FeatureCase c(FeatureMode::kSurfsup, true, true);
+// The VJP against central differences with most particles in (0, R) of F, where the taper and
+// the smooth clip act.
+void expect_vjp_in_range_matches_fd(const FeatureCase& c) {
   const FeatureCase::Unpacked u = c.unpack(c.at);
   const double r = c.fb.config().radius;
-  const auto tapered = (u.F.array() > 0 && u.F.array() < r).count();
-  ASSERT_GE(tapered, 3) << "too few particles in the taper's range for the check to mean anything";
+  ASSERT_GE((u.F.array() > 0 && u.F.array() < r).count(), 3) << "too few particles in (0, R) for the check to mean anything";
   ad::GradcheckOptions options;
   options.rel_step = 1e-6;
   ad::test::expect_vjp_matches_fd(
@@ -293,17 +293,12 @@ TEST(Features, TaperedGradientVjpMatchesFiniteDifferences) {
       options);
 }
 
+TEST(Features, TaperedGradientVjpMatchesFiniteDifferences) {
+  expect_vjp_in_range_matches_fd(FeatureCase(FeatureMode::kSurfsup, true, true));
+}
+
 TEST(Features, SmoothClipVjpMatchesFiniteDifferences) {
-  const FeatureCase c(FeatureMode::kSurfsup, true, true, true);
-  const FeatureCase::Unpacked u = c.unpack(c.at);
-  const double r = c.fb.config().radius;
-  ASSERT_GE((u.F.array() > 0 && u.F.array() < r).count(), 3) << "too few particles in the smooth range";
-  ad::GradcheckOptions options;
-  options.rel_step = 1e-6;
-  ad::test::expect_vjp_matches_fd(
-      c.at, [&](const ParamBuffer<double>& p) { return c.forward(p); },
-      [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); },
-      options);
+  expect_vjp_in_range_matches_fd(FeatureCase(FeatureMode::kSurfsup, true, true, true));
 }
 
 TEST(Features, FloatIsTheRoundedDouble) {

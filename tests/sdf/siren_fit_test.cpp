@@ -98,18 +98,17 @@ TEST(SirenFit, LossGradientMatchesCentralDifferences) {
   Eigen::VectorXd g;
   fit.loss_and_gradient(theta, near, d, surf, normals, &g);
   ASSERT_EQ(g.size(), theta.size());
-  int checked = 0;
-  for (Eigen::Index k = 0; k < theta.size(); ++k) {
-    const double h = 1e-6;
+  const auto loss = [&](const Eigen::VectorXd& t) { return fit.loss_and_gradient(t, near, d, surf, normals, nullptr); };
+  const auto central = [&](Eigen::Index k, double h) {
     Eigen::VectorXd a = theta, b = theta;
     a[k] += h;
     b[k] -= h;
-    const double fd = (fit.loss_and_gradient(a, near, d, surf, normals, nullptr) - fit.loss_and_gradient(b, near, d, surf, normals, nullptr)) / (2 * h);
+    return (loss(a) - loss(b)) / (2 * h);
+  };
+  int checked = 0;
+  for (Eigen::Index k = 0; k < theta.size(); ++k) {
+    const double h = 1e-6, fd = central(k, h), fd4 = central(k, h / 4);
     // |f - d| and |f| have kinks: skip a parameter whose stencil crosses one (two steps disagree).
-    Eigen::VectorXd a4 = theta, b4 = theta;
-    a4[k] += h / 4;
-    b4[k] -= h / 4;
-    const double fd4 = (fit.loss_and_gradient(a4, near, d, surf, normals, nullptr) - fit.loss_and_gradient(b4, near, d, surf, normals, nullptr)) / (h / 2);
     if (std::abs(fd - fd4) > 1e-6 * std::max(1.0, std::abs(fd))) continue;
     EXPECT_NEAR(g[k], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "parameter " << k;
     ++checked;
