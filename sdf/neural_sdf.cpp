@@ -70,6 +70,10 @@ void NeuralSdf::write_to(io::H5File& f) const {
   f.set_attr("centre", std::vector<double>{net_.centre[0], net_.centre[1], net_.centre[2]});
   f.set_attr("source", net_.source);
   f.set_attr("units", std::string("metres; x = (p - centre) / scale, F = scale * f(x)"));
+  if (net_.solid.bounded()) {
+    f.set_attr("solid_min", std::vector<double>{net_.solid.lo[0], net_.solid.lo[1], net_.solid.lo[2]});
+    f.set_attr("solid_max", std::vector<double>{net_.solid.hi[0], net_.solid.hi[1], net_.solid.hi[2]});
+  }
   for (std::size_t l = 0; l < net_.W.size(); ++l) {
     io::Group g = f.create_group(fmt::format("layer_{}", l + 1));
     g.write("W", net_.W[l]);
@@ -98,6 +102,12 @@ std::shared_ptr<NeuralSdf> NeuralSdf::load(const std::filesystem::path& path) {
     if (c.size() != 3) fail("attribute centre has {} entries, expected 3", c.size());
     n.centre = Eigen::Vector3d(c[0], c[1], c[2]);
     n.source = f.has_attr("source") ? f.get_attr<std::string>("source") : std::string();
+    if (f.has_attr("solid_min") && f.has_attr("solid_max")) {
+      const std::vector<double> lo = f.get_attr<std::vector<double>>("solid_min"), hi = f.get_attr<std::vector<double>>("solid_max");
+      if (lo.size() != 3 || hi.size() != 3) fail("attributes solid_min and solid_max need 3 entries each");
+      n.solid = {Eigen::Vector3d(lo[0], lo[1], lo[2]), Eigen::Vector3d(hi[0], hi[1], hi[2])};
+      if (!n.solid.bounded() || !((n.solid.hi - n.solid.lo).array() >= 0).all()) fail("solid_min / solid_max is not a box");
+    }
     for (int l = 1; l <= depth + 1; ++l) {
       const io::Group g = f.group(fmt::format("layer_{}", l));
       n.W.push_back(g.read<Eigen::MatrixXd>("W"));
@@ -120,6 +130,7 @@ toml::table NeuralSdf::to_toml() const {
 }
 
 Aabb NeuralSdf::bounds() const {
+  if (net_.solid.bounded()) return net_.solid;
   return {net_.centre.array() - net_.scale, net_.centre.array() + net_.scale};
 }
 

@@ -19,7 +19,7 @@
 //
 // Files (HDF5, schema "surfsup.neural_sdf" version 1): root attributes width, depth (int32),
 // first_omega, hidden_omega, scale (float64), centre (float64 [3]), source (string, what it was
-// fitted to, may be empty); groups layer_1 .. layer_<depth + 1> (the last is the output layer),
+// fitted to, may be empty), optionally solid_min / solid_max (float64 [3], the mesh's bounding box); groups layer_1 .. layer_<depth + 1> (the last is the output layer),
 // each with datasets W (rows x cols, float64) and b (rows). In TOML: { type = "neural", file = "x.h5" }.
 #include <cstdint>
 #include <filesystem>
@@ -44,6 +44,9 @@ struct SirenNetwork {
   std::vector<Eigen::MatrixXd> W;  // depth + 1 layers: width x 3, (width x width) ..., 1 x width
   std::vector<Eigen::VectorXd> b;  // their biases: width, ..., 1
   std::string source;              // e.g. the mesh file it was fitted to
+  // A box known to hold the solid {F < 0} (the fitted mesh's bounding box), tighter than the
+  // network's box (to the fit's accuracy); unbounded if unknown (then bounds() is the network's box).
+  Aabb solid;
 
   int depth() const { return static_cast<int>(W.size()) - 1; }
   int width() const { return W.empty() ? 0 : static_cast<int>(W[0].rows()); }
@@ -79,8 +82,10 @@ class NeuralSdf : public SdfNode<NeuralSdf> {
   Exactness exactness() const override { return Exactness::kBound; }
   // { type = "neural", file = "<path>" } (+ name). Throws Error if it was never saved or loaded.
   toml::table to_toml() const override;
-  // The network's box B (the solid is assumed inside it: F > 0 on B's faces after a fit).
+  // The solid's box if the file records one (SirenNetwork::solid), else the network's box B (the
+  // solid is assumed inside it: F > 0 on B's faces after a fit).
   Aabb bounds() const override;
+  bool prefers_batches() const override { return true; }
 
   // Batched overrides (same contracts as Sdf): blocks of points through the layers as GEMMs.
   void values(const Points& p, Eigen::VectorXd& F) const override;

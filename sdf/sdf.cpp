@@ -1,5 +1,7 @@
 #include "sdf/sdf.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "core/error.h"
@@ -127,6 +129,10 @@ void check_rows(const char* what, Eigen::Index got, Eigen::Index want) {
 }
 
 }  // namespace
+
+bool Sdf::prefers_batches() const {
+  return std::any_of(children_.begin(), children_.end(), [](const SdfPtr& c) { return c->prefers_batches(); });
+}
 
 void Sdf::values(const Points& p, Eigen::VectorXd& F) const {
   const Eigen::Index n = p.rows();

@@ -80,6 +80,10 @@ class Sdf {
   // Index of a parameter by full name; throws Error listing the names if there is none.
   int param_index(const std::string& name) const;
 
+  // Whether the batched methods are much faster than a point at a time (a neural SDF's GEMMs), so
+  // that callers with many points should gather them: true if this node or any child says so.
+  virtual bool prefers_batches() const;
+
   // ---- batched evaluation ------------------------------------------------------------------
   // F: N.
   virtual void values(const Points& p, Eigen::VectorXd& F) const;

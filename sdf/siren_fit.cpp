@@ -318,6 +318,7 @@ NeuralSdf SirenFitter::network() const {
   n.centre = centre_;
   n.scale = scale_;
   n.source = source_;
+  n.solid = {mesh_.vertices.colwise().minCoeff().transpose(), mesh_.vertices.colwise().maxCoeff().transpose()};
   const Shape sh = shape_of(settings_);
   Eigen::Index at = 0;
   for (int l = 0; l <= sh.depth; ++l) {

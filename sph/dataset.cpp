@@ -50,6 +50,8 @@ struct DatasetRecipe {
   std::map<std::string, Fluid> split_fluid;  // per split in `splits`
   std::string kind;
   std::vector<std::string> types;
+  std::vector<sdf::SdfPtr> files;  // kind "files": the surfaces, loaded once (shared read-only)
+  bool on_floor = false;
   Eigen::Vector3d pos_min, pos_max;
   bool rotate = true;
   // type -> (key -> [lo, hi])
@@ -156,15 +158,30 @@ DatasetRecipe parse_recipe(const fs::path& path) {
     R.split_fluid[split] = f.has(split) ? parse_fluid(f.sub(split), fluid, false) : fluid;
 
   const TomlReader s = root.sub("surface");
-  s.allow_only({"kind", "types", "position_min", "position_max", "rotate", "ranges"});
   R.kind = s.string("kind");
-  if (R.kind != "primitive" && R.kind != "union" && R.kind != "funnel")
-    s.fail_at("kind", fmt::format("'{}' is not one of primitive, union, funnel", R.kind));
-  R.types = R.kind == "funnel" ? std::vector<std::string>{"funnel"} : s.strings("types");
-  if (R.types.empty()) s.fail_at("types", "needs at least one type");
+  if (R.kind != "primitive" && R.kind != "union" && R.kind != "funnel" && R.kind != "files")
+    s.fail_at("kind", fmt::format("'{}' is not one of primitive, union, funnel, files", R.kind));
   R.pos_min = vec3(s, "position_min");
   R.pos_max = vec3(s, "position_max");
   R.rotate = s.boolean_or("rotate", true);
+  if (R.kind == "files") {
+    s.allow_only({"kind", "files", "position_min", "position_max", "rotate", "on_floor"});
+    R.on_floor = s.boolean_or("on_floor", false);
+    for (const std::string& f : s.strings("files")) {
+      try {
+        R.files.push_back(sdf::load_surface_file(f));
+      } catch (const Error& e) {
+        s.fail_at("files", e.what());
+      }
+      if (R.on_floor && !R.files.back()->bounds().bounded())
+        s.fail_at("files", fmt::format("{}: the surface is unbounded, so it cannot stand on the floor", f));
+    }
+    if (R.files.empty()) s.fail_at("files", "needs at least one surface file");
+    return R;
+  }
+  s.allow_only({"kind", "types", "position_min", "position_max", "rotate", "ranges"});
+  R.types = R.kind == "funnel" ? std::vector<std::string>{"funnel"} : s.strings("types");
+  if (R.types.empty()) s.fail_at("types", "needs at least one type");
   const TomlReader rg = s.sub("ranges");
   for (const auto& t : R.types) {
     const TomlReader tr = rg.sub(t);
@@ -237,6 +254,13 @@ Scene draw(const DatasetRecipe& R, const std::string& split, int index) {
   } else if (R.kind == "funnel") {
     // Funnels stay upright so that the water falls into them.
     surface = std::make_shared<sdf::Transform>(draw_primitive(R, rng), at, Eigen::Vector3d::UnitZ(), 0.0, 1.0);
+  } else if (R.kind == "files") {
+    // Scene i takes file i mod n; real objects stay upright (rotated about z only), and with
+    // on_floor the lowest point of their bounds rests on the container's floor.
+    const sdf::SdfPtr& object = R.files[static_cast<std::size_t>(index) % R.files.size()];
+    const double angle = R.rotate ? uniform(rng, 0, 2 * std::numbers::pi) : 0.0;
+    if (R.on_floor) at.z() = R.container.lo.z() - object->bounds().lo.z();
+    surface = std::make_shared<sdf::Transform>(object, at, Eigen::Vector3d::UnitZ(), angle, 1.0);
   } else {
     surface = place(R, draw_primitive(R, rng), at, rng);
   }

@@ -35,6 +35,13 @@
 //   rotate = true                         # uniformly random orientation
 //   [surface.ranges]                      # per type: each TOML key of the shape -> [lo, hi]
 //   sphere = { radius = [0.1, 0.25] }     # (vector keys such as box size: each component)
+// or, for given objects (real meshes as neural SDFs, any surface file):
+//   kind = "files"
+//   files = ["problems/surfaces/complex/bunny.toml", ...]  # surface TOML files; scene i takes
+//                                         #   file i mod n
+//   position_min, position_max            # as above
+//   rotate = true                         # about z only: objects stay upright
+//   on_floor = true                       # the lowest point of the object's bounds on the floor
 //
 // Scene i of split s uses its own random stream (seed, split, i), so any subset can be
 // (re)generated alone and the result does not depend on the order or on the number of workers.

@@ -119,19 +119,56 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
 
   // Per fine point: 1 where clamp(1/2 - F / delta, 0, 1) is surely 0, 2 where it is surely 1 (beyond
   // the ramp by a margin of 1e-4 delta), 0 where F must be evaluated at the ball point itself.
+  // A surface that prefers batches (a neural SDF) is evaluated in slabs of points through its
+  // batched methods, and the integrals read F at undecided ball points from the fine lattice's
+  // values; analytic surfaces keep the point-at-a-time path (the same maps bit for bit as before).
+  const bool batched = f.prefers_batches();
   std::vector<std::uint8_t> fine;
+  std::vector<double> fine_value;  // F - offset at every fine point (batched surfaces only)
   if (shared_) {
     const double saturated = 0.5 * delta + 1e-4 * delta;
     fine.resize(static_cast<std::size_t>(fine_count));
-#pragma omp parallel for schedule(static)
-    for (Eigen::Index c = 0; c < fine_dims.z(); ++c)
-      for (Eigen::Index b = 0; b < fine_dims.y(); ++b)
-        for (Eigen::Index a = 0; a < fine_dims.x(); ++a) {
-          const Eigen::Vector3d y = origin_ + delta * Eigen::Vector3d(static_cast<double>(a - kHalf), static_cast<double>(b - kHalf),
-                                                                      static_cast<double>(c - kHalf));
-          const double value = f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1) - offset;
-          fine[static_cast<std::size_t>(a + b * fy + c * fz)] = value >= saturated ? 1 : (value <= -saturated ? 2 : 0);
+    const auto fine_point = [&](Eigen::Index a, Eigen::Index b, Eigen::Index c) {
+      return Eigen::Vector3d(origin_ + delta * Eigen::Vector3d(static_cast<double>(a - kHalf), static_cast<double>(b - kHalf),
+                                                               static_cast<double>(c - kHalf)));
+    };
+    const auto flag = [&](double value) -> std::uint8_t { return value >= saturated ? 1 : (value <= -saturated ? 2 : 0); };
+    if (batched) {
+      fine_value.resize(static_cast<std::size_t>(fine_count));
+      sdf::Points slab(fz, 3);
+      Eigen::VectorXd F;
+      for (Eigen::Index c = 0; c < fine_dims.z(); ++c) {
+        for (Eigen::Index b = 0; b < fine_dims.y(); ++b)
+          for (Eigen::Index a = 0; a < fine_dims.x(); ++a) slab.row(a + b * fy) = fine_point(a, b, c).transpose();
+        f.values(slab, F);  // parallel inside
+        for (Eigen::Index q = 0; q < fz; ++q) {
+          const auto at = static_cast<std::size_t>(q + c * fz);
+          fine_value[at] = F[q] - offset;
+          fine[at] = flag(fine_value[at]);
         }
+      }
+    } else {
+#pragma omp parallel for schedule(static)
+      for (Eigen::Index c = 0; c < fine_dims.z(); ++c)
+        for (Eigen::Index b = 0; b < fine_dims.y(); ++b)
+          for (Eigen::Index a = 0; a < fine_dims.x(); ++a) {
+            const Eigen::Vector3d y = fine_point(a, b, c);
+            fine[static_cast<std::size_t>(a + b * fy + c * fz)] = flag(f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1) - offset);
+          }
+    }
+  }
+  // Batched surfaces: F and grad F at every node at once.
+  Eigen::VectorXd node_F;
+  sdf::Points node_grad;
+  if (batched) {
+    sdf::Points nodes(n, 3);
+    for (Eigen::Index idx = 0; idx < n; ++idx) {
+      const int i = static_cast<int>(idx % dims_.x());
+      const int j = static_cast<int>((idx / dims_.x()) % dims_.y());
+      const int k = static_cast<int>(idx / (static_cast<Eigen::Index>(dims_.x()) * dims_.y()));
+      nodes.row(idx) = (origin_ + spacing * Eigen::Vector3d(i, j, k)).transpose();
+    }
+    f.values_and_gradients(nodes, node_F, node_grad);
   }
   int integrated = 0;
   long long evaluations = 0;
@@ -141,9 +178,15 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
     const int j = static_cast<int>((idx / dims_.x()) % dims_.y());
     const int k = static_cast<int>(idx / (static_cast<Eigen::Index>(dims_.x()) * dims_.y()));
     const Eigen::Vector3d x = origin_ + spacing * Eigen::Vector3d(i, j, k);
-    sdf::Vec3<sdf::Jet3> q;
-    for (int a = 0; a < 3; ++a) q(a) = sdf::Jet3(x(a), a);
-    const sdf::Jet3 J = f.eval(q, -1);
+    sdf::Jet3 J;
+    if (batched) {
+      J.a = node_F[idx];
+      for (int a = 0; a < 3; ++a) J.v[a] = node_grad(idx, a);
+    } else {
+      sdf::Vec3<sdf::Jet3> q;
+      for (int a = 0; a < 3; ++a) q(a) = sdf::Jet3(x(a), a);
+      J = f.eval(q, -1);
+    }
     const double phi = J.a - offset;
     double& out = psi_[static_cast<std::size_t>(idx)];
     if (phi >= band) continue;
@@ -163,6 +206,8 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
       double solid;  // clamp(1/2 - F(y) / delta, 0, 1)
       if (decided != 0) {
         solid = decided == 1 ? 0.0 : 1.0;
+      } else if (!fine_value.empty()) {
+        solid = std::clamp(0.5 - fine_value[static_cast<std::size_t>(centre + fine_offset[s])] / delta, 0.0, 1.0);
       } else {
         const Eigen::Vector3d y = x + offs[s];
         const double fs = f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1) - offset;

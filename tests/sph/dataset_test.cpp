@@ -5,6 +5,8 @@
 
 #include <filesystem>
 
+#include <fmt/format.h>
+
 #include "core/atomic_path.h"
 #include "core/error.h"
 #include "sph/dataset.h"
@@ -27,6 +29,41 @@ TEST(Dataset, ScenesAreDeterministicDistinctAndInsideTheContainer) {
     // The block starts above the surface.
     EXPECT_GT(s.fluid[0].lo.z(), s.surfaces[0]->bounds().hi.z());
   }
+}
+
+TEST(Dataset, FilesKindTakesTheObjectsInTurnUprightOnTheFloor) {
+  const fs::path dir = fs::temp_directory_path() / "surfsup_dataset_files_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  write_file_atomic(dir / "ball.toml", "[surface]\ntype = \"sphere\"\nradius = 0.12\n");
+  write_file_atomic(dir / "slab.toml", "[surface]\ntype = \"box\"\nsize = [0.3, 0.2, 0.1]\n");
+  std::string text = read_file("problems/datasets/tiny.toml");
+  const auto at = text.find("[surface]");
+  ASSERT_NE(at, std::string::npos);
+  text = text.substr(0, at) + fmt::format("[surface]\nkind = \"files\"\nfiles = [\"{}\", \"{}\"]\nposition_min = [0.4, 0.4, 0.5]\n"
+                                          "position_max = [0.6, 0.6, 0.5]\non_floor = true\n",
+                                          (dir / "ball.toml").string(), (dir / "slab.toml").string());
+  write_file_atomic(dir / "recipe.toml", text);
+  for (int i = 0; i < 4; ++i) {
+    const Scene s = draw_scene(dir / "recipe.toml", "train", i);
+    ASSERT_EQ(s.surfaces.size(), 1u);
+    const sdf::Aabb b = s.surfaces[0]->bounds();
+    EXPECT_NEAR(b.lo.z(), s.container.lo.z(), 1e-12) << "scene " << i;  // resting on the floor
+    EXPECT_NEAR(b.hi.z() - b.lo.z(), i % 2 ? 0.1 : 0.24, 1e-12) << "scene " << i;  // ball, slab, ball, slab; upright
+    EXPECT_GT(s.fluid[0].lo.z(), b.hi.z());
+  }
+  // A missing file is named at the key.
+  std::string bad = text;
+  bad.replace(bad.find("slab.toml"), 9, "none.toml");
+  write_file_atomic(dir / "bad.toml", bad);
+  try {
+    draw_scene(dir / "bad.toml", "train", 0);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("surface.files"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("none.toml"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
 }
 
 TEST(Dataset, GeneratesResumesAndRegeneratesIdentically) {

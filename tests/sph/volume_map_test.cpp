@@ -8,6 +8,7 @@
 #include <random>
 
 #include "sdf/csg.h"
+#include "sdf/neural_sdf.h"
 #include "sdf/primitives.h"
 #include "sdf/transform.h"
 #include "sph/volume_map.h"
@@ -168,6 +169,50 @@ TEST(VolumeMap, SharedLatticeGivesBitwiseTheDirectQuadrature) {
     // The point: most of the ball's points are decided by the tabulated F.
     EXPECT_LT(shared.quadrature_evaluations(), direct.quadrature_evaluations() / 4) << t.name;
   }
+}
+
+// A neural SDF seen point by point: the same function without prefers_batches().
+class PointByPoint final : public sdf::SdfNode<PointByPoint> {
+ public:
+  explicit PointByPoint(std::shared_ptr<sdf::NeuralSdf> n) : n_(std::move(n)) {}
+  template <class T>
+  T f(const sdf::Vec3<T>& p, int seed) const { return n_->f<T>(p, seed); }
+  std::string type() const override { return "point_by_point"; }
+  sdf::Exactness exactness() const override { return sdf::Exactness::kBound; }
+  toml::table to_toml() const override { return {}; }
+  sdf::Aabb bounds() const override { return n_->bounds(); }
+
+ private:
+  std::shared_ptr<sdf::NeuralSdf> n_;
+};
+template double PointByPoint::f<double>(const sdf::Vec3<double>&, int) const;
+template sdf::Jet3 PointByPoint::f<sdf::Jet3>(const sdf::Vec3<sdf::Jet3>&, int) const;
+template sdf::Jet13 PointByPoint::f<sdf::Jet13>(const sdf::Vec3<sdf::Jet13>&, int) const;
+
+TEST(VolumeMap, NeuralSurfacesAreIntegratedFromBatchesWithTheSameMap) {
+  const CubicKernel k(0.1);
+  sdf::SirenNetwork net = sdf::SirenNetwork::random(16, 2, 4, 5.0, 5.0);
+  net.scale = 0.3;
+  net.b.back()[0] += 0.05;  // some solid and some fluid side inside the box
+  auto neural = std::make_shared<sdf::NeuralSdf>(net);
+  neural->set_float_kernels(false);  // double: the same values as the per-point path up to rounding
+  ASSERT_TRUE(neural->prefers_batches());
+  const sdf::SdfPtr placed_neural = placed(neural, Eigen::Vector3d(0.02, 0.0, -0.01));
+  ASSERT_TRUE(placed_neural->prefers_batches());  // through the transform
+  const auto slow = std::make_shared<PointByPoint>(neural);
+  ASSERT_FALSE(slow->prefers_batches());
+  const VolumeMap a(neural, kDomain, k, 0.025, 0.0125), b(slow, kDomain, k, 0.025, 0.0125);
+  ASSERT_TRUE(a.shared_lattice());
+  ASSERT_EQ(a.node_values().size(), b.node_values().size());
+  double worst = 0;
+  std::size_t partial = 0;
+  for (std::size_t i = 0; i < a.node_values().size(); ++i) {
+    worst = std::max(worst, std::abs(a.node_values()[i] - b.node_values()[i]));
+    partial += b.node_values()[i] > 0.0 && b.node_values()[i] < 1.0;
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_GT(partial, 100u);
+  EXPECT_EQ(a.quadrature_evaluations(), 0);  // every undecided ball point read from the lattice
 }
 
 TEST(VolumeMap, SpacingThatIsNoMultipleOfTheLatticeFallsBackToDirectQuadrature) {
