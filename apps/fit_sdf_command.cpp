@@ -1,5 +1,5 @@
 // surfsup fit-sdf MESH -o OUT.h5 [--size S] [--width W] [--depth D] [--steps N] [--omega W0]
-// [--batch B] [--seed K] [--resume] [--report DIR]: fits a SIREN neural SDF to a triangle mesh
+// [--batch B] [--seed K] [--normal-weight W] [--eikonal-weight W] [--resume] [--report DIR]: fits a SIREN neural SDF to a triangle mesh
 // (OBJ, STL, PLY; sdf/siren_fit.h) and writes it as a neural SDF file (sdf/neural_sdf.h) usable as
 // { type = "neural", file = "OUT.h5" } in any surface. Progress on stderr; the state is saved in
 // OUT.h5 every 250 steps and on Ctrl-C, and --resume continues from it bitwise. At the end a
@@ -46,6 +46,10 @@ void add_fit_sdf_command(CLI::App& app) {
   cmd->add_option("--batch", a->s.batch, "points per step")->check(CLI::Range(8, 1 << 22));
   cmd->add_option("--omega", a->s.first_omega, "frequency of the sines (first and hidden layers)")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", a->s.seed, "seed of the samples, the initialisation and the batches");
+  cmd->add_option("--normal-weight", a->s.w_normal, "weight of the normal term (1 - cos(grad F, n) on the surface)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--eikonal-weight", a->s.w_eikonal, "weight of the eikonal term ((|grad F| - 1)^2 at every point)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--resume", a->resume, "continue the fit saved in the output file");
   cmd->add_option("--report", a->report, "report folder (default: <output stem>_report)");
   cmd->callback([a] {
@@ -115,7 +119,8 @@ void add_fit_sdf_command(CLI::App& app) {
                         {"p95_normal_error_deg", r.p95_normal_deg},
                         {"mean_grad_norm_error", r.mean_grad_norm_error},
                         {"max_grad_norm_error", r.max_grad_norm_error},
-                        {"size_m", a->size}};
+                        {"size_m", a->size},         {"normal_weight", a->s.w_normal},
+                        {"eikonal_weight", a->s.w_eikonal}};
     write_file_atomic(dir / "fit_report.json", j.dump(2) + "\n");
     const std::string md = fmt::format(
         "# Neural SDF fit: {}\n\n`surfsup fit-sdf {} -o {}{}` ({} x {} SIREN, omega {}, {} steps, {:.0f} s).\n\n"
