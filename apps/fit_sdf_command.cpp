@@ -7,6 +7,7 @@
 // distance within 5 cm, normals, |grad F|), fitted.stl (marching cubes of the fit) and fitted.png.
 #include <chrono>
 #include <filesystem>
+#include <optional>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -64,7 +65,14 @@ void add_fit_sdf_command(CLI::App& app) {
     }
     a->s.hidden_omega = a->s.first_omega;
     const auto t0 = std::chrono::steady_clock::now();
-    sdf::SirenFitter fit(mesh, a->s, a->mesh);
+    // Errors of the sampling (a mesh of zero-area faces only, ...) name the mesh file.
+    std::optional<sdf::SirenFitter> made;
+    try {
+      made.emplace(mesh, a->s, a->mesh);
+    } catch (const std::exception& e) {
+      rethrow_with_context(a->mesh, e);
+    }
+    sdf::SirenFitter& fit = *made;
     fmt::print(stderr, "fit-sdf: {} ({} vertices, {} faces, {}), sampled in {:.1f} s\n", a->mesh, mesh.vertices.rows(),
                mesh.faces.rows(), fit.closed() ? "closed: sign from pseudo-normals" : "open: sign from winding numbers",
                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
