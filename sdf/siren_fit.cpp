@@ -37,13 +37,40 @@ struct Weights {
   double sdf, surface, normal, eikonal;
 };
 
+// The means' normalisers: 1 / the batch's distance, surface and total point counts (a chunk of a
+// batch uses the whole batch's, so that the chunks' losses and gradients add up to the batch's).
+struct Counts {
+  double inv_dist, inv_surf, inv_all;
+  static Counts of(Eigen::Index n_dist, Eigen::Index n_surf) {
+    return {n_dist > 0 ? 1.0 / static_cast<double>(n_dist) : 0.0, n_surf > 0 ? 1.0 / static_cast<double>(n_surf) : 0.0,
+            1.0 / static_cast<double>(std::max<Eigen::Index>(1, n_dist + n_surf))};
+  }
+};
+
+// Buffers of one loss evaluation, kept between steps so that a step allocates nothing once the
+// batch size is known (matrices are reassigned at the same size; Eigen then reuses their storage).
+template <class S>
+struct LossWorkspace {
+  struct Cache {  // per hidden layer: its input h and input tangents, sin, cos and tangent pre-activations
+    Mat<S> h_in, s, c;
+    std::array<Mat<S>, 3> t_in, q;
+  };
+  std::vector<Cache> cache;
+  Mat<S> h, A, g, dg, Gh, dc, dA, ddq;
+  std::array<Mat<S>, 3> t, Gt, dq;
+  Vec<S> f, df;
+  // Inputs of a chunk (SirenFitter::step).
+  Mat<S> X, normals;
+  Vec<S> target, grad;
+};
+
 // The fit's loss over points X = [distance points; surface points] (x units) and its gradient
-// with respect to the flat parameters (see SirenFitter::loss_and_gradient), by reverse-over-
-// forward: the forward pass carries h and the three tangents dh/dx_a per layer.
+// with respect to the flat parameters (see SirenFitter::loss_and_gradient; overwritten), by
+// reverse-over-forward: the forward pass carries h and the three tangents dh/dx_a per layer.
 template <class S>
 double siren_loss(const Shape& sh, const S* theta, const Mat<S>& X, Eigen::Index n_dist, const Vec<S>& target,
-                  const Mat<S>& normals, const Weights& w, S* grad) {
-  const Eigen::Index n = X.rows(), n_surf = n - n_dist;
+                  const Mat<S>& normals, const Weights& w, const Counts& counts, S* grad, LossWorkspace<S>& ws) {
+  const Eigen::Index n = X.rows();
   const int D = sh.depth;
   std::vector<Eigen::Map<const Mat<S>>> W;
   std::vector<Eigen::Map<const Vec<S>>> b;
@@ -56,47 +83,47 @@ double siren_loss(const Shape& sh, const S* theta, const Mat<S>& X, Eigen::Index
       at += sh.rows(l);
     }
   }
-  // Forward, keeping each layer's input h, input tangents, and its sin, cos and tangent pre-activations.
-  struct Cache {
-    Mat<S> h_in, s, c;
-    std::array<Mat<S>, 3> t_in, q;
-  };
-  std::vector<Cache> cache(static_cast<std::size_t>(D));
-  Mat<S> h = X;
-  std::array<Mat<S>, 3> t;
+  ws.cache.resize(static_cast<std::size_t>(D));
+  Mat<S>& h = ws.h;
+  auto& t = ws.t;
+  h = X;
   for (int a = 0; a < 3; ++a) {
-    t[static_cast<std::size_t>(a)] = Mat<S>::Zero(n, 3);
+    t[static_cast<std::size_t>(a)].setZero(n, 3);
     t[static_cast<std::size_t>(a)].col(a).setOnes();
   }
   for (int l = 0; l < D; ++l) {
-    Cache& k = cache[static_cast<std::size_t>(l)];
+    auto& k = ws.cache[static_cast<std::size_t>(l)];
+    const auto& Wl = W[static_cast<std::size_t>(l)];
     const S omega = static_cast<S>(l == 0 ? sh.first_omega : sh.hidden_omega);
-    Mat<S> A = (h * W[static_cast<std::size_t>(l)].transpose()).rowwise() + b[static_cast<std::size_t>(l)].transpose();
-    A *= omega;
-    k.h_in = std::move(h);
-    k.s = A.array().sin().matrix();
-    k.c = A.array().cos().matrix();
+    ws.A.noalias() = h * Wl.transpose();
+    ws.A.rowwise() += b[static_cast<std::size_t>(l)].transpose();
+    ws.A *= omega;
+    k.h_in = h;
+    k.s = ws.A.array().sin().matrix();
+    k.c = ws.A.array().cos().matrix();
     for (int a = 0; a < 3; ++a) {
       const auto ua = static_cast<std::size_t>(a);
-      k.q[ua] = omega * (t[ua] * W[static_cast<std::size_t>(l)].transpose());
-      k.t_in[ua] = std::move(t[ua]);
+      k.q[ua].noalias() = omega * (t[ua] * Wl.transpose());
+      k.t_in[ua] = t[ua];
       t[ua] = (k.c.array() * k.q[ua].array()).matrix();
     }
     h = k.s;
   }
   const auto wo = W[static_cast<std::size_t>(D)].row(0).transpose();
-  Vec<S> f = h * wo;
+  Vec<S>& f = ws.f;
+  Mat<S>& g = ws.g;
+  f.noalias() = h * wo;
   f.array() += b[static_cast<std::size_t>(D)][0];
-  Mat<S> g(n, 3);
-  for (int a = 0; a < 3; ++a) g.col(a) = t[static_cast<std::size_t>(a)] * wo;
+  g.resize(n, 3);
+  for (int a = 0; a < 3; ++a) g.col(a).noalias() = t[static_cast<std::size_t>(a)] * wo;
 
   // Loss and its derivatives with respect to f and g per point.
   double loss = 0;
-  Vec<S> df = Vec<S>::Zero(n);
-  Mat<S> dg = Mat<S>::Zero(n, 3);
-  const double inv_d = n_dist > 0 ? 1.0 / static_cast<double>(n_dist) : 0.0;
-  const double inv_s = n_surf > 0 ? 1.0 / static_cast<double>(n_surf) : 0.0;
-  const double inv_n = 1.0 / static_cast<double>(n);
+  Vec<S>& df = ws.df;
+  Mat<S>& dg = ws.dg;
+  df.setZero(n);
+  dg.setZero(n, 3);
+  const double inv_d = counts.inv_dist, inv_s = counts.inv_surf, inv_n = counts.inv_all;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double gn = static_cast<double>(g.row(i).norm());
     if (i < n_dist) {
@@ -138,35 +165,42 @@ double siren_loss(const Shape& sh, const S* theta, const Mat<S>& X, Eigen::Index
   for (auto& m : gW) m.setZero();
   for (auto& v : gb) v.setZero();
   // Output layer: f = h wo + bo, g_a = t_a wo.
-  gW[static_cast<std::size_t>(D)].row(0) = (h.transpose() * df).transpose();
-  for (int a = 0; a < 3; ++a) gW[static_cast<std::size_t>(D)].row(0) += (t[static_cast<std::size_t>(a)].transpose() * dg.col(a)).transpose();
+  gW[static_cast<std::size_t>(D)].row(0).noalias() = (h.transpose() * df).transpose();
+  for (int a = 0; a < 3; ++a)
+    gW[static_cast<std::size_t>(D)].row(0).noalias() += (t[static_cast<std::size_t>(a)].transpose() * dg.col(a)).transpose();
   gb[static_cast<std::size_t>(D)][0] = df.sum();
-  Mat<S> Gh = df * wo.transpose();
-  std::array<Mat<S>, 3> Gt;
-  for (int a = 0; a < 3; ++a) Gt[static_cast<std::size_t>(a)] = dg.col(a) * wo.transpose();
+  Mat<S>& Gh = ws.Gh;
+  auto& Gt = ws.Gt;
+  Gh.noalias() = df * wo.transpose();
+  for (int a = 0; a < 3; ++a) Gt[static_cast<std::size_t>(a)].noalias() = dg.col(a) * wo.transpose();
   for (int l = D - 1; l >= 0; --l) {
-    const Cache& k = cache[static_cast<std::size_t>(l)];
+    const auto& k = ws.cache[static_cast<std::size_t>(l)];
+    const auto& Wl = W[static_cast<std::size_t>(l)];
     const S omega = static_cast<S>(l == 0 ? sh.first_omega : sh.hidden_omega);
     // t_out_a = c . q_a: dL/dc = sum_a Gt_a . q_a, dL/dq_a = Gt_a . c; h_out = s.
-    Mat<S> dc = Mat<S>::Zero(n, sh.width);
-    std::array<Mat<S>, 3> dq;
+    ws.dc.setZero(n, sh.width);
     for (int a = 0; a < 3; ++a) {
       const auto ua = static_cast<std::size_t>(a);
-      dc.array() += Gt[ua].array() * k.q[ua].array();
-      dq[ua] = (Gt[ua].array() * k.c.array()).matrix();
+      ws.dc.array() += Gt[ua].array() * k.q[ua].array();
+      ws.dq[ua] = (Gt[ua].array() * k.c.array()).matrix();
     }
-    const Mat<S> dA = (Gh.array() * k.c.array() - dc.array() * k.s.array()).matrix();
+    ws.dA = (Gh.array() * k.c.array() - ws.dc.array() * k.s.array()).matrix();
     // A = omega (h_in W^T + b); q_a = omega t_in_a W^T.
-    gW[static_cast<std::size_t>(l)] += omega * (dA.transpose() * k.h_in);
-    gb[static_cast<std::size_t>(l)] += omega * dA.colwise().sum().transpose();
-    for (int a = 0; a < 3; ++a) gW[static_cast<std::size_t>(l)] += omega * (dq[static_cast<std::size_t>(a)].transpose() * k.t_in[static_cast<std::size_t>(a)]);
+    gW[static_cast<std::size_t>(l)].noalias() += omega * (ws.dA.transpose() * k.h_in);
+    gb[static_cast<std::size_t>(l)].noalias() += omega * ws.dA.colwise().sum().transpose();
+    for (int a = 0; a < 3; ++a)
+      gW[static_cast<std::size_t>(l)].noalias() += omega * (ws.dq[static_cast<std::size_t>(a)].transpose() * k.t_in[static_cast<std::size_t>(a)]);
     if (l > 0) {
-      Gh = omega * (dA * W[static_cast<std::size_t>(l)]);
-      for (int a = 0; a < 3; ++a) Gt[static_cast<std::size_t>(a)] = omega * (dq[static_cast<std::size_t>(a)] * W[static_cast<std::size_t>(l)]);
+      Gh.noalias() = omega * (ws.dA * Wl);
+      for (int a = 0; a < 3; ++a) Gt[static_cast<std::size_t>(a)].noalias() = omega * (ws.dq[static_cast<std::size_t>(a)] * Wl);
     }
   }
   return loss;
 }
+
+// Slices of a step's batch evaluated in parallel (SirenFitter::step).
+constexpr int kChunks = 4;
+using ChunkWorkspaces = std::array<LossWorkspace<float>, kChunks>;
 
 Shape shape_of(const SirenFitSettings& s) { return {s.width, s.depth, s.first_omega, s.hidden_omega}; }
 
@@ -239,6 +273,7 @@ SirenFitter::SirenFitter(const io::TriangleMesh& mesh, const SirenFitSettings& s
       adam_({settings.lr_initial, settings.lr_final, settings.lr_decay, std::max(1.0, static_cast<double>(settings.steps))},
             shape_of(settings).size()) {
   settings_.validate();
+  workspace_ = std::shared_ptr<void>(new ChunkWorkspaces(), [](void* p) { delete static_cast<ChunkWorkspaces*>(p); });
   const MeshDistance md(mesh_, false);
   closed_ = md.closed();
   const Eigen::Vector3d lo = mesh_.vertices.colwise().minCoeff().transpose(), hi = mesh_.vertices.colwise().maxCoeff().transpose();
@@ -280,7 +315,9 @@ double SirenFitter::loss_and_gradient(const Eigen::VectorXd& params, const Point
   const Mat<double> normals = surf_n;
   if (grad) grad->resize(params.size());
   const Weights w{settings_.w_sdf, settings_.w_surface, settings_.w_normal, settings_.w_eikonal};
-  return siren_loss<double>(shape_of(settings_), params.data(), X, nd, target, normals, w, grad ? grad->data() : nullptr);
+  LossWorkspace<double> ws;
+  return siren_loss<double>(shape_of(settings_), params.data(), X, nd, target, normals, w, Counts::of(nd, ns),
+                            grad ? grad->data() : nullptr, ws);
 }
 
 double SirenFitter::step() {
@@ -303,11 +340,34 @@ double SirenFitter::step() {
     put(n_near + n_vol + i, surf_p_.row(k));
     normals.row(i) = surf_n_.row(k).cast<float>();
   }
-  Eigen::VectorXf g(params_.size());
+  // kChunks fixed slices of the batch (each its share of distance and surface points) run in
+  // parallel with single-threaded GEMMs, and their losses and gradients are added in chunk order:
+  // one fork per step instead of one per GEMM, and the same sums for any thread count.
   const Weights w{settings_.w_sdf, settings_.w_surface, settings_.w_normal, settings_.w_eikonal};
-  const double loss = siren_loss<float>(shape_of(settings_), params_.data(), X, n_near + n_vol, target, normals, w, g.data());
+  const Eigen::Index nd = n_near + n_vol;
+  const Counts counts = Counts::of(nd, n_surf);
+  auto& chunks = *static_cast<ChunkWorkspaces*>(workspace_.get());
+  std::array<double, kChunks> loss{};
+#pragma omp parallel for schedule(static)
+  for (int c = 0; c < kChunks; ++c) {
+    LossWorkspace<float>& ws = chunks[static_cast<std::size_t>(c)];
+    const Eigen::Index d0 = nd * c / kChunks, d1 = nd * (c + 1) / kChunks;
+    const Eigen::Index s0 = n_surf * c / kChunks, s1 = n_surf * (c + 1) / kChunks;
+    ws.X.resize(d1 - d0 + s1 - s0, 3);
+    ws.X << X.middleRows(d0, d1 - d0), X.middleRows(nd + s0, s1 - s0);
+    ws.target = target.segment(d0, d1 - d0);
+    ws.normals = normals.middleRows(s0, s1 - s0);
+    ws.grad.resize(params_.size());
+    loss[static_cast<std::size_t>(c)] = siren_loss<float>(shape_of(settings_), params_.data(), ws.X, d1 - d0, ws.target,
+                                                          ws.normals, w, counts, ws.grad.data(), ws);
+  }
+  Eigen::VectorXf& g = chunks[0].grad;
+  for (int c = 1; c < kChunks; ++c) {
+    g += chunks[static_cast<std::size_t>(c)].grad;
+    loss[0] += loss[static_cast<std::size_t>(c)];
+  }
   adam_.step(params_, g);
-  return loss;
+  return loss[0];
 }
 
 NeuralSdf SirenFitter::network() const {

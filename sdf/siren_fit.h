@@ -102,6 +102,9 @@ class SirenFitter {
   int near_count_ = 0;
   Eigen::VectorXf params_;
   ad::Adam adam_;
+  // The step's per-chunk loss buffers (siren_fit.cpp), reused between steps. They hold no state
+  // between steps, but copies of a fitter share them: do not step two copies at once.
+  std::shared_ptr<void> workspace_;
 };
 
 }  // namespace surfsup::sdf
