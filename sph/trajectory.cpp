@@ -38,8 +38,11 @@ void Trajectory::append(const Solver& solver, const FrameDiagnostics& d) {
 
 sdf::SdfPtr Trajectory::surface() const {
   if (surface_toml.empty()) return nullptr;
-  const toml::table doc = parse_toml(surface_toml, "trajectory:/surface");
-  return sdf::parse_surface(TomlReader(doc, "trajectory:/surface", "").sub("surface"));
+  // Files named in the stored tree (mesh, grid, neural) were resolved when the scene was read, so
+  // they are relative to the working directory of that run (or absolute): a source name without a
+  // folder makes the surface parser resolve them there too.
+  const toml::table doc = parse_toml(surface_toml, "trajectory surface");
+  return sdf::parse_surface(TomlReader(doc, "trajectory surface", "").sub("surface"));
 }
 
 Trajectory start_trajectory(const Scene& scene, const Solver& solver) {

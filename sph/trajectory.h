@@ -48,6 +48,7 @@ struct Trajectory {
   }
   // The rigid surfaces (their union) rebuilt from surface_toml; null if there are none. Error if the
   // text does not parse.
+  // Files the stored tree names are relative to the working directory (see trajectory.cpp).
   sdf::SdfPtr surface() const;
   // Appends the solver's current positions, time and the frame's diagnostics.
   void append(const Solver& solver, const FrameDiagnostics& d);
