@@ -337,12 +337,12 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   }
   write_file_atomic(options.dir / "problem.toml", problem.text);
 
-  std::vector<std::size_t> todo;
+  std::vector<std::size_t> pending;  // points still to compute (model, and SPH if asked)
   for (std::size_t p = 0; p < s.points.size(); ++p)
-    if (s.points[p].feasible && (!s.points[p].model_done || (options.sph && !s.points[p].sph_done))) todo.push_back(p);
+    if (s.points[p].feasible && (!s.points[p].model_done || (options.sph && !s.points[p].sph_done))) pending.push_back(p);
   if (options.verbose)
     fmt::print(stderr, "landscape: {} points ({} feasible), {} to compute{}{}\n", s.points.size(),
-               std::count_if(s.points.begin(), s.points.end(), [](const auto& q) { return q.feasible; }), todo.size(),
+               std::count_if(s.points.begin(), s.points.end(), [](const auto& q) { return q.feasible; }), pending.size(),
                options.sph ? ", model and SPH" : ", model only", s.resumed ? fmt::format(" ({} resumed)", s.resumed) : "");
 
   std::mutex mutex;  // guards s.points, the record files and the log
@@ -350,7 +350,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   std::atomic<int> finished{0};
   std::exception_ptr error;
   const auto t0 = std::chrono::steady_clock::now();
-  const int workers = std::max(1, std::min<int>(options.workers, static_cast<int>(todo.size())));
+  const int workers = std::max(1, std::min<int>(options.workers, static_cast<int>(pending.size())));
   std::atomic<bool> stopped{false};  // by the progress callback
   const auto stop = [&] { return stopped.load() || (options.interrupt && options.interrupt->load()); };
   const auto work = [&] {
@@ -359,11 +359,11 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
       RolloutEvaluator<float> ev(problem, model);
       while (!stop()) {
         const std::size_t k = next++;
-        if (k >= todo.size()) return;
+        if (k >= pending.size()) return;
         LandscapePoint q;
         {
           std::lock_guard<std::mutex> lock(mutex);
-          q = s.points[todo[k]];
+          q = s.points[pending[k]];
         }
         if (!q.model_done) {
           const auto ts = std::chrono::steady_clock::now();
@@ -399,7 +399,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
           q.sph_done = true;
         }
         std::lock_guard<std::mutex> lock(mutex);
-        s.points[todo[k]] = q;
+        s.points[pending[k]] = q;
         ++s.evaluated;
         write_record(options.dir, problem, axes, s.metric_names, s.points, options.fd_step);
         const int done = ++finished;
@@ -407,22 +407,22 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
           const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           std::vector<std::string> at;
           for (const GridAxis& g : axes) at.push_back(fmt::format("{} = {:.4g}", g.name, q.theta[g.parameter]));
-          fmt::print(stderr, "landscape: {}/{} ({}): model J = {:.6g} [{}, {:.1f} s]", done, todo.size(), fmt::join(at, ", "),
+          fmt::print(stderr, "landscape: {}/{} ({}): model J = {:.6g} [{}, {:.1f} s]", done, pending.size(), fmt::join(at, ", "),
                      q.model_J, q.model_status, q.model_seconds);
           if (options.sph) fmt::print(stderr, ", SPH J = {:.6g} [{}, {:.1f} s]", q.sph_J, q.sph_status, q.sph_seconds);
-          fmt::print(stderr, "; {:.0f} s, ETA {:.0f} s\n", el, el / done * (static_cast<double>(todo.size()) - done));
+          fmt::print(stderr, "; {:.0f} s, ETA {:.0f} s\n", el, el / done * (static_cast<double>(pending.size()) - done));
         }
         if (options.progress && !options.progress(q)) stopped = true;
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex);
       if (!error) error = std::current_exception();
-      next = todo.size();
+      next = pending.size();
     }
   };
   {
     std::vector<std::thread> pool;
-    for (int w = 0; w < workers && !todo.empty(); ++w) pool.emplace_back(work);
+    for (int w = 0; w < workers && !pending.empty(); ++w) pool.emplace_back(work);
     for (auto& t : pool) t.join();
   }
   if (error) std::rethrow_exception(error);

@@ -10,6 +10,16 @@
 
 namespace surfsup::design {
 
+std::vector<TrajectoryObjective> metric_objectives(const Problem& problem) {
+  std::vector<TrajectoryObjective> out;
+  for (const auto& [name, spec] : problem.output.metrics) {
+    TermSpec t = spec;
+    t.weight = 1.0;
+    out.emplace_back(std::vector<TermSpec>{t}, problem.scene.steps);
+  }
+  return out;
+}
+
 template <class T>
 RolloutEvaluator<T>::RolloutEvaluator(const Problem& problem, const model::Model<T>& model)
     : problem_(problem), model_(model), space_(problem.design),
@@ -21,11 +31,7 @@ RolloutEvaluator<T>::RolloutEvaluator(const Problem& problem, const model::Model
     constraints_.emplace_back(std::vector<TermSpec>{t}, problem.scene.steps);
     bounds_.emplace_back(c.lower, c.upper);
   }
-  for (const auto& [name, spec] : problem.output.metrics) {
-    TermSpec t = spec;
-    t.weight = 1.0;
-    metrics_.emplace_back(std::vector<TermSpec>{t}, problem.scene.steps);
-  }
+  metrics_ = metric_objectives(problem);
   design_ = problem.design.make_surface();
   SphSceneParts parts = sph_scene_parts(problem.scene, nullptr);
   int offset = 0;

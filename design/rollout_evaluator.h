@@ -29,6 +29,10 @@
 
 namespace surfsup::design {
 
+// The problem's [[output.metrics]] as trajectory objectives (weight 1 each), in order: shared by
+// the evaluator and the SPH verification (design/run.h).
+std::vector<TrajectoryObjective> metric_objectives(const Problem& problem);
+
 template <class T>
 class RolloutEvaluator final : public Evaluator {
  public:

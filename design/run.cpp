@@ -203,12 +203,7 @@ History read_history(const fs::path& h5) {
 SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface) {
   const SphSceneParts parts = sph_scene_parts(problem.scene, std::move(design_surface));
   const TrajectoryObjective J(problem.objective.terms, problem.scene.steps);
-  std::vector<TrajectoryObjective> metrics;
-  for (const auto& [name, spec] : problem.output.metrics) {
-    TermSpec t = spec;
-    t.weight = 1.0;
-    metrics.emplace_back(std::vector<TermSpec>{t}, problem.scene.steps);
-  }
+  const std::vector<TrajectoryObjective> metrics = metric_objectives(problem);
   SphEvaluation out;
   out.J = 0.0;
   out.metrics.assign(metrics.size(), 0.0);

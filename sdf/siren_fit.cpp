@@ -274,7 +274,8 @@ SirenFitter::SirenFitter(const io::TriangleMesh& mesh, const SirenFitSettings& s
             shape_of(settings).size()) {
   settings_.validate();
   workspace_ = std::shared_ptr<void>(new ChunkWorkspaces(), [](void* p) { delete static_cast<ChunkWorkspaces*>(p); });
-  const MeshDistance md(mesh_, false);
+  distance_ = std::make_shared<const MeshDistance>(mesh_, false);
+  const MeshDistance& md = *distance_;
   closed_ = md.closed();
   const Eigen::Vector3d lo = mesh_.vertices.colwise().minCoeff().transpose(), hi = mesh_.vertices.colwise().maxCoeff().transpose();
   centre_ = 0.5 * (lo + hi);
@@ -418,7 +419,7 @@ SirenFitReport SirenFitter::report(int samples, double band) const {
   SirenFitReport r;
   r.band = band;
   r.closed = closed_;
-  const MeshDistance md(mesh_, false);
+  const MeshDistance& md = *distance_;
   const Points base = sample_surface(mesh_, samples, mix(settings_.seed, 101));
   // Held-out points within the band: uniform offsets along random directions up to `band`.
   std::mt19937_64 rng(mix(settings_.seed, 102));

@@ -33,6 +33,8 @@
 
 namespace surfsup::sdf {
 
+class MeshDistance;
+
 struct SirenFitSettings {
   int width = 64, depth = 3;
   double first_omega = 30.0, hidden_omega = 30.0;
@@ -94,6 +96,7 @@ class SirenFitter {
   SirenFitSettings settings_;
   std::string source_;
   io::TriangleMesh mesh_;
+  std::shared_ptr<const MeshDistance> distance_;  // built once: the targets and the report's
   bool closed_ = true;
   Eigen::Vector3d centre_;
   double scale_ = 1;
