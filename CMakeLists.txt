@@ -10,6 +10,7 @@ endif()
 option(SURFSUP_NATIVE "Compile with -march=native (turn off for portable binaries)" ON)
 option(SURFSUP_BUILD_TESTS "Build the unit tests" ON)
 option(SURFSUP_BUILD_BENCH "Build the benchmarks" ON)
+option(SURFSUP_MPI "Use MPI where it is found (core/cluster.h: sweeps, landscapes, generate, training)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -26,6 +27,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+if(SURFSUP_MPI)
+  find_package(MPI COMPONENTS C)  # OpenMPI from Debian (libopenmpi-dev); optional
+endif()
 
 include(cmake/surfsup.cmake)
 

@@ -9,6 +9,7 @@
 
 #include "apps/commands.h"
 #include "apps/interrupt.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "design/optimizers.h"
 #include "design/run.h"
@@ -49,6 +50,9 @@ void add_design_command(CLI::App& app) {
     if (!std::filesystem::exists(p.checkpoint))
       fail("{}: model.checkpoint: {} does not exist (train a model first, see README)", p.checkpoint_where,
            p.checkpoint.string());
+    if (!p.sweep && cluster::size() > 1)
+      fail("{}: a problem without [sweep] is one optimisation, which does not divide over {} MPI ranks (run it "
+           "without mpirun, or add a [sweep])", a->problem, cluster::size());
     const model::Model<float> m = model::load_model(p.checkpoint);
     design::check_against_model(p, m.config());
     const SigintScope sigint;
@@ -57,7 +61,8 @@ void add_design_command(CLI::App& app) {
     o.interrupt = sigint.flag();
     if (p.sweep) {
       const design::SweepSummary s = design::run_sweep(p, m, o);
-      fmt::print("{}: {} starts; best start {} (J = {:.6g}); table {}\n", p.name, s.starts.size(), s.best_start,
+      if (cluster::is_root())
+        fmt::print("{}: {} starts; best start {} (J = {:.6g}); table {}\n", p.name, s.starts.size(), s.best_start,
                  s.best_J, (s.dir / "sweep.md").string());
     } else {
       const design::RunSummary s = design::run_design(p, m, o);
@@ -66,7 +71,7 @@ void add_design_command(CLI::App& app) {
       if (s.sph.done) fmt::print(", {:.6g} -> {:.6g} (SPH)", s.sph.J_initial, s.sph.J_final);
       fmt::print("; results in {}\n", s.dir.string());
     }
-    if (sigint.interrupted()) fmt::print("interrupted: every result so far is written; continue with --resume\n");
+    if (sigint.interrupted() && cluster::is_root()) fmt::print("interrupted: every result so far is written; continue with --resume\n");
   });
 }
 

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include "apps/commands.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "sph/dataset.h"
 
@@ -19,8 +20,9 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--first", a->opt.only_first, "only the first N scenes of each split")->check(CLI::Range(0, 1000000));
   cmd->callback([a] {
     const sph::GenerateSummary s = sph::generate_dataset(a->recipe, a->opt);
-    fmt::print("{} scenes generated, {} already there, {} failed, in {:.1f} s; index {}\n", s.generated, s.skipped,
-               s.failed, s.seconds, s.index.string());
+    if (cluster::is_root())
+      fmt::print("{} scenes generated, {} already there, {} failed, in {:.1f} s; index {}\n", s.generated, s.skipped,
+                 s.failed, s.seconds, s.index.string());
     if (s.failed > 0) throw Error(fmt::format("{} scene(s) failed (listed above)", s.failed));
   });
 }

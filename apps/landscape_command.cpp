@@ -10,6 +10,7 @@
 
 #include "apps/commands.h"
 #include "apps/interrupt.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "design/landscape.h"
 #include "design/optimizers.h"
@@ -51,6 +52,7 @@ void add_landscape_command(CLI::App& app) {
     const SigintScope sigint;
     o.interrupt = sigint.flag();
     const design::LandscapeSummary s = design::run_landscape(p, m, axes, o);
+    if (!cluster::is_root()) return;  // under MPI rank 0 reports the merged landscape
     fmt::print("{}: {} points ({} computed, {} resumed){}", p.name, s.points.size(), s.evaluated, s.resumed,
                s.complete ? "" : ", incomplete");
     if (std::isfinite(s.rank_correlation)) fmt::print("; rank correlation model vs SPH {:.3f}", s.rank_correlation);

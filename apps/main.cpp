@@ -1,14 +1,40 @@
 // surfsup — command-line entry point. Exit codes: 0 success, 1 error (bad input or failure,
 // printed as "error: <what>"), 2 usage error.
+//
+// Under an MPI launcher (core/cluster.h) every rank runs the same command on its share of the
+// work. An error on any rank stops the whole job, printed once: rank 0 prints at once and aborts
+// the job; another rank waits a second first, so that an error every rank meets (bad input is
+// read by all of them) is printed by rank 0 alone, which aborts the job during that second.
+#include <chrono>
 #include <cstdio>
+#include <thread>
 
 #include <fmt/format.h>
 
 #include "apps/commands.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "core/version.h"
 
+namespace {
+
+int report_error(const char* kind, const char* what, int code, const char* hint = nullptr) {
+  if (surfsup::cluster::size() > 1) {
+    if (!surfsup::cluster::is_root()) std::this_thread::sleep_for(std::chrono::seconds(1));
+    std::fprintf(stderr, "%s: %s (rank %d of %d)\n", kind, what, surfsup::cluster::rank(), surfsup::cluster::size());
+    if (hint) std::fprintf(stderr, "%s", hint);
+    std::fflush(stderr);
+    surfsup::cluster::abort_all(code);
+  }
+  std::fprintf(stderr, "%s: %s\n", kind, what);
+  if (hint) std::fprintf(stderr, "%s", hint);
+  return code;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  const surfsup::cluster::Session cluster_session(&argc, &argv);
   CLI::App app{"surfsup: learned fluid simulation around SDF surfaces, and design of those surfaces"};
   app.set_version_flag("--version", std::string("surfsup ") + surfsup::kVersion);
   app.require_subcommand(1);
@@ -32,11 +58,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "usage error: %s\nRun with --help for usage.\n", e.what());
-    return 2;
+    return report_error("usage error", e.what(), 2, "Run with --help for usage.\n");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
+    return report_error("error", e.what(), 1);
   }
   return 0;
 }

@@ -54,6 +54,7 @@
 #include "apps/commands.h"
 #include "apps/training_data.h"
 #include "core/atomic_path.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/toml_reader.h"
@@ -268,16 +269,23 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     write_curves(curves, state, fmt::format("{} ({} L = {}, M = {})", r.checkpoint.filename().string(),
                                             to_string(r.mode), config.gnn.latent, config.gnn.message_passing));
   };
+  // Under MPI every rank holds the same parameters and state (model/training.h); rank 0 writes.
   auto save = [&](double elapsed) {
     trainer.save_state(state);
     state.elapsed_s = elapsed;
+    if (!cluster::is_root()) return;
     model::save_checkpoint(r.checkpoint, net, &state);
     draw();
   };
+  // A stop signal reaches the ranks of an MPI job at different steps: they stop together at the
+  // first step after any of them saw it.
+  const auto stop_requested = [] { return cluster::size() > 1 ? cluster::sum(g_stop ? 1 : 0) > 0 : bool(g_stop); };
 
-  fmt::print(stderr, "training {} (L = {}, M = {}, {} parameters) on {} train / {} valid scenes of {}, step {} -> {}\n",
-             to_string(r.mode), config.gnn.latent, config.gnn.message_passing, net.params().size(), train.size(),
-             valid.size(), index.name, trainer.steps(), r.steps);
+  if (cluster::is_root())
+    fmt::print(stderr, "training {} (L = {}, M = {}, {} parameters) on {} train / {} valid scenes of {}, step {} -> {}{}\n",
+               to_string(r.mode), config.gnn.latent, config.gnn.message_passing, net.params().size(), train.size(),
+               valid.size(), index.name, trainer.steps(), r.steps,
+               cluster::size() > 1 ? fmt::format(", data-parallel over {} MPI ranks", cluster::size()) : "");
   g_stop = false;
   auto old_int = std::signal(SIGINT, on_stop_signal);
   auto old_term = std::signal(SIGTERM, on_stop_signal);
@@ -291,8 +299,9 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
   double curve_sum = 0;
   int curve_n = 0;
   double last_valid = state.valid_loss.empty() ? std::nan("") : state.valid_loss.back();
+  bool stopped = false;
   try {
-    while (trainer.steps() < r.steps && !g_stop) {
+    while (trainer.steps() < r.steps && !(stopped = stop_requested())) {
       curve_sum += trainer.step();
       ++curve_n;
       const std::int64_t s = trainer.steps();
@@ -320,18 +329,29 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
   }
   std::signal(SIGINT, old_int);
   std::signal(SIGTERM, old_term);
-  if (g_stop) {
+  if (stopped) {
     save(elapsed());
     progress.finish("interrupted");
-    fmt::print("interrupted at step {}; checkpoint {} saved (continue with --resume)\n", trainer.steps(),
-               r.checkpoint.string());
+    if (cluster::is_root())
+      fmt::print("interrupted at step {}; checkpoint {} saved (continue with --resume)\n", trainer.steps(),
+                 r.checkpoint.string());
     return;
   }
   progress.finish();
+  if (cluster::size() > 1 && trainer.steps() > first_step && cluster::is_root())
+    fmt::print(stderr, "MPI: {} ranks; the gradient exchange took {:.1f} % of the step time on rank 0 ({:.3f} of {:.3f} s; "
+               "{} floats per sample gradient)\n", cluster::size(),
+               100 * trainer.communication_seconds() / std::max(trainer.step_seconds(), 1e-12),
+               trainer.communication_seconds(), trainer.step_seconds(), net.params().size());
+  if (!cluster::is_root()) return;
   if (trainer.steps() == first_step) draw();  // a finished run resumed: the checkpoint stays as it is
-  fmt::print("{}: {} steps in {:.0f} s of training, last training loss {:.4e}, validation loss {:.4e}; curves {}\n",
+  // The fingerprint (FNV-1a of the float parameters) compares runs bit for bit, e.g. 1 and K ranks.
+  const auto& w = net.params().values();
+  fmt::print("{}: {} steps in {:.0f} s of training, last training loss {:.4e}, validation loss {:.4e}; curves {}; "
+             "parameter fingerprint {:016x}\n",
              r.checkpoint.string(), trainer.steps(), state.elapsed_s,
-             state.train_loss.empty() ? std::nan("") : state.train_loss.back(), last_valid, curves.string());
+             state.train_loss.empty() ? std::nan("") : state.train_loss.back(), last_valid, curves.string(),
+             cluster::fingerprint(w.data(), static_cast<std::size_t>(w.size()) * sizeof(float)));
 }
 
 }  // namespace

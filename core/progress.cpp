@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "core/cluster.h"
+
 namespace surfsup {
 namespace {
 std::string format_seconds(double s) {
@@ -41,6 +43,7 @@ void Progress::finish(const std::string& extra) {
 }
 
 void Progress::print(bool final_line, const std::string& extra) {
+  if (!cluster::is_root()) return;  // under MPI, rank 0 reports (for its share of the work)
   double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   double rate = elapsed > 0 ? static_cast<double>(done_) / elapsed : 0.0;
   double eta = rate > 0 ? static_cast<double>(total_ - done_) / rate : -1.0;

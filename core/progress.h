@@ -1,7 +1,7 @@
 #pragma once
 // Progress: reports long work on stderr — a self-overwriting line with steps, rate and ETA when
 // stderr is a terminal, plain log lines (at most one per `log_every_s` seconds) otherwise.
-// Not thread-safe: call update() from one thread.
+// Not thread-safe: call update() from one thread. Under MPI (core/cluster.h) only rank 0 prints.
 #include <chrono>
 #include <cstdint>
 #include <string>

@@ -13,6 +13,7 @@
 #include <omp.h>
 
 #include "core/atomic_path.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "core/statistics.h"
 #include "design/design_space.h"
@@ -120,7 +121,69 @@ struct Record {
   std::vector<LandscapePoint> points;
 };
 
-void write_record(const fs::path& dir, const Problem& problem, const std::vector<GridAxis>& axes,
+// The record file of this process: landscape.h5, or landscape.rank<r>.h5 for rank r of an MPI job
+// (core/cluster.h), whose points rank 0 merges into landscape.h5 at the end.
+fs::path record_path(const fs::path& dir) {
+  return cluster::size() > 1 ? dir / fmt::format("landscape.rank{}.h5", cluster::rank()) : dir / "landscape.h5";
+}
+
+// Rank files left by an MPI job that was stopped before it merged them.
+std::vector<fs::path> rank_records(const fs::path& dir) {
+  std::vector<fs::path> out;
+  if (!fs::is_directory(dir)) return out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.starts_with("landscape.rank") && n.ends_with(".h5")) out.push_back(e.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+double from_num(const json& j) { return j.is_null() ? kNaN : j.get<double>(); }
+json nums(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(num(v[i]));
+  return a;
+}
+json nums(const std::vector<double>& v) {
+  json a = json::array();
+  for (double x : v) a.push_back(num(x));
+  return a;
+}
+
+// A computed point's results for gathering them from the rank that computed it (theta, index and
+// feasibility are the same on every rank). Doubles round-trip exactly; NaN travels as null.
+json point_to_json(std::size_t p, const LandscapePoint& q) {
+  return {{"p", p}, {"model_done", q.model_done}, {"sph_done", q.sph_done}, {"model_status", q.model_status},
+          {"sph_status", q.sph_status}, {"model_J", num(q.model_J)}, {"sph_J", num(q.sph_J)},
+          {"model_grad", nums(q.model_grad)}, {"model_fd", nums(q.model_fd)}, {"model_metrics", nums(q.model_metrics)},
+          {"sph_metrics", nums(q.sph_metrics)}, {"model_seconds", q.model_seconds}, {"sph_seconds", q.sph_seconds}};
+}
+
+void point_from_json(const json& j, LandscapePoint& q) {
+  q.model_done = j.at("model_done").get<bool>();
+  q.sph_done = j.at("sph_done").get<bool>();
+  q.model_status = j.at("model_status").get<std::string>();
+  q.sph_status = j.at("sph_status").get<std::string>();
+  q.model_J = from_num(j.at("model_J"));
+  q.sph_J = from_num(j.at("sph_J"));
+  const auto vec = [](const json& a, Eigen::VectorXd& v) {
+    v.resize(static_cast<Eigen::Index>(a.size()));
+    for (std::size_t i = 0; i < a.size(); ++i) v[static_cast<Eigen::Index>(i)] = from_num(a[i]);
+  };
+  vec(j.at("model_grad"), q.model_grad);
+  vec(j.at("model_fd"), q.model_fd);
+  const auto list = [](const json& a, std::vector<double>& v) {
+    v.clear();
+    for (const json& x : a) v.push_back(from_num(x));
+  };
+  list(j.at("model_metrics"), q.model_metrics);
+  list(j.at("sph_metrics"), q.sph_metrics);
+  q.model_seconds = j.at("model_seconds").get<double>();
+  q.sph_seconds = j.at("sph_seconds").get<double>();
+}
+
+void write_record(const fs::path& h5, const Problem& problem, const std::vector<GridAxis>& axes,
                   const std::vector<std::string>& metric_names, const std::vector<LandscapePoint>& pts, double fd_step) {
   const auto P = static_cast<Eigen::Index>(pts.size());
   const auto A = static_cast<Eigen::Index>(axes.size());
@@ -152,7 +215,7 @@ void write_record(const fs::path& dir, const Problem& problem, const std::vector
     sstat.push_back(q.sph_status);
   }
   std::lock_guard<std::mutex> lock(hdf5_mutex());
-  io::H5File f = io::H5File::create(dir / "landscape.h5", kSchema, kVersion);
+  io::H5File f = io::H5File::create(h5, kSchema, kVersion);
   f.set_attr("problem_text", problem.text);
   f.set_attr("grid", canonical(axes));
   f.set_attr("fd_step", fd_step);
@@ -332,14 +395,24 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   fs::create_directories(options.dir);
   const fs::path h5 = options.dir / "landscape.h5";
   if (options.resume) {
-    if (!fs::exists(h5)) fail("--resume: {} does not exist (nothing to resume)", h5.string());
-    s.resumed = read_record(h5, problem, axes, options.fd_step, s.points);
+    // landscape.h5 and the rank records of an MPI job stopped before it merged them, in any
+    // number of ranks (every rank reads them alike, before any rank writes: the barrier below).
+    std::vector<fs::path> records = rank_records(options.dir);
+    if (fs::exists(h5)) records.insert(records.begin(), h5);
+    if (records.empty()) fail("--resume: {} does not exist (nothing to resume)", h5.string());
+    for (const fs::path& r : records) read_record(r, problem, axes, options.fd_step, s.points);
+    s.resumed = static_cast<int>(std::count_if(s.points.begin(), s.points.end(),
+                                               [](const LandscapePoint& q) { return q.model_done || q.sph_done; }));
   }
-  write_file_atomic(options.dir / "problem.toml", problem.text);
+  cluster::barrier();
+  if (cluster::is_root()) write_file_atomic(options.dir / "problem.toml", problem.text);
 
-  std::vector<std::size_t> pending;  // points still to compute (model, and SPH if asked)
+  // Points still to compute (model, and SPH if asked); under MPI this rank's share of them.
+  std::vector<std::size_t> pending;
+  std::size_t all_pending = 0;
   for (std::size_t p = 0; p < s.points.size(); ++p)
-    if (s.points[p].feasible && (!s.points[p].model_done || (options.sph && !s.points[p].sph_done))) pending.push_back(p);
+    if (s.points[p].feasible && (!s.points[p].model_done || (options.sph && !s.points[p].sph_done)))
+      if (cluster::owns(all_pending++)) pending.push_back(p);
   if (options.verbose)
     fmt::print(stderr, "landscape: {} points ({} feasible), {} to compute{}{}\n", s.points.size(),
                std::count_if(s.points.begin(), s.points.end(), [](const auto& q) { return q.feasible; }), pending.size(),
@@ -401,7 +474,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
         std::lock_guard<std::mutex> lock(mutex);
         s.points[pending[k]] = q;
         ++s.evaluated;
-        write_record(options.dir, problem, axes, s.metric_names, s.points, options.fd_step);
+        write_record(record_path(options.dir), problem, axes, s.metric_names, s.points, options.fd_step);
         const int done = ++finished;
         if (options.verbose) {
           const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -425,8 +498,18 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
     for (int w = 0; w < workers && !pending.empty(); ++w) pool.emplace_back(work);
     for (auto& t : pool) t.join();
   }
-  if (error) std::rethrow_exception(error);
-  write_record(options.dir, problem, axes, s.metric_names, s.points, options.fd_step);
+  if (error) std::rethrow_exception(error);  // under MPI main() stops every rank
+  if (cluster::size() > 1) {
+    json part = json::array();
+    for (std::size_t p : pending)
+      if (s.points[p].model_done || s.points[p].sph_done) part.push_back(point_to_json(p, s.points[p]));
+    for (const std::string& text : cluster::allgather(part.dump()))
+      for (const json& j : json::parse(text)) point_from_json(j, s.points[j.at("p").get<std::size_t>()]);
+    s.evaluated = static_cast<int>(cluster::sum(s.evaluated));  // points computed in this call, all ranks
+    if (!cluster::is_root()) return s;  // rank 0 writes the merged record and the outputs
+  }
+  write_record(h5, problem, axes, s.metric_names, s.points, options.fd_step);
+  for (const fs::path& r : rank_records(options.dir)) fs::remove(r);  // merged into landscape.h5
   s.files = {"problem.toml", "landscape.h5"};
   s.complete = std::all_of(s.points.begin(), s.points.end(),
                            [&](const LandscapePoint& q) { return !q.feasible || (q.model_done && (!options.sph || q.sph_done)); });

@@ -31,6 +31,12 @@
 // Work: `workers` threads take points from a queue, each with its own evaluator and one OpenMP
 // thread; the results do not depend on the number of workers. Interrupts (the flag) are
 // checked between points: the points under way finish and every output is written.
+// MPI (core/cluster.h): the points to compute are divided over the ranks (k mod ranks); rank r
+// records its own in landscape.rank<r>.h5 after each point; at the end the points are gathered,
+// rank 0 writes landscape.h5 and every other output (the same as one process's) and removes the
+// rank records. --resume reads landscape.h5 and any rank records, so a stopped MPI job resumes on
+// any number of ranks. Every rank must see the same output folder (a shared filesystem). Other
+// ranks return the merged points without the statistics.
 #include <atomic>
 #include <filesystem>
 #include <functional>

@@ -13,6 +13,7 @@
 #include <omp.h>
 
 #include "core/atomic_path.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "design/design_space.h"
 #include "io/mesh_io.h"
@@ -39,6 +40,41 @@ bool valid_start(const DesignSpace& space, const DesignSpec& spec, const Eigen::
 
 std::vector<double> to_std(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+double from_num(const json& j) { return j.is_null() ? std::nan("") : j.get<double>(); }
+Eigen::VectorXd from_std(const json& j) {
+  const std::vector<double> v = j.get<std::vector<double>>();
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+// The fields of a start's RunSummary that the sweep's outputs use, for gathering them from the
+// ranks that ran them (core/cluster.h). Doubles round-trip exactly (nlohmann writes 17 digits).
+json run_to_json(const SweepStart& st) {
+  const RunSummary& r = st.run;
+  return {{"index", st.index}, {"problem", r.problem}, {"backend", r.backend}, {"status", static_cast<int>(r.status)},
+          {"message", r.message}, {"evaluations", r.evaluations}, {"replayed", r.replayed},
+          {"failed_evaluations", r.failed_evaluations}, {"theta_initial", to_std(r.theta_initial)},
+          {"theta_final", to_std(r.theta_final)}, {"J_initial", num(r.J_initial)}, {"J_final", num(r.J_final)},
+          {"best_index", r.best_index}, {"seconds", r.seconds}, {"dir", r.dir.string()}};
+}
+
+RunSummary run_from_json(const json& j) {
+  RunSummary r;
+  r.problem = j.at("problem").get<std::string>();
+  r.backend = j.at("backend").get<std::string>();
+  r.status = static_cast<OptimizeStatus>(j.at("status").get<int>());
+  r.message = j.at("message").get<std::string>();
+  r.evaluations = j.at("evaluations").get<int>();
+  r.replayed = j.at("replayed").get<int>();
+  r.failed_evaluations = j.at("failed_evaluations").get<int>();
+  r.theta_initial = from_std(j.at("theta_initial"));
+  r.theta_final = from_std(j.at("theta_final"));
+  r.J_initial = from_num(j.at("J_initial"));
+  r.J_final = from_num(j.at("J_final"));
+  r.best_index = j.at("best_index").get<int>();
+  r.seconds = j.at("seconds").get<double>();
+  r.dir = j.at("dir").get<std::string>();
+  return r;
+}
 
 }  // namespace
 
@@ -106,15 +142,20 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
   fs::create_directories(s.dir);
   const std::vector<Eigen::VectorXd> starts = sweep_starts(problem, &s.notes);
   s.starts.resize(starts.size());
-  const int workers = std::max(1, std::min<int>(problem.sweep->parallel, static_cast<int>(starts.size())));
+  // Under MPI each rank runs the starts it owns (k mod ranks); one process owns them all.
+  std::vector<int> mine;
+  for (std::size_t k = 0; k < starts.size(); ++k)
+    if (cluster::owns(k)) mine.push_back(static_cast<int>(k));
+  const int workers = std::max(1, std::min<int>(problem.sweep->parallel, static_cast<int>(mine.size())));
   std::atomic<int> next{0};
   std::exception_ptr error;
   std::mutex error_mutex, log_mutex;
   const auto work = [&] {
     if (workers > 1) omp_set_num_threads(1);
     while (true) {
-      const int k = next++;
-      if (k >= static_cast<int>(starts.size())) return;
+      const int m = next++;
+      if (m >= static_cast<int>(mine.size())) return;
+      const int k = mine[static_cast<std::size_t>(m)];
       try {
         RunOptions o = options;
         o.dir = s.dir / fmt::format("start_{}", k);
@@ -126,7 +167,7 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();
-        next = static_cast<int>(starts.size());
+        next = static_cast<int>(mine.size());
       }
     }
   };
@@ -135,7 +176,16 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
     for (int w = 0; w < workers; ++w) pool.emplace_back(work);
     for (auto& t : pool) t.join();
   }
-  if (error) std::rethrow_exception(error);
+  if (error) std::rethrow_exception(error);  // under MPI main() stops every rank
+  if (cluster::size() > 1) {
+    json part = json::array();
+    for (int k : mine) part.push_back(run_to_json(s.starts[static_cast<std::size_t>(k)]));
+    for (const std::string& text : cluster::allgather(part.dump()))
+      for (const json& j : json::parse(text)) {
+        const int k = j.at("index").get<int>();
+        s.starts[static_cast<std::size_t>(k)] = {k, starts[static_cast<std::size_t>(k)], run_from_json(j)};
+      }
+  }
 
   const bool maximize = problem.objective.sense == Sense::kMaximize;
   for (const SweepStart& st : s.starts) {
@@ -145,13 +195,15 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
       s.best_J = st.run.J_final;
     }
   }
+  if (!cluster::is_root()) return s;  // rank 0 writes the sweep's own outputs
   const DesignSpace space(problem.design);
   const std::vector<std::string> names = space.names();
 
   // Table.
-  std::string md = fmt::format("# Sweep: {}\n\n{} starts ({}), backend {}, {} at once.\n\n", problem.name,
+  std::string md = fmt::format("# Sweep: {}\n\n{} starts ({}), backend {}, {} at once{}.\n\n", problem.name,
                                s.starts.size(), to_string(problem.sweep->method),
-                               s.starts.empty() ? "" : s.starts[0].run.backend, workers);
+                               s.starts.empty() ? "" : s.starts[0].run.backend, workers,
+                               cluster::size() > 1 ? fmt::format(" on each of {} MPI ranks", cluster::size()) : "");
   std::string csv = "start";
   md += "| start |";
   for (const auto& n : names) {

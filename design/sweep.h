@@ -22,6 +22,11 @@
 //   summary.json          the table as JSON, the best start, and (verify_sph) the SPH objective of
 //                         the best start's initial and final designs.
 // --resume resumes every start that has a history.
+// Under MPI (core/cluster.h) start k runs on rank k mod ranks, its files written by that rank;
+// the ranks' RunSummaries are gathered (the fields the table uses), and rank 0 alone writes the
+// files above (and runs the SPH check), so the outputs equal one process's. Every rank returns the
+// gathered summary; `sph` is filled on rank 0 only. The output folder must be one filesystem that
+// every rank sees (as a cluster's home or scratch space is).
 #include <filesystem>
 #include <vector>
 

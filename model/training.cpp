@@ -1,12 +1,14 @@
 #include "model/training.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <sstream>
 
 #include <omp.h>
 
+#include "core/cluster.h"
 #include "core/error.h"
 #include "model/baseline_graph.h"
 #include "model/free_flight.h"
@@ -233,15 +235,26 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
 }
 
 double Trainer::step() {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
   const int b = settings_.batch_size;
   std::vector<Sample> batch;
   batch.reserve(static_cast<std::size_t>(b));
   for (int i = 0; i < b; ++i) batch.push_back(draw_sample(rng_, train_, true));
+  // Under MPI every rank draws the whole batch (the same random numbers) and computes the samples
+  // it owns (i mod ranks); each sample's gradient and loss are then broadcast from its owner, so
+  // every rank sums the same B gradients in sample order: the parameters equal one process's bit
+  // for bit, whatever the number of ranks.
+  std::vector<int> mine;
+  for (int i = 0; i < b; ++i)
+    if (cluster::owns(static_cast<std::size_t>(i))) mine.push_back(i);
   std::vector<double> losses(static_cast<std::size_t>(b), 0.0);
   std::exception_ptr error;
   const float scale = 1.0f / static_cast<float>(b);
-#pragma omp parallel for schedule(dynamic, 1) if (b > 1)
-  for (int i = 0; i < b; ++i) {
+  const int n_mine = static_cast<int>(mine.size());
+#pragma omp parallel for schedule(dynamic, 1) if (n_mine > 1)
+  for (int m = 0; m < n_mine; ++m) {
+    const int i = mine[static_cast<std::size_t>(m)];
     try {
       auto& g = sample_grads_[static_cast<std::size_t>(i)];
       g.values().setZero();
@@ -254,7 +267,18 @@ double Trainer::step() {
     }
   }
   if (error) std::rethrow_exception(error);
-  // Sum in sample order: the result does not depend on which thread ran which sample.
+  const auto tc = clock::now();
+  if (cluster::size() > 1) {
+    const auto ranks = static_cast<std::size_t>(cluster::size());
+    for (int i = 0; i < b; ++i) {
+      auto g = sample_grads_[static_cast<std::size_t>(i)].values();  // a Map onto the buffer
+      const int owner = static_cast<int>(static_cast<std::size_t>(i) % ranks);
+      cluster::broadcast(std::span<float>(g.data(), static_cast<std::size_t>(g.size())), owner);
+      cluster::broadcast(std::span<double>(&losses[static_cast<std::size_t>(i)], 1), owner);
+    }
+  }
+  comm_seconds_ += std::chrono::duration<double>(clock::now() - tc).count();
+  // Sum in sample order: the result does not depend on which thread (or rank) ran which sample.
   auto& total = sample_grads_[0];
   for (int i = 1; i < b; ++i) total.values() += sample_grads_[static_cast<std::size_t>(i)].values();
   double loss = 0;
@@ -263,6 +287,14 @@ double Trainer::step() {
   if (!std::isfinite(loss) || !total.values().allFinite())
     fail("training step {}: the loss or its gradient is not finite (loss {})", adam_.steps(), loss);
   last_grad_norm_ = adam_.step(model_.params().values(), total.values());
+  if (cluster::size() > 1) {
+    const auto tf = clock::now();
+    const auto& w = model_.params().values();
+    if (!cluster::all_equal(cluster::fingerprint(w.data(), static_cast<std::size_t>(w.size()) * sizeof(float))))
+      fail("training step {}: the MPI ranks hold different parameters after the update", adam_.steps());
+    comm_seconds_ += std::chrono::duration<double>(clock::now() - tf).count();
+  }
+  step_seconds_ += std::chrono::duration<double>(clock::now() - t0).count();
   return loss;
 }
 
@@ -273,6 +305,7 @@ double Trainer::validation_loss() {
   std::exception_ptr error;
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
+    if (!cluster::owns(static_cast<std::size_t>(i))) continue;  // under MPI: this rank's share
     try {
       const Sample& s = valid_samples_[static_cast<std::size_t>(i)];
       losses[static_cast<std::size_t>(i)] =
@@ -283,6 +316,10 @@ double Trainer::validation_loss() {
     }
   }
   if (error) std::rethrow_exception(error);
+  if (cluster::size() > 1)
+    for (int i = 0; i < n; ++i)
+      cluster::broadcast(std::span<double>(&losses[static_cast<std::size_t>(i)], 1),
+                         static_cast<int>(static_cast<std::size_t>(i) % static_cast<std::size_t>(cluster::size())));
   double sum = 0;
   for (double l : losses) sum += l;
   return sum / n;

@@ -41,6 +41,12 @@
 // would escape a checkpoint); samples run in parallel on OpenMP threads, one whole graph each
 // (each single-threaded inside), and their gradients are summed in sample order. So a run does
 // not depend on the thread count, and resuming from a checkpoint continues it bit for bit.
+// Data-parallel under MPI (core/cluster.h): every rank draws the whole batch alike, computes the
+// samples it owns (i mod ranks) and receives the others' gradients and losses (a broadcast per
+// sample from its owner), then sums them in sample order and takes the same Adam step: the
+// parameters equal one process's bit for bit on any number of ranks, and step() checks after every
+// update that the ranks hold the same bits (an FNV-1a fingerprint, Error if not). Validation
+// samples are divided the same way.
 #include <cstdint>
 #include <memory>
 #include <random>
@@ -115,6 +121,10 @@ class Trainer {
 
   std::int64_t steps() const { return adam_.steps(); }
   double last_gradient_norm() const { return last_grad_norm_; }
+  // Wall seconds of all step() calls so far in this process, and of their MPI exchanges (the
+  // gradient broadcasts and the fingerprint check; 0 in one process).
+  double step_seconds() const { return step_seconds_; }
+  double communication_seconds() const { return comm_seconds_; }
   // The optimiser and sampler state (weights are the model's); fills step, seed, rng and Adam.
   void save_state(TrainingState& state) const;
   // Restores what save_state wrote (same model layout). Throws Error on a mismatch.
@@ -146,6 +156,7 @@ class Trainer {
   std::vector<std::unique_ptr<Worker>> workers_;
   std::vector<ad::ParamBuffer<float>> sample_grads_;
   double last_grad_norm_ = 0.0;
+  double step_seconds_ = 0.0, comm_seconds_ = 0.0;
 };
 
 }  // namespace surfsup::model

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_path.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/toml_reader.h"
@@ -381,8 +382,21 @@ GenerateSummary generate_dataset(const fs::path& recipe, const GenerateOptions& 
     }
   GenerateSummary sum;
   sum.skipped = static_cast<int>(all.size() - jobs.size());
-  fmt::print(stderr, "{}: {} scenes ({} already done), {} frames each, {} at a time\n", R.name, all.size(), sum.skipped,
-             R.frames, opt.workers);
+  // Under MPI (core/cluster.h) every rank lists the missing scenes alike and simulates those it
+  // owns (k mod ranks); rank 0 writes the index once all are done. Every rank must see the same
+  // output folder (a shared filesystem) and must list the same missing scenes: the check above
+  // runs before any rank writes (the barrier below comes after it on every rank).
+  cluster::barrier();
+  {
+    std::vector<Job> mine;
+    for (std::size_t k = 0; k < jobs.size(); ++k)
+      if (cluster::owns(k)) mine.push_back(jobs[k]);
+    jobs.swap(mine);
+  }
+  if (cluster::is_root())
+    fmt::print(stderr, "{}: {} scenes ({} already done), {} frames each, {} at a time{}\n", R.name, all.size(),
+               sum.skipped, R.frames, opt.workers,
+               cluster::size() > 1 ? fmt::format(" on each of {} MPI ranks", cluster::size()) : "");
   const auto t0 = std::chrono::steady_clock::now();
   std::mutex io_mutex;  // serial HDF5: one file written at a time
   std::atomic<int> done{0}, failed{0};
@@ -415,8 +429,13 @@ GenerateSummary generate_dataset(const fs::path& recipe, const GenerateOptions& 
   omp_set_max_active_levels(saved_nested);
   progress.finish();
   for (const auto& e : errors) fmt::print(stderr, "failed: {}\n", e);
-  sum.generated = done;
-  sum.failed = failed;
+  sum.generated = static_cast<int>(cluster::sum(done));
+  sum.failed = static_cast<int>(cluster::sum(failed));  // also waits for every rank's scenes
+  sum.index = R.output / "index.json";
+  if (!cluster::is_root()) {
+    sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return sum;
+  }
 
   // The index: every scene present, and the training statistics.
   nlohmann::json index = {{"name", R.name}, {"recipe", R.file}, {"frames", R.frames}, {"dt", 0.005},
@@ -452,7 +471,6 @@ GenerateSummary generate_dataset(const fs::path& recipe, const GenerateOptions& 
         {"speed", {{"mean", st.speed_sum / std::max(1.0, st.speed_count)}, {"max", st.speed_max}}},
         {"near_solid_share", st.near / std::max(1.0, st.near_count)}};
   }
-  sum.index = R.output / "index.json";
   write_file_atomic(sum.index, index.dump(2) + "\n");
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sum;

@@ -93,3 +93,15 @@ add_test(NAME cli.fit_sdf_resume
 # --steps is part of the fit's settings (the learning-rate schedule spans it): another count refuses.
 set_tests_properties(cli.fit_sdf_resume PROPERTIES LABELS fast FIXTURES_REQUIRED fit_sdf
                      PASS_REGULAR_EXPRESSION "the fit was started with other settings \\(width=16 depth=2 omegas=10,10 steps=60")
+
+# MPI through the CLI (tests/apps/mpi_test.sh): mpirun -n 2 against one process for generate,
+# train, a sweep and a landscape, and bad input on one rank. Only where CMake found MPI.
+if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
+  add_test(NAME cli.mpi_two_ranks
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:surfsup> ${MPIEXEC_EXECUTABLE}
+                   ${CMAKE_BINARY_DIR}/tests/design/tiny_model.h5 ${PROJECT_SOURCE_DIR}/tests/design/c_example_problem.toml
+                   ${PROJECT_SOURCE_DIR}/problems/datasets/tiny.toml ${PROJECT_SOURCE_DIR}/problems/training/tiny.toml
+                   ${cli_out}/mpi)
+  set_tests_properties(cli.mpi_two_ranks PROPERTIES LABELS "fast;mpi" FIXTURES_REQUIRED design_tiny_model TIMEOUT 300
+                       RUN_SERIAL TRUE)
+endif()
