@@ -339,10 +339,11 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
   }
   progress.finish();
   if (cluster::size() > 1 && trainer.steps() > first_step && cluster::is_root())
-    fmt::print(stderr, "MPI: {} ranks; the gradient exchange took {:.1f} % of the step time on rank 0 ({:.3f} of {:.3f} s; "
-               "{} floats per sample gradient)\n", cluster::size(),
+    fmt::print(stderr, "MPI: {} ranks; on rank 0 the gradient transfer took {:.2f} % of the step time and waiting for the "
+               "slowest rank {:.1f} % ({:.3f} and {:.3f} of {:.3f} s; {} floats per sample gradient)\n", cluster::size(),
                100 * trainer.communication_seconds() / std::max(trainer.step_seconds(), 1e-12),
-               trainer.communication_seconds(), trainer.step_seconds(), net.params().size());
+               100 * trainer.wait_seconds() / std::max(trainer.step_seconds(), 1e-12), trainer.communication_seconds(),
+               trainer.wait_seconds(), trainer.step_seconds(), net.params().size());
   if (!cluster::is_root()) return;
   if (trainer.steps() == first_step) draw();  // a finished run resumed: the checkpoint stays as it is
   // The fingerprint (FNV-1a of the float parameters) compares runs bit for bit, e.g. 1 and K ranks.

@@ -7,7 +7,7 @@
 # Inputs: problems/datasets/primshapes.toml (the first SCENES_PER_SPLIT scenes of each split, into
 # a scratch folder), problems/training/surfsup-v2.toml on data/primshapes (needs that dataset;
 # TRAIN_STEPS steps, checkpoint in the scratch folder), problems/funnel_sweep.toml with 4 starts of
-# 3 evaluations each.
+# 3 evaluations each, no SPH check.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
@@ -35,7 +35,10 @@ rm -f "$scratch/t.h5" "$scratch/t.png"
 rm -f "$scratch/t.h5" "$scratch/t.png"
 "${mpi[@]}" "$exe" train "$scratch/train.toml" --steps "$steps" > "$scratch/t2.log" 2>&1
 rate() { grep -o "training: $steps/$steps ([0-9.]*%), [0-9.]*/s" "$1" | tail -1 | sed 's|.*, ||; s|/s||'; }
+rm -f "$scratch/t.h5" "$scratch/t.png"
+OMP_NUM_THREADS=2 "$exe" train "$scratch/train.toml" --steps "$steps" > "$scratch/t1b.log" 2>&1
 r1=$(rate "$scratch/t1.log")
+r1b=$(rate "$scratch/t1b.log")
 r2=$(rate "$scratch/t2.log")
 f1=$(grep -o "parameter fingerprint [0-9a-f]*" "$scratch/t1.log")
 f2=$(grep -o "parameter fingerprint [0-9a-f]*" "$scratch/t2.log")
@@ -43,7 +46,9 @@ f2=$(grep -o "parameter fingerprint [0-9a-f]*" "$scratch/t2.log")
 comm=$(grep "^MPI: " "$scratch/t2.log")
 
 # sweep: 4 starts, 3 evaluations each, one at a time per process
+# (the SPH check of the best start is left out: rank 0 alone runs it, whatever the ranks)
 sed 's/^starts = .*/starts = 4/; s/^parallel = .*/parallel = 1/' problems/funnel_sweep.toml > "$scratch/sweep.toml"
+printf '\n[output]\nverify_sph = false\npng = false\nvtk = false\n' >> "$scratch/sweep.toml"
 s1=$(seconds "$exe" design "$scratch/sweep.toml" --max-evaluations 3 -o "$scratch/s1")
 s2=$(seconds "${mpi[@]}" "$exe" design "$scratch/sweep.toml" --max-evaluations 3 -o "$scratch/s2")
 cmp "$scratch/s1/sweep.csv" "$scratch/s2/sweep.csv"
@@ -52,7 +57,7 @@ eff() { echo "$1 / (2 * $2)" | bc -l; }
 {
   echo "# MPI scaling: one process against two ranks"
   echo
-  echo "Command: \`bash bench/mpi_scaling.sh $scenes $steps\` ($(date -u +%Y-%m-%d), $(nproc) cores, $(mpirun --version | head -1)),"
+  echo "Command: \`bash bench/mpi_scaling.sh $scenes $steps\` ($(date -u +%Y-%m-%d), $(nproc --all) cores, $(mpirun --version | head -1)),"
   echo "one OpenMP thread per rank, nothing else running. Speed-up = time on 1 / time on 2 ranks; parallel"
   echo "efficiency = speed-up / 2. Each pair's outputs were checked equal (index.json, the parameter"
   echo "fingerprint, sweep.csv) in the same run."
@@ -61,6 +66,7 @@ eff() { echo "$1 / (2 * $2)" | bc -l; }
   echo "|---|---:|---:|---:|---:|"
   echo "| generate: $n_gen primshapes scenes | $(fmt "$g1") s | $(fmt "$g2") s | $(fmt "$(echo "$g1 / $g2" | bc -l)") | $(fmt "$(eff "$g1" "$g2")") |"
   echo "| train: surfsup-v2 recipe, batch 2, $steps steps | $r1 steps/s | $r2 steps/s | $(fmt "$(echo "$r2 / $r1" | bc -l)") | $(fmt "$(echo "$r2 / (2 * $r1)" | bc -l)") |"
+  echo "| train, for reference: 1 process with 2 OpenMP threads (one sample each) | $r1 steps/s | $r1b steps/s | $(fmt "$(echo "$r1b / $r1" | bc -l)") | $(fmt "$(echo "$r1b / (2 * $r1)" | bc -l)") |"
   echo "| sweep: funnel_sweep, 4 starts x 3 evaluations | $(fmt "$s1") s | $(fmt "$s2") s | $(fmt "$(echo "$s1 / $s2" | bc -l)") | $(fmt "$(eff "$s1" "$s2")") |"
   echo
   echo "Training, two ranks: $comm"

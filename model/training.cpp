@@ -267,8 +267,14 @@ double Trainer::step() {
     }
   }
   if (error) std::rethrow_exception(error);
-  const auto tc = clock::now();
+  auto tc = clock::now();
   if (cluster::size() > 1) {
+    // The barrier separates waiting for the slowest rank (its samples' graphs are larger) from
+    // the transfer itself.
+    cluster::barrier();
+    const auto tb = clock::now();
+    wait_seconds_ += std::chrono::duration<double>(tb - tc).count();
+    tc = tb;
     const auto ranks = static_cast<std::size_t>(cluster::size());
     for (int i = 0; i < b; ++i) {
       auto g = sample_grads_[static_cast<std::size_t>(i)].values();  // a Map onto the buffer

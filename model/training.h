@@ -121,10 +121,12 @@ class Trainer {
 
   std::int64_t steps() const { return adam_.steps(); }
   double last_gradient_norm() const { return last_grad_norm_; }
-  // Wall seconds of all step() calls so far in this process, and of their MPI exchanges (the
-  // gradient broadcasts and the fingerprint check; 0 in one process).
+  // Wall seconds of all step() calls so far in this process; of their MPI transfers (the
+  // gradient broadcasts and the fingerprint check); and of waiting, before them, for the slowest
+  // rank (a barrier). Both 0 in one process.
   double step_seconds() const { return step_seconds_; }
   double communication_seconds() const { return comm_seconds_; }
+  double wait_seconds() const { return wait_seconds_; }
   // The optimiser and sampler state (weights are the model's); fills step, seed, rng and Adam.
   void save_state(TrainingState& state) const;
   // Restores what save_state wrote (same model layout). Throws Error on a mismatch.
@@ -156,7 +158,7 @@ class Trainer {
   std::vector<std::unique_ptr<Worker>> workers_;
   std::vector<ad::ParamBuffer<float>> sample_grads_;
   double last_grad_norm_ = 0.0;
-  double step_seconds_ = 0.0, comm_seconds_ = 0.0;
+  double step_seconds_ = 0.0, comm_seconds_ = 0.0, wait_seconds_ = 0.0;
 };
 
 }  // namespace surfsup::model
