@@ -16,6 +16,7 @@
 //   wall_features = true
 //   sdf_gradient_taper = false         # surfsup: grad F tapered to 0 at F = R (model/features.h)
 //   smooth_clip = false                # F / R and wall distances / R reach 1 at R with zero slope (C1)
+//   history_accelerations = false      # the history's accelerations as features, at the output's scale
 //   edge_envelope = false              # messages weighted by a smooth cutoff of |d| / R (model/envelope.h)
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]
@@ -100,7 +101,8 @@ Recipe parse_recipe(const fs::path& path) {
 
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
-                "sdf_gradient_taper", "smooth_clip", "edge_envelope", "surface_particles"});
+                "sdf_gradient_taper", "smooth_clip", "history_accelerations", "edge_envelope",
+                "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
   } catch (const Error& e) {
@@ -114,6 +116,7 @@ Recipe parse_recipe(const fs::path& path) {
   r.features.wall_features = m.boolean_or("wall_features", true);
   r.features.sdf_gradient_taper = m.boolean_or("sdf_gradient_taper", false);
   r.features.smooth_clip = m.boolean_or("smooth_clip", false);
+  r.features.history_accelerations = m.boolean_or("history_accelerations", false);
   if (r.features.sdf_gradient_taper && r.mode != model::FeatureMode::kSurfsup)
     m.fail_at("sdf_gradient_taper", "only the surfsup kind has SDF features");
   const model::FeatureBuilder probe(r.features);
@@ -189,7 +192,8 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
   const auto& fa = a.features;
   const auto& fb = b.features;
   return fa.mode == fb.mode && fa.radius == fb.radius && fa.num_velocities == fb.num_velocities &&
-         fa.wall_features == fb.wall_features && fa.sdf_gradient_taper == fb.sdf_gradient_taper && fa.smooth_clip == fb.smooth_clip && fa.container_lo == fb.container_lo &&
+         fa.wall_features == fb.wall_features && fa.sdf_gradient_taper == fb.sdf_gradient_taper && fa.smooth_clip == fb.smooth_clip &&
+         fa.history_accelerations == fb.history_accelerations && fa.container_lo == fb.container_lo &&
          fa.container_hi == fb.container_hi && a.gnn.latent == b.gnn.latent &&
          a.gnn.message_passing == b.gnn.message_passing && a.gnn.mlp_hidden_layers == b.gnn.mlp_hidden_layers &&
          a.gnn.edge_envelope == b.gnn.edge_envelope &&

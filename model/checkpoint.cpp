@@ -27,6 +27,8 @@ void write_config(io::Group& g, const ModelConfig& c) {
   g.set_attr("container_hi", as_vec(c.features.container_hi));
   g.set_attr("sdf_gradient_taper", c.features.sdf_gradient_taper ? 1 : 0);
   g.set_attr("smooth_clip", c.features.smooth_clip ? 1 : 0);
+  g.set_attr("history_accelerations", c.features.history_accelerations ? 1 : 0);
+  if (c.features.history_accelerations) g.set_attr("acc_scale", as_vec(c.features.acc_scale));
   g.set_attr("latent", static_cast<std::int64_t>(c.gnn.latent));
   g.set_attr("message_passing", c.gnn.message_passing);
   g.set_attr("mlp_hidden_layers", c.gnn.mlp_hidden_layers);
@@ -54,6 +56,9 @@ ModelConfig read_config(const io::Group& g, const std::string& file) {
   // Absent in files written before the taper existed: those models were trained without it.
   c.features.sdf_gradient_taper = g.has_attr("sdf_gradient_taper") && g.get_attr<int>("sdf_gradient_taper") != 0;
   c.features.smooth_clip = g.has_attr("smooth_clip") && g.get_attr<int>("smooth_clip") != 0;  // absent: before session 14
+  // Absent before session 15: off.
+  c.features.history_accelerations = g.has_attr("history_accelerations") && g.get_attr<int>("history_accelerations") != 0;
+  if (c.features.history_accelerations) c.features.acc_scale = as_vector3(g, "acc_scale", file);
   c.gnn.latent = g.get_attr<std::int64_t>("latent");
   c.gnn.message_passing = g.get_attr<int>("message_passing");
   c.gnn.mlp_hidden_layers = g.get_attr<int>("mlp_hidden_layers");

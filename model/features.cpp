@@ -50,6 +50,10 @@ FeatureMode parse_feature_mode(std::string_view text) {
 void FeatureConfig::validate() const {
   if (!(radius > 0) || !std::isfinite(radius)) fail("FeatureConfig: radius {} must be positive and finite", radius);
   if (num_velocities < 1) fail("FeatureConfig: num_velocities {} must be at least 1", num_velocities);
+  if (history_accelerations && num_velocities < 2)
+    fail("FeatureConfig: history_accelerations needs num_velocities >= 2 (got {})", num_velocities);
+  if (history_accelerations && (!acc_scale.allFinite() || (acc_scale.array() <= 0).any()))
+    fail("FeatureConfig: acc_scale ({}, {}, {}) must be positive and finite", acc_scale[0], acc_scale[1], acc_scale[2]);
   if (!vel_mean.allFinite()) fail("FeatureConfig: vel_mean must be finite");
   if (!vel_std.allFinite() || (vel_std.array() <= 0).any()) {
     fail("FeatureConfig: vel_std ({}, {}, {}) must be positive and finite", vel_std[0], vel_std[1], vel_std[2]);
@@ -64,6 +68,10 @@ void FeatureConfig::validate() const {
 FeatureBuilder::FeatureBuilder(const FeatureConfig& config) : config_(config) {
   config_.validate();
   Index col = 3 * config_.num_velocities;
+  if (config_.history_accelerations) {
+    layout_.accelerations = col;
+    col += 3 * (config_.num_velocities - 1);
+  }
   if (config_.wall_features) {
     layout_.walls = col;
     col += 6;
@@ -117,6 +125,7 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
   const auto clip = config_.smooth_clip ? smooth_clip_unit : clip_unit;
   const Eigen::Array3d inv_std = config_.vel_std.array().inverse();
   const Eigen::Array3d mean = config_.vel_mean.array();
+  const Eigen::Array3d inv_acc = config_.acc_scale.array().inverse();
 
 #pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
   for (Index i = 0; i < n; ++i) {
@@ -125,6 +134,14 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
       const auto uk = static_cast<std::size_t>(k);
       const Eigen::Array3d v = (in.history[uk + 1].row(i) - in.history[uk].row(i)).transpose().array();
       row.template segment<3>(3 * k) = ((v - mean) * inv_std).template cast<T>().transpose();
+    }
+    if (layout_.accelerations >= 0) {
+      for (int k = 0; k + 1 < config_.num_velocities; ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        const Eigen::Array3d a =
+            (in.history[uk + 2].row(i) - 2 * in.history[uk + 1].row(i) + in.history[uk].row(i)).transpose().array();
+        row.template segment<3>(layout_.accelerations + 3 * k) = (a * inv_acc).template cast<T>().transpose();
+      }
     }
     if (layout_.walls >= 0) {
       for (int d = 0; d < 3; ++d) {
@@ -188,6 +205,7 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
   const double inv_r = 1 / config_.radius;
   const auto clip_slope = config_.smooth_clip ? smooth_clip_unit_slope : clip_unit_slope;
   const Eigen::RowVector3d inv_std = config_.vel_std.cwiseInverse().transpose();
+  const Eigen::RowVector3d inv_acc = config_.acc_scale.cwiseInverse().transpose();
   const std::size_t last = in.history.size() - 1;
 
 #pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
@@ -200,6 +218,16 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
         const Eigen::RowVector3d gv = g.template segment<3>(3 * k).cwiseProduct(inv_std);
         out.history[uk + 1].row(i) += gv;
         out.history[uk].row(i) -= gv;
+      }
+      // a_k = history[k + 2] - 2 history[k + 1] + history[k]
+      if (layout_.accelerations >= 0) {
+        for (int k = 0; k + 1 < config_.num_velocities; ++k) {
+          const auto uk = static_cast<std::size_t>(k);
+          const Eigen::RowVector3d ga = g.template segment<3>(layout_.accelerations + 3 * k).cwiseProduct(inv_acc);
+          out.history[uk + 2].row(i) += ga;
+          out.history[uk + 1].row(i) -= 2 * ga;
+          out.history[uk].row(i) += ga;
+        }
       }
       if (layout_.walls >= 0) {
         for (int d = 0; d < 3; ++d) {

@@ -8,6 +8,8 @@
 // Node features, one row per node, in this column order (NodeFeatureLayout has the offsets):
 //   velocities  3 num_velocities  v_k = history[k + 1] - history[k] (m per frame), oldest first,
 //                                 each stored as (v_k - vel_mean) / vel_std per dimension
+//   accelerations 3 (num_velocities - 1) (history_accelerations) a_k = v_{k+1} - v_k (m per frame^2),
+//                                 oldest first, each stored as a_k / acc_scale per dimension
 //   walls       6 (wall_features) clip((p - lo) / R, -1, 1) for x, y, z, then
 //                                 clip((hi - p) / R, -1, 1); p the current position, [lo, hi] the
 //                                 container (smooth_clip: the C1 clip, see below)
@@ -67,6 +69,13 @@ struct FeatureConfig {
   // (x + x^2 - x^3 on [0, 1] instead of the clip's corner), so a step is C1 where a particle is R
   // from a solid or a wall. Off reproduces the models trained before it (fourteenth session).
   bool smooth_clip = false;
+  // The history's accelerations as features of their own, at the scale of the network's output
+  // (acc_scale = the model's acc_std): the same information as the velocities, but where a
+  // falling particle's history shows g dt^2 = 2.45e-4 m per frame^2 it reads about 0.35, where
+  // it reads 0.034 as a difference of two velocity features (vel_std is 30x acc_std). Off
+  // reproduces the models trained before it (fifteenth session); results/models/README.md.
+  bool history_accelerations = false;
+  Eigen::Vector3d acc_scale = Eigen::Vector3d::Ones();  // m per frame^2, > 0
 
   // Throws Error naming the offending field.
   void validate() const;
@@ -75,6 +84,7 @@ struct FeatureConfig {
 // Column offsets of the node feature blocks; -1 for a block the mode or config leaves out.
 struct NodeFeatureLayout {
   Eigen::Index velocities = 0;
+  Eigen::Index accelerations = -1;  // history_accelerations
   Eigen::Index walls = -1;
   Eigen::Index sdf = -1;    // SURFSUP: clip(F / R) here, grad F in the 3 columns after it
   Eigen::Index types = -1;  // baseline

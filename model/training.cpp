@@ -63,6 +63,7 @@ void set_normalization(ModelConfig& config, const DatasetStatistics& stats, doub
   config.features.vel_std = (stats.vel_std.array().square() + s2).sqrt().matrix();
   config.acc_mean = stats.acc_mean;
   config.acc_std = (stats.acc_std.array().square() + s2).sqrt().matrix();
+  config.features.acc_scale = config.acc_std;  // the history_accelerations features' scale
 }
 
 struct Trainer::Worker {

@@ -101,7 +101,7 @@ struct DatasetStatistics {
 };
 
 // Folds the statistics and the noise into the model's normalisation: vel_std and acc_std become
-// sqrt(std^2 + sigma^2).
+// sqrt(std^2 + sigma^2); features.acc_scale = acc_std.
 void set_normalization(ModelConfig& config, const DatasetStatistics& stats, double noise_std);
 
 class Trainer {

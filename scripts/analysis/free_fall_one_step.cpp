@@ -49,8 +49,8 @@ int main(int argc, char** argv) {
   const double R = m.config().features.radius;
   std::mt19937_64 rng(7);
   std::normal_distribution<double> normal(0.0, 1.0);
-  std::printf("scene  window  truth  one-step  one-step+noise  rollout   (g; one-step: mean over the window's frames)\n");
-  double sum1 = 0, sumn = 0, sumr = 0;
+  std::printf("scene  window  truth  one-step  one-step+noise  const-velocity-history  rollout   (g; one-step: mean over the window's frames)\n");
+  double sum1 = 0, sumn = 0, sumr = 0, sumc = 0;
   int counted = 0;
   for (int s = 0; s < scenes; ++s) {
     char name[32];
@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
     const int last = model::free_fall_window_end(truth, surface.get(), tr.container_min, tr.container_max, R);
     if (last < 10) continue;
     model::Simulator<float> sim(m, surface.get());
-    double one = 0, noisy = 0;
+    double one = 0, noisy = 0, constv = 0;
     Positions next;
     for (int t = 0; t < last; ++t) {  // predict rollout frame t + 1 from truth frames t - K .. t
       std::vector<Positions> hist;
@@ -81,7 +81,15 @@ int main(int argc, char** argv) {
       }
       sim.step(noisy_hist, next);
       noisy += com_along(next - 2 * noisy_hist[K] + noisy_hist[K - 1], g);
+      // The same current position and velocity, but a history without acceleration: how much of
+      // the prediction comes from the acceleration the history shows?
+      std::vector<Positions> cv_hist = hist;
+      const Positions v = hist[K] - hist[K - 1];
+      for (int k = 0; k < K; ++k) cv_hist[k] = hist[K] - (K - k) * v;
+      sim.step(cv_hist, next);
+      constv += com_along(next - 2 * cv_hist[K] + cv_hist[K - 1], g);
     }
+    constv /= last;
     one /= last;
     noisy /= last;
     std::vector<Positions> hist(truth.begin(), truth.begin() + 1);
@@ -89,12 +97,13 @@ int main(int argc, char** argv) {
     const auto r = model::rollout<float>(m, surface.get(), hist, last);
     const double ra = r.steps_run() >= last ? model::com_acceleration_along_g(r.frames, last, g) : NAN;
     const double ta = model::com_acceleration_along_g(truth, last, g);
-    std::printf("%5d  %6d  %5.3f  %8.3f  %14.3f  %7.3f\n", s, last, ta, one, noisy, ra);
+    std::printf("%5d  %6d  %5.3f  %8.3f  %14.3f  %22.3f  %7.3f\n", s, last, ta, one, noisy, constv, ra);
+    sumc += constv;
     sum1 += one;
     sumn += noisy;
     sumr += ra;
     ++counted;
   }
-  if (counted) std::printf("mean over %d scenes: one-step %.3f, one-step+noise %.3f, rollout %.3f\n", counted,
-                           sum1 / counted, sumn / counted, sumr / counted);
+  if (counted) std::printf("mean over %d scenes: one-step %.3f, one-step+noise %.3f, const-velocity history %.3f, rollout %.3f\n",
+                           counted, sum1 / counted, sumn / counted, sumc / counted, sumr / counted);
 }

@@ -12,10 +12,12 @@ namespace {
 using ad::Mat;
 using ad::ParamBuffer;
 
-FeatureConfig config(FeatureMode mode, bool walls, bool taper = false, bool smooth = false) {
+FeatureConfig config(FeatureMode mode, bool walls, bool taper = false, bool smooth = false, bool accel = false) {
   FeatureConfig c;
   c.sdf_gradient_taper = taper;
   c.smooth_clip = smooth;
+  c.history_accelerations = accel;
+  c.acc_scale = Eigen::Vector3d(2e-4, 3e-4, 5e-4);
   c.mode = mode;
   c.radius = 0.1;
   c.vel_mean = Eigen::Vector3d(1e-3, -2e-3, 0.5e-3);
@@ -49,6 +51,39 @@ TEST(Features, LayoutFollowsModeAndWalls) {
   EXPECT_EQ(b.sdf, -1);
   EXPECT_EQ(b.types, 21);
   EXPECT_EQ(b.dim, 23);
+  // history_accelerations: 3 (5 - 1) columns after the velocities, the rest shifted.
+  const NodeFeatureLayout a = FeatureBuilder(config(FeatureMode::kSurfsup, true, false, false, true)).layout();
+  EXPECT_EQ(a.accelerations, 15);
+  EXPECT_EQ(a.walls, 27);
+  EXPECT_EQ(a.sdf, 33);
+  EXPECT_EQ(a.dim, 37);
+  EXPECT_EQ(s.accelerations, -1);
+}
+
+// A particle falling at a constant a per frame^2: every acceleration feature is a / acc_scale,
+// whatever its velocity; the velocity features are unchanged by the flag.
+TEST(Features, HistoryAccelerationsByHand) {
+  const FeatureConfig c = config(FeatureMode::kSurfsup, false, false, false, true);
+  const FeatureBuilder fb(c), plain(config(FeatureMode::kSurfsup, false));
+  const Eigen::RowVector3d a(1e-4, -2e-4, -2.45e-4), v0(3e-3, 0.0, -1e-3), p0(0.2, 0.3, 0.4);
+  std::vector<Positions> history;
+  for (int k = 0; k <= c.num_velocities; ++k) history.push_back(Positions(p0 + k * v0 + 0.5 * k * (k - 1) * a));
+  const Eigen::VectorXd F = Eigen::VectorXd::Constant(1, 0.5);
+  const Positions grad = Positions::Zero(1, 3);
+  const Graph g = radius_graph(history.back(), 0.1);
+  Mat<double> node(1, fb.node_dim()), edge(g.num_edges(), kEdgeFeatureDim), node0(1, plain.node_dim());
+  fb.forward<double>({history, &F, &grad, {}}, g, node, edge);
+  plain.forward<double>({history, &F, &grad, {}}, g, node0, edge);
+  for (int k = 0; k + 1 < c.num_velocities; ++k)
+    for (int d = 0; d < 3; ++d) EXPECT_NEAR(node(0, 15 + 3 * k + d), a[d] / c.acc_scale[d], 1e-9) << k << " " << d;
+  EXPECT_EQ(node.leftCols(15), node0.leftCols(15));
+  EXPECT_EQ(node.rightCols(4), node0.rightCols(4));
+  FeatureConfig bad = c;
+  bad.acc_scale[2] = 0;
+  EXPECT_THROW(FeatureBuilder{bad}, Error);
+  bad = c;
+  bad.num_velocities = 1;
+  EXPECT_THROW(FeatureBuilder{bad}, Error);
 }
 
 TEST(Features, ConfigIsValidated) {
@@ -182,7 +217,8 @@ struct FeatureCase {
   Graph graph;
   ad::Index n = 0;
 
-  FeatureCase(FeatureMode mode, bool walls, bool taper = false, bool smooth = false) : fb(config(mode, walls, taper, smooth)) {
+  FeatureCase(FeatureMode mode, bool walls, bool taper = false, bool smooth = false, bool accel = false)
+      : fb(config(mode, walls, taper, smooth, accel)) {
     // Particles in [-0.05, 0.55]^3 around a container of [0, 0.5] x [0, 0.6] x [0, 0.7] and R 0.1:
     // some wall features are clipped, some not; F / R spans beyond [-1, 1] as well.
     const std::vector<Positions> history = test::random_history(24, 6, -0.05, 0.6, 4e-3, 17);
@@ -299,6 +335,22 @@ TEST(Features, TaperedGradientVjpMatchesFiniteDifferences) {
 
 TEST(Features, SmoothClipVjpMatchesFiniteDifferences) {
   expect_vjp_in_range_matches_fd(FeatureCase(FeatureMode::kSurfsup, true, true, true));
+}
+
+TEST(Features, HistoryAccelerationsVjpMatchesFiniteDifferences) {
+  for (const FeatureMode mode : {FeatureMode::kSurfsup, FeatureMode::kGnsBaseline}) {
+    const FeatureCase c(mode, true, mode == FeatureMode::kSurfsup, true, true);
+    ad::GradcheckOptions options;
+    options.rel_step = 1e-6;
+    ad::test::expect_vjp_matches_fd(
+        c.at, [&](const ParamBuffer<double>& p) { return c.forward(p); },
+        [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); },
+        options);
+    ad::test::expect_vjp_adds(c.at, c.forward(c.at).size(),
+                              [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) {
+                                c.vjp(p, w, g);
+                              });
+  }
 }
 
 TEST(Features, FloatIsTheRoundedDouble) {

@@ -379,13 +379,38 @@ TEST(Checkpoint, LaterFlagsRoundTripAndDefaultToOffInOlderFiles) {
     EXPECT_FALSE(h.group("config").has_attr("sdf_gradient_taper"));
     EXPECT_FALSE(h.group("config").has_attr("edge_envelope"));
     EXPECT_FALSE(h.group("config").has_attr("smooth_clip"));
+    EXPECT_FALSE(h.group("config").has_attr("history_accelerations"));
   }
   const ModelConfig old = load_model(older).config();
   EXPECT_FALSE(old.features.sdf_gradient_taper);
   EXPECT_FALSE(old.features.smooth_clip);
   EXPECT_FALSE(old.gnn.edge_envelope);
+  EXPECT_FALSE(old.features.history_accelerations);
   fs::remove(file);
   fs::remove(older);
+}
+
+// history_accelerations widens the node features; the flag and its scale (the model's acc_std,
+// set by set_normalization) round-trip.
+TEST(Checkpoint, HistoryAccelerationsRoundTripWithTheirScale) {
+  ModelConfig config = tiny_config();
+  config.features.history_accelerations = true;
+  DatasetStatistics stats;
+  stats.vel_std = Eigen::Vector3d::Constant(2e-3);
+  stats.acc_std = Eigen::Vector3d(1e-4, 2e-4, 3e-4);
+  set_normalization(config, stats, 1e-4);
+  EXPECT_EQ(config.features.acc_scale, config.acc_std);
+  config.gnn.node_in = FeatureBuilder(config.features).node_dim();
+  EXPECT_EQ(config.gnn.node_in, tiny_config().gnn.node_in + 3 * (config.features.num_velocities - 1));
+  Model<float> m(config);
+  m.init(4);
+  const fs::path file = fs::temp_directory_path() / "surfsup_checkpoint_accel.h5";
+  save_checkpoint(file, m);
+  const ModelConfig loaded = load_model(file).config();
+  EXPECT_TRUE(loaded.features.history_accelerations);
+  EXPECT_EQ(loaded.features.acc_scale, config.acc_std);
+  EXPECT_EQ(loaded.gnn.node_in, config.gnn.node_in);
+  fs::remove(file);
 }
 
 TEST(Checkpoint, MismatchedOrCorruptFilesGiveNamedErrors) {
