@@ -7,6 +7,7 @@
 // read by all of them) is printed by rank 0 alone, which aborts the job during that second.
 #include <chrono>
 #include <cstdio>
+#include <string>
 #include <thread>
 
 #include <fmt/format.h>
@@ -49,6 +50,16 @@ int main(int argc, char** argv) {
   surfsup::apps::add_design_command(app);
   surfsup::apps::add_landscape_command(app);
   surfsup::apps::add_contact_command(app);
+  // Under MPI only the commands that divide their work over the ranks run; the others would run
+  // once per rank and write the same files.
+  if (surfsup::cluster::size() > 1 && argc > 1 && argv[1][0] != '-') {
+    const std::string cmd = argv[1];
+    if (cmd != "design" && cmd != "landscape" && cmd != "generate" && cmd != "train")
+      return report_error("error",
+                          ("'" + cmd + "' does not divide its work over MPI ranks (design with a [sweep], landscape, "
+                           "generate and train do); run it without mpirun").c_str(),
+                          1);
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

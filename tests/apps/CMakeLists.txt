@@ -101,7 +101,8 @@ if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:surfsup> ${MPIEXEC_EXECUTABLE}
                    ${CMAKE_BINARY_DIR}/tests/design/tiny_model.h5 ${PROJECT_SOURCE_DIR}/tests/design/c_example_problem.toml
                    ${PROJECT_SOURCE_DIR}/problems/datasets/tiny.toml ${PROJECT_SOURCE_DIR}/problems/training/tiny.toml
-                   ${cli_out}/mpi)
+                   ${cli_out}/mpi
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.mpi_two_ranks PROPERTIES LABELS "fast;mpi" FIXTURES_REQUIRED design_tiny_model TIMEOUT 300
                        RUN_SERIAL TRUE)
 endif()

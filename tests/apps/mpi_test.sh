@@ -7,6 +7,7 @@
 #   landscape  the same landscape.csv (but its wall times), the rank records merged and removed,
 #              and --resume from a rank record
 #   bad input on one rank: every rank stops, the error printed once, exit code not 0
+#   a command that does not divide its work (mesh): refused, printed once
 # Usage: mpi_test.sh SURFSUP MPIEXEC TINY_MODEL PROBLEM DATASET_RECIPE TRAINING_RECIPE WORK
 set -euo pipefail
 exe=$1 mpiexec=$2 model=$3 problem=$4 dataset=$5 training=$6 work=$7
@@ -79,3 +80,12 @@ set -e
 n=$(grep -c "^error: .*no_such_key" "$work/bad.log" || true)
 [[ $n == 1 ]] || fail "bad input on one rank: the error printed $n times: $(cat "$work/bad.log")"
 echo "bad input on rank 1: every rank stopped (exit code $rc), the error printed once"
+
+# a command that does not divide its work is refused under two ranks, once
+set +e
+"${mpi[@]}" "$exe" mesh problems/surfaces/funnel.toml -o "$work/m.ply" > "$work/mesh.log" 2>&1
+rc=$?
+set -e
+[[ $rc != 0 && $(grep -c "^error: 'mesh' does not divide its work over MPI ranks" "$work/mesh.log") == 1 ]] ||
+  fail "mesh under mpirun: exit code $rc: $(cat "$work/mesh.log")"
+echo "mesh under two ranks: refused once"
