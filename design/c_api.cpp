@@ -1,12 +1,19 @@
 // The C API (design/surfsup.h): handles wrap the C++ objects; every entry point catches every
 // exception and turns it into a status and a thread-local message.
+//
+// Handles are checked before use against a registry of the live ones (a mutex-guarded set of
+// addresses), so a null, freed or foreign handle is an INVALID_ARGUMENT status, not a crash; the
+// registry compares addresses only and never reads through a handle it does not hold. A problem
+// shares ownership of its model's network, so freeing the model first is safe.
 #include "design/surfsup.h"
 
 #include <cmath>
 #include <exception>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <unordered_set>
 
 #include <fmt/format.h>
 
@@ -20,12 +27,12 @@
 #include "sdf/marching_cubes.h"
 
 struct surfsup_model {
-  surfsup::model::Model<float> model;
+  std::shared_ptr<const surfsup::model::Model<float>> model;
 };
 
 struct surfsup_problem {
   surfsup::design::Problem problem;
-  const surfsup_model* model = nullptr;
+  std::shared_ptr<const surfsup::model::Model<float>> model;  // kept alive by the problem
   std::unique_ptr<surfsup::design::RolloutEvaluator<float>> evaluator;
   Eigen::VectorXd current;
 };
@@ -33,6 +40,26 @@ struct surfsup_problem {
 namespace {
 
 thread_local std::string g_error;
+
+// The live handles (addresses only).
+std::mutex g_handles_mutex;
+std::unordered_set<const void*>& live_set(bool problems) {
+  static std::unordered_set<const void*> models, probs;
+  return problems ? probs : models;
+}
+bool is_live(const void* h, bool problem) {
+  if (!h) return false;
+  std::lock_guard<std::mutex> lock(g_handles_mutex);
+  return live_set(problem).count(h) > 0;
+}
+void add_live(const void* h, bool problem) {
+  std::lock_guard<std::mutex> lock(g_handles_mutex);
+  live_set(problem).insert(h);
+}
+bool remove_live(const void* h, bool problem) {
+  std::lock_guard<std::mutex> lock(g_handles_mutex);
+  return live_set(problem).erase(h) > 0;
+}
 
 surfsup_status fail_with(surfsup_status s, std::string message) {
   g_error = std::move(message);
@@ -56,11 +83,17 @@ surfsup_status guarded(F&& f) {
 surfsup_status finish_load(surfsup::design::Problem p, const surfsup_model* model, surfsup_problem** out) {
   auto h = std::make_unique<surfsup_problem>();
   h->problem = std::move(p);
-  h->model = model;
-  h->evaluator = std::make_unique<surfsup::design::RolloutEvaluator<float>>(h->problem, model->model);
+  h->model = model->model;
+  h->evaluator = std::make_unique<surfsup::design::RolloutEvaluator<float>>(h->problem, *h->model);
   h->current = h->problem.start();
   *out = h.release();
+  add_live(*out, true);
   return SURFSUP_OK;
+}
+
+surfsup_status not_live(const char* fn, const char* what) {
+  return fail_with(SURFSUP_INVALID_ARGUMENT,
+                   fmt::format("{}: {} is not a live handle (null, already freed, or not made by surfsup)", fn, what));
 }
 
 }  // namespace
@@ -78,37 +111,46 @@ surfsup_status surfsup_model_load(const char* path, surfsup_model** out) {
   if (!path || !out) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_model_load: null argument");
   *out = nullptr;
   return guarded([&] {
-    *out = new surfsup_model{surfsup::model::load_model(path)};
+    auto m = std::make_unique<surfsup_model>();
+    m->model = std::make_shared<const surfsup::model::Model<float>>(surfsup::model::load_model(path));
+    *out = m.release();
+    add_live(*out, false);
     return SURFSUP_OK;
   });
 }
 
-void surfsup_model_free(surfsup_model* model) { delete model; }
+void surfsup_model_free(surfsup_model* model) {
+  if (remove_live(model, false)) delete model;  // null, freed or foreign: nothing happens
+}
 
 surfsup_status surfsup_problem_load_file(const char* path, const surfsup_model* model, surfsup_problem** out) {
-  if (!path || !model || !out) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_load_file: null argument");
+  if (!path || !out) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_load_file: null argument");
   *out = nullptr;
+  if (!is_live(model, false)) return not_live("surfsup_problem_load_file", "model");
   return guarded([&] { return finish_load(surfsup::design::load_problem(path), model, out); });
 }
 
 surfsup_status surfsup_problem_load_string(const char* text, const char* source, const surfsup_model* model,
                                            surfsup_problem** out) {
-  if (!text || !model || !out) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_load_string: null argument");
+  if (!text || !out) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_load_string: null argument");
   *out = nullptr;
+  if (!is_live(model, false)) return not_live("surfsup_problem_load_string", "model");
   return guarded([&] {
     return finish_load(surfsup::design::load_problem_text(text, source ? source : "problem string"), model, out);
   });
 }
 
-void surfsup_problem_free(surfsup_problem* problem) { delete problem; }
+void surfsup_problem_free(surfsup_problem* problem) {
+  if (remove_live(problem, true)) delete problem;  // null, freed or foreign: nothing happens
+}
 
 int surfsup_problem_dim(const surfsup_problem* problem) {
-  return problem ? static_cast<int>(problem->problem.design.parameters.size()) : -1;
+  return is_live(problem, true) ? static_cast<int>(problem->problem.design.parameters.size()) : -1;
 }
 
 surfsup_status surfsup_problem_parameter(const surfsup_problem* problem, int i, const char** name, double* start,
                                          double* lower, double* upper) {
-  if (!problem) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_parameter: null problem");
+  if (!is_live(problem, true)) return not_live("surfsup_problem_parameter", "problem");
   if (i < 0 || i >= surfsup_problem_dim(problem))
     return fail_with(SURFSUP_INVALID_ARGUMENT, fmt::format("surfsup_problem_parameter: index {} outside [0, {})", i,
                                                            surfsup_problem_dim(problem)));
@@ -121,7 +163,8 @@ surfsup_status surfsup_problem_parameter(const surfsup_problem* problem, int i, 
 }
 
 surfsup_status surfsup_problem_evaluate(surfsup_problem* problem, const double* theta, double* J, double* grad) {
-  if (!problem || !theta || !J) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_evaluate: null argument");
+  if (!is_live(problem, true)) return not_live("surfsup_problem_evaluate", "problem");
+  if (!theta || !J) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_evaluate: null theta or J");
   *J = std::numeric_limits<double>::quiet_NaN();
   return guarded([&] {
     const int n = surfsup_problem_dim(problem);
@@ -138,7 +181,7 @@ surfsup_status surfsup_problem_evaluate(surfsup_problem* problem, const double* 
 
 surfsup_status surfsup_problem_optimize(surfsup_problem* problem, const char* output_dir, surfsup_progress_fn progress,
                                         void* user_data, double* theta_final, double* J_final) {
-  if (!problem) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_optimize: null problem");
+  if (!is_live(problem, true)) return not_live("surfsup_problem_optimize", "problem");
   return guarded([&] {
     surfsup::design::RunOptions o;
     o.verbose = false;
@@ -148,7 +191,7 @@ surfsup_status surfsup_problem_optimize(surfsup_problem* problem, const char* ou
       o.progress = [&](const surfsup::design::EvaluationRecord& r) {
         return progress(r.index, r.J, r.theta.data(), static_cast<int>(r.theta.size()), user_data) == 0;
       };
-    const surfsup::design::RunSummary s = surfsup::design::run_design(problem->problem, problem->model->model, o);
+    const surfsup::design::RunSummary s = surfsup::design::run_design(problem->problem, *problem->model, o);
     problem->current = s.theta_final;
     if (theta_final) Eigen::Map<Eigen::VectorXd>(theta_final, s.theta_final.size()) = s.theta_final;
     if (J_final) *J_final = s.J_final;
@@ -167,13 +210,15 @@ surfsup_status surfsup_problem_optimize(surfsup_problem* problem, const char* ou
 }
 
 surfsup_status surfsup_problem_current_design(const surfsup_problem* problem, double* theta) {
-  if (!problem || !theta) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_current_design: null argument");
+  if (!is_live(problem, true)) return not_live("surfsup_problem_current_design", "problem");
+  if (!theta) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_current_design: null theta");
   Eigen::Map<Eigen::VectorXd>(theta, problem->current.size()) = problem->current;
   return SURFSUP_OK;
 }
 
 surfsup_status surfsup_problem_set_design(surfsup_problem* problem, const double* theta) {
-  if (!problem || !theta) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_set_design: null argument");
+  if (!is_live(problem, true)) return not_live("surfsup_problem_set_design", "problem");
+  if (!theta) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_set_design: null theta");
   return guarded([&] {
     const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(theta, surfsup_problem_dim(problem));
     const double v = problem->evaluator->space().violation(t);
@@ -185,7 +230,8 @@ surfsup_status surfsup_problem_set_design(surfsup_problem* problem, const double
 }
 
 surfsup_status surfsup_problem_export_mesh(const surfsup_problem* problem, const char* path, int resolution) {
-  if (!problem || !path) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_export_mesh: null argument");
+  if (!is_live(problem, true)) return not_live("surfsup_problem_export_mesh", "problem");
+  if (!path) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_export_mesh: null path");
   if (resolution < 8 || resolution > 1024)
     return fail_with(SURFSUP_INVALID_ARGUMENT, fmt::format("surfsup_problem_export_mesh: resolution {} outside [8, 1024]", resolution));
   return guarded([&] {

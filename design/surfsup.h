@@ -4,6 +4,14 @@
  * surfsup_status (SURFSUP_OK = 0) and, on failure, leaves a message for surfsup_last_error()
  * (per thread, valid until the next failing call on that thread). Nothing here prints.
  *
+ * Handles are checked against the live ones before use: a null, freed or foreign handle gives
+ * SURFSUP_INVALID_ARGUMENT (never a crash), and the free functions ignore such handles (a double
+ * free does nothing). A problem keeps its model's network alive: the model handle may be freed
+ * first. (A freed handle's address can be reused by a later handle of the same kind, which it
+ * then names; freeing a handle while another thread uses it is not supported.) A progress
+ * callback that throws (a C++ host) ends optimize like a failed run: SURFSUP_EVALUATION_FAILED,
+ * the message "failed: exception in a callback: <what>", and every output written.
+ *
  *   surfsup_model*   a learned simulator loaded from a checkpoint (read-only; one model may serve
  *                    several problems, also on several threads)
  *   surfsup_problem* a design problem (file or TOML text, design/problem.h) bound to a model, with
@@ -29,7 +37,7 @@ extern "C" {
 
 typedef enum surfsup_status {
   SURFSUP_OK = 0,
-  SURFSUP_INVALID_ARGUMENT = 1,   /* a null handle or pointer, an index out of range */
+  SURFSUP_INVALID_ARGUMENT = 1,   /* a null, freed or foreign handle, a null pointer, an index out of range */
   SURFSUP_INPUT_ERROR = 2,        /* a bad file or value: the message names file, key and reason */
   SURFSUP_EVALUATION_FAILED = 3,  /* the rollout failed (non-finite, invalid shape); see the message */
   SURFSUP_STOPPED = 4,            /* optimize: stopped by the callback or a limit; results written */
@@ -54,7 +62,7 @@ surfsup_status surfsup_problem_load_string(const char* toml_text, const char* so
                                            surfsup_problem** out);
 void surfsup_problem_free(surfsup_problem* problem);
 
-/* Number of free parameters (or -1 for a null handle). */
+/* Number of free parameters (or -1 for a handle that is not live). */
 int surfsup_problem_dim(const surfsup_problem* problem);
 /* Parameter i: name (owned by the problem), start value, bounds. Any output may be NULL. */
 surfsup_status surfsup_problem_parameter(const surfsup_problem* problem, int i, const char** name, double* start,

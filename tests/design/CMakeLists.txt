@@ -8,6 +8,9 @@ target_link_libraries(design_write_tiny_model PRIVATE surfsup_options surfsup::m
 add_executable(design_c_example ${PROJECT_SOURCE_DIR}/examples/design_c/design_example.c)
 target_link_libraries(design_c_example PRIVATE surfsup::design)
 set_target_properties(design_c_example PROPERTIES LINKER_LANGUAGE CXX)
+add_executable(design_c_api_robustness c_api_robustness.c)
+target_link_libraries(design_c_api_robustness PRIVATE surfsup::design)
+set_target_properties(design_c_api_robustness PROPERTIES LINKER_LANGUAGE CXX)
 
 set(tiny_model ${CMAKE_CURRENT_BINARY_DIR}/tiny_model.h5)
 add_test(NAME design.tiny_model COMMAND design_write_tiny_model ${tiny_model})
@@ -38,3 +41,9 @@ add_test(NAME design.landscape_cli
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/landscape_cli.cmake)
 set_tests_properties(design.landscape_cli PROPERTIES FIXTURES_REQUIRED design_tiny_model LABELS fast
                      ENVIRONMENT "OMP_NUM_THREADS=1")
+# The C API cannot be crashed: null, foreign and freed handles, null outputs, a stopping callback (in C).
+add_test(NAME design.c_api_robustness
+         COMMAND design_c_api_robustness ${tiny_model} ${CMAKE_CURRENT_SOURCE_DIR}/c_example_problem.toml
+                 ${CMAKE_CURRENT_BINARY_DIR}/c_api_robustness)
+set_tests_properties(design.c_api_robustness PROPERTIES FIXTURES_REQUIRED design_tiny_model LABELS fast
+                     ENVIRONMENT "OMP_NUM_THREADS=1" PASS_REGULAR_EXPRESSION "every call returned a status")

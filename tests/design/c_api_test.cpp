@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include "design/run.h"
 #include "design/surfsup.h"
 #include "model/checkpoint.h"
 #include "tests/design/problem_text.h"
@@ -85,6 +86,30 @@ TEST_F(CApi, ErrorsAreStatusesWithMessages) {
   EXPECT_EQ(surfsup_model_load("/nonexistent.h5", &m), SURFSUP_INPUT_ERROR);
   EXPECT_EQ(m, nullptr);
   EXPECT_NE(std::string(surfsup_last_error()).find("nonexistent.h5"), std::string::npos) << surfsup_last_error();
+}
+
+// A C++ host whose progress callback throws: optimize ends as a failed run (a status, the
+// exception's message), the evaluations before the throw recorded, and the handle still usable.
+TEST_F(CApi, ACallbackThatThrowsEndsOptimizeWithAStatus) {
+  surfsup_problem* p = nullptr;
+  ASSERT_EQ(surfsup_problem_load_string(text().c_str(), "inline.toml", model_, &p), SURFSUP_OK) << surfsup_last_error();
+  const std::filesystem::path out =
+      std::filesystem::temp_directory_path() / fmt::format("surfsup_capi_throw_{}", ::getpid());
+  std::filesystem::remove_all(out);
+  const surfsup_progress_fn throwing = [](int evaluation, double, const double*, int, void*) -> int {
+    if (evaluation >= 1) throw std::runtime_error("the host's callback failed");
+    return 0;
+  };
+  EXPECT_EQ(surfsup_problem_optimize(p, out.c_str(), throwing, nullptr, nullptr, nullptr), SURFSUP_EVALUATION_FAILED);
+  EXPECT_NE(std::string(surfsup_last_error()).find("exception in a callback: the host's callback failed"), std::string::npos)
+      << surfsup_last_error();
+  EXPECT_EQ(read_history(out / "history.h5").records.size(), 2u);
+  EXPECT_EQ(surfsup_problem_dim(p), 2);  // the handle is still usable
+  double theta[2], J = 0;
+  ASSERT_EQ(surfsup_problem_current_design(p, theta), SURFSUP_OK);
+  EXPECT_EQ(surfsup_problem_evaluate(p, theta, &J, nullptr), SURFSUP_OK);
+  surfsup_problem_free(p);
+  std::filesystem::remove_all(out);
 }
 
 }  // namespace
