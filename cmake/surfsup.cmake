@@ -10,6 +10,20 @@ if(SURFSUP_NATIVE)
   target_compile_options(surfsup_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-march=native>)
 endif()
 target_include_directories(surfsup_options INTERFACE ${PROJECT_SOURCE_DIR})
+# Sanitizers (issue "Reliability pass"): every surfsup target, and what links them, built with
+# ASan and UBSan; a UBSan report aborts (no recovery), so a test that triggers one fails. The
+# fuzz build adds libFuzzer's coverage instrumentation (the targets themselves link -fsanitize=fuzzer).
+if(SURFSUP_SANITIZE OR SURFSUP_FUZZ)
+  set(surfsup_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_compile_options(surfsup_options INTERFACE ${surfsup_sanitizers} -g)
+  target_link_options(surfsup_options INTERFACE ${surfsup_sanitizers})
+endif()
+if(SURFSUP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SURFSUP_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++ (scripts/fuzz does)")
+  endif()
+  target_compile_options(surfsup_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 target_link_libraries(surfsup_options INTERFACE OpenMP::OpenMP_CXX)
 
 # surfsup_add_module(<name> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])

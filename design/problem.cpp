@@ -10,6 +10,7 @@
 
 #include "core/atomic_path.h"
 #include "core/error.h"
+#include "core/resources.h"
 #include "core/toml_reader.h"
 #include "design/objectives.h"
 #include "model/model.h"
@@ -532,6 +533,19 @@ void check_against_model(const Problem& p, const model::ModelConfig& config) {
            s.where, s.container.lo.x(), s.container.lo.y(), s.container.lo.z(), s.container.hi.x(), s.container.hi.y(),
            s.container.hi.z(), lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), p.checkpoint.string());
   }
+  // Limits before work: the adjoint rollout keeps every state (24 B per particle and step, per
+  // ensemble copy) beside one step's workspaces, about 256 kB per particle at L = 64, M = 5
+  // (results/bench/adjoint.md: 559 MB for 2,197 particles), scaling with L M; the SPH check
+  // holds its solver state and trajectory.
+  const double n = s.particles ? static_cast<double>(s.particles->rows()) : sph::scene_particle_count(s.fluid, s.particle_radius);
+  const double steps = s.steps;
+  const double workspace = 256e3 * (static_cast<double>(config.gnn.latent) / 64.0) * (config.gnn.message_passing / 5.0);
+  const double adjoint = n * (24.0 * (steps + 1) * s.ensemble + workspace);
+  const double sph_check = n * (sph::kSolverBytesPerParticle + (steps + 1) * sph::kTrajectoryBytesPerParticleFrame);
+  check_fits_in_memory(std::max(adjoint, sph_check), fmt::format("{}: the problem", s.where),
+                       fmt::format("{:.3g} particles, {} steps, ensemble {}: the adjoint rollout's states and the "
+                                   "network's workspaces of a model of latent {} and {} message-passing steps",
+                                   n, s.steps, s.ensemble, config.gnn.latent, config.gnn.message_passing));
 }
 
 SphSceneParts sph_scene_parts(const SceneSpec& scene, sdf::SdfPtr design_surface) {

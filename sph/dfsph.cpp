@@ -59,8 +59,22 @@ void SolverSettings::validate() const {
          boundary_offset);
 }
 
+double block_particle_count(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double r) {
+  const double d = 2.0 * r;
+  double n = 1;
+  for (int k = 0; k < 3; ++k) {
+    const double ext = hi(k) - lo(k);
+    if (!(ext >= d)) return 0;
+    n *= std::max(1.0, std::round(ext / d) - 1);
+  }
+  return n;
+}
+
 Positions block_particles(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double r) {
   const double d = 2.0 * r;
+  // Refuses a lattice whose size does not fit an index (before any int arithmetic on it).
+  if (block_particle_count(lo, hi, r) > 2e9) fail("fluid block [{}, {}] - [{}, {}] holds {:.3g} particles of radius {} m (at most 2e9)",
+                                                  lo.x(), lo.y(), hi.x(), hi.y(), block_particle_count(lo, hi, r), r);
   Eigen::Vector3i n;
   for (int k = 0; k < 3; ++k) {
     const double ext = hi(k) - lo(k);

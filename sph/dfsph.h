@@ -91,6 +91,9 @@ struct SolverSettings {
 // n = round(extent / 2r) - 1 per axis (at least 1), centred in the box (as SPlisHSPlasH's regular
 // fluid blocks). Error if the box is inverted or smaller than 2r.
 Positions block_particles(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double r);
+// The number of particles block_particles gives, as a double (no overflow for any finite box; 0 if
+// the box is smaller than 2r on an axis).
+double block_particle_count(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double r);
 
 enum class RunStatus { kOk, kNonFinite, kTimeStepTooSmall };
 const char* to_string(RunStatus s);

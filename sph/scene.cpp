@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/resources.h"
 #include "core/toml_reader.h"
 #include "sdf/csg.h"
 #include "sdf/surface_toml.h"
@@ -18,6 +19,23 @@ Eigen::Vector3d vec3(const TomlReader& t, std::string_view key) {
 }
 
 }  // namespace
+
+double scene_particle_count(const std::vector<FluidBlock>& blocks, double particle_radius) {
+  double n = 0;
+  for (const FluidBlock& b : blocks) n += block_particle_count(b.lo, b.hi, particle_radius);
+  return n;
+}
+
+void check_scene_memory(const Scene& s, const std::string& file) {
+  const double n = scene_particle_count(s.fluid, s.settings.particle_radius);
+  const double frames = std::round(s.duration / s.settings.frame_dt);
+  check_fits_in_memory(n * (kSolverBytesPerParticle + (frames + 1) * kTrajectoryBytesPerParticleFrame),
+                       fmt::format("{}: the simulation", file),
+                       fmt::format("{:.3g} particles for {:.3g} frames: about {:.0f} B of solver state per particle and "
+                                   "{:.0f} B per particle and frame of trajectory",
+                                   n, frames, kSolverBytesPerParticle, kTrajectoryBytesPerParticleFrame));
+  if (frames > 1e9) fail("{}: simulation.duration gives {:.3g} frames (at most 1e9)", file, frames);
+}
 
 sdf::SdfPtr Scene::surface_union() const {
   if (surfaces.empty()) return nullptr;
@@ -113,6 +131,8 @@ Scene parse_scene(const toml::table& doc, const std::string& file) {
 
   if (!root.has("fluid")) root.fail_at("fluid", "missing key: at least one [[fluid]] block is required");
   for (const TomlReader& b : root.subs("fluid")) s.fluid.push_back(parse_fluid_block(b, st.particle_radius, s.container));
+
+  check_scene_memory(s, file);
 
   if (root.has("surface") && root.has("surfaces")) root.fail_at("surfaces", "give either [surface] or [[surfaces]], not both");
   if (root.has("surface")) s.surfaces.push_back(sdf::parse_surface(root.sub("surface")));

@@ -66,6 +66,13 @@ void check_container_width(const TomlReader& c, const sdf::Aabb& container, cons
 // velocities (m/s). Overwrites x and v.
 void blocks_initial_state(const std::vector<FluidBlock>& blocks, double particle_radius, Positions& x, Positions& v);
 
+// Memory a simulation holds (sph/dfsph.h state and the trajectory kept in memory until it is
+// written), for the check before work: generous upper bounds, measured on this machine's solver.
+inline constexpr double kSolverBytesPerParticle = 2048;
+inline constexpr double kTrajectoryBytesPerParticleFrame = 12;  // float positions
+// The particles of the blocks (block_particle_count summed).
+double scene_particle_count(const std::vector<FluidBlock>& blocks, double particle_radius);
+
 struct OutputOptions {
   int png_every = 10;
   int vtk_every = 1;
@@ -88,6 +95,11 @@ struct Scene {
   // Initial particles of all blocks in order (ids = row indices) and their velocities.
   void initial_state(Positions& x, Positions& v) const;
 };
+
+// Error "<file>: the simulation needs about X GiB of memory (...)" if the scene's particles and
+// frames would not fit in this machine's memory (core/resources.h), or if it has more than 1e9
+// frames. parse_scene calls it.
+void check_scene_memory(const Scene& s, const std::string& file);
 
 // Parses a scene document (`file` names it in errors). Throws Error.
 Scene parse_scene(const toml::table& doc, const std::string& file);

@@ -204,6 +204,14 @@ TEST(Problem, ModelMismatch) {
   model::ModelConfig b = c;
   b.features.container_hi = Eigen::Vector3d(1, 1, 2);
   EXPECT_HAS(msg(b), "scene.container");
+  // Limits before work: a machine too small for the adjoint rollout's states and workspaces
+  // refuses the problem with the estimate; a bigger model needs more.
+  ::setenv("SURFSUP_MEMORY_BYTES", "1000", 1);
+  EXPECT_HAS(msg(c), "p.toml:8:1: the problem needs about");
+  EXPECT_HAS(msg(c), "steps, ensemble 1: the adjoint rollout's states and the network's workspaces");
+  ::setenv("SURFSUP_MEMORY_BYTES", "1e12", 1);
+  EXPECT_EQ(msg(c), "no error");
+  ::unsetenv("SURFSUP_MEMORY_BYTES");
 }
 
 TEST(Problem, OutputMetrics) {

@@ -101,5 +101,29 @@ TEST(Trajectory, RoundTripsThroughHdf5) {
   fs::remove(path);
 }
 
+// Limits before work: a scene that would not fit in memory is refused when read, with the
+// estimate; the same scene fits a machine with enough memory (SURFSUP_MEMORY_BYTES stands in
+// for the machine's).
+TEST(Scene, OneThatWouldNotFitInMemoryIsRefusedWhenRead) {
+  // 5^3 = 125 particles (a 0.3 m block at r = 0.025: round(6) - 1 = 5 per axis), 10 frames:
+  // 125 * (2048 + 11 * 12) = 272,500 B.
+  ::setenv("SURFSUP_MEMORY_BYTES", "272000", 1);
+  const std::string e = error_of(kScene);
+  ::setenv("SURFSUP_MEMORY_BYTES", "273000", 1);
+  const std::string ok = error_of(kScene);
+  ::unsetenv("SURFSUP_MEMORY_BYTES");
+  EXPECT_NE(e.find("scene.toml: the simulation needs about 0.000254 GiB of memory (125 particles for 10 frames"),
+            std::string::npos) << e;
+  EXPECT_NE(e.find("this machine has 0.0 GiB"), std::string::npos) << e;
+  EXPECT_EQ(ok, "no error");
+  // 1e9 frames of a single block are refused whatever the memory.
+  std::string longer = kScene;
+  longer.replace(longer.find("duration = 0.05"), 15, "duration = 1e6\ndt = 1e-5");
+  ::setenv("SURFSUP_MEMORY_BYTES", "1e18", 1);
+  const std::string e2 = error_of(longer);
+  ::unsetenv("SURFSUP_MEMORY_BYTES");
+  EXPECT_NE(e2.find("frames (at most 1e9)"), std::string::npos) << e2;
+}
+
 }  // namespace
 }  // namespace surfsup::sph

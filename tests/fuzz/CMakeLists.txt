@@ -1,0 +1,10 @@
+# libFuzzer targets (issue "Reliability pass"), built with -DSURFSUP_FUZZ=ON under clang with ASan
+# and UBSan (scripts/fuzz configures build-fuzz/ and runs them). One target per reader of outside
+# input; seeds in tests/fuzz/corpus/<target>/.
+foreach(t surface_toml scene_toml dataset_recipe problem_toml grid_spec mesh checkpoint trajectory history grid_sdf
+          neural_sdf)
+  add_executable(fuzz_${t} fuzz_${t}.cpp)
+  target_link_libraries(fuzz_${t} PRIVATE surfsup_options surfsup::design)
+  target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+endforeach()

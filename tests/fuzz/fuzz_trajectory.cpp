@@ -1,0 +1,8 @@
+// SPH trajectories (sph/trajectory.h): an HDF5 file. The seeds are valid files written by surfsup; the fuzzer mutates them.
+#include "sph/trajectory.h"
+#include "tests/fuzz/fuzz_input.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const auto path = surfsup::fuzz::as_file(data, size, ".h5");
+  return surfsup::fuzz::refuse_or_read([&] { (void)surfsup::sph::read_trajectory(path); });
+}
