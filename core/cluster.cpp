@@ -16,13 +16,15 @@
 namespace surfsup::cluster {
 namespace {
 
+int g_rank = 0, g_size = 1;
+
+#ifdef SURFSUP_HAVE_MPI
 bool launched_by_mpi() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE", "PMI_RANK"})
     if (std::getenv(v)) return true;
   return false;
 }
 
-int g_rank = 0, g_size = 1;
 bool g_mpi = false;  // MPI initialised by the Session
 
 int checked_count(std::size_t n) {
@@ -30,6 +32,7 @@ int checked_count(std::size_t n) {
     fail("cluster: a message of {} elements exceeds MPI's int count", n);
   return static_cast<int>(n);
 }
+#endif
 
 }  // namespace
 

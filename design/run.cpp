@@ -169,6 +169,22 @@ History read_history(const fs::path& h5) {
     fail("{}: inconsistent history ({} indices, {} rows of x, {} statuses)", h5.string(), E, X.rows(), status.size());
   message.resize(E);
   const Eigen::Index n = X.cols(), m = C.cols();
+  // Every dataset's shape against the index count and x's width, before any row is read.
+  const auto rows = static_cast<Eigen::Index>(E);
+  const auto check_shape = [&](const char* name, Eigen::Index r, Eigen::Index c, Eigen::Index want_c) {
+    if (r != rows || c != want_c) fail("{}: inconsistent history: '{}' is {} x {}, expected {} x {}", h5.string(), name, r, c, rows, want_c);
+  };
+  check_shape("theta", Th.rows(), Th.cols(), n);
+  check_shape("grad_x", G.rows(), G.cols(), n);
+  check_shape("grad_theta", Gt.rows(), Gt.cols(), n);
+  check_shape("constraint_grad", CG.rows(), CG.cols(), m * n);
+  check_shape("constraints", C.rows(), m, m);
+  check_shape("J", J.size(), 1, 1);
+  check_shape("f", F.size(), 1, 1);
+  check_shape("seconds", sec.size(), 1, 1);
+  check_shape("elapsed", ela.size(), 1, 1);
+  for (const auto* v : {&grad, &pen, &rep})
+    if (v->size() != E) fail("{}: inconsistent history: a flag dataset has {} entries for {} evaluations", h5.string(), v->size(), E);
   for (std::size_t e = 0; e < E; ++e) {
     const auto k = static_cast<Eigen::Index>(e);
     EvaluationRecord r;
@@ -192,7 +208,8 @@ History read_history(const fs::path& h5) {
         for (Eigen::Index j = 0; j < m; ++j) r.constraint_grad.row(j) = CG.block(k, j * n, 1, n);
       }
     }
-    if (r.status == EvalStatus::kOk) r.constraints = C.row(k).transpose();
+    // (m = 0: C has no columns, and no row of it is taken: an empty matrix has no data pointer.)
+    if (r.status == EvalStatus::kOk && m > 0) r.constraints = C.row(k).transpose();
     h.records.push_back(std::move(r));
   }
   return h;

@@ -328,6 +328,19 @@ std::vector<std::size_t> Dataset::checked_shape(ElementType type, std::size_t ra
     fail("{}: element type is {}, expected {}", where_, describe_type(stored.get()), to_string(type));
   std::vector<std::size_t> dims = shape();
   if (dims.size() != rank) fail("{}: {} (rank {}), expected rank {}", where_, shape_string(dims), dims.size(), rank);
+  // A damaged file can claim any shape: before anything is allocated for it, the shape must fit in
+  // what the file stores for the dataset (gzip, the only filter surfsup writes, expands at most
+  // about 1032x; unfiltered data is stored as is).
+  double logical = static_cast<double>(element_size(type));
+  for (std::size_t d : dims) logical *= static_cast<double>(d);
+  if (logical > 0) {
+    const double stored = static_cast<double>(H5Dget_storage_size(id_));
+    const Id plist(H5Dget_create_plist(id_), where_, "cannot read the creation properties");
+    const bool filtered = H5Pget_nfilters(plist.get()) > 0;
+    if (logical > (filtered ? 1100.0 * stored : stored))
+      fail("{}: {} needs {:.3g} bytes, but the file stores {:.3g} bytes for it (a damaged or truncated file)", where_,
+           shape_string(dims), logical, stored);
+  }
   return dims;
 }
 

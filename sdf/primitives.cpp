@@ -14,7 +14,6 @@ int ShapeSpec::num_params() const {
 }
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 KeySpec length(std::string key, std::string doc) { return {key, {key}, kMinLength, kMaxLength, std::move(doc)}; }
 KeySpec vec3(std::string key, double lo, double hi, std::string doc) {
   return {key, {key + "_x", key + "_y", key + "_z"}, lo, hi, std::move(doc)};

@@ -106,3 +106,12 @@ if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
   set_tests_properties(cli.mpi_two_ranks PROPERTIES LABELS "fast;mpi" FIXTURES_REQUIRED design_tiny_model TIMEOUT 300
                        RUN_SERIAL TRUE)
 endif()
+
+# kill -9 anywhere, then resume (tests/apps/kill9_test.sh): 20 random kill points per command,
+# every result equal to an uninterrupted run's. Slow (a few minutes).
+add_test(NAME cli.kill9_resume
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill9_test.sh $<TARGET_FILE:surfsup> ${CMAKE_BINARY_DIR}/tests/design/tiny_model.h5
+                 ${PROJECT_SOURCE_DIR}/tests/design/c_example_problem.toml ${PROJECT_SOURCE_DIR}/problems/datasets/tiny.toml
+                 ${PROJECT_SOURCE_DIR}/problems/training/tiny.toml ${cli_out}/kill9 20
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.kill9_resume PROPERTIES LABELS slow FIXTURES_REQUIRED design_tiny_model TIMEOUT 1800)

@@ -16,6 +16,7 @@
 #include "design/rollout_evaluator.h"
 #include "design/run.h"
 #include "design/sweep.h"
+#include "io/hdf5.h"
 #include "model/adjoint_rollout.h"
 #include "tests/design/problem_text.h"
 #include "tests/design/tiny_model.h"
@@ -297,6 +298,53 @@ TEST(Sweep, LatinHypercubeStartsCoverEveryStratum) {
     for (const auto& s : starts) ++hits[static_cast<std::size_t>(std::min(5.0, std::floor(6 * (s[i] - ps.lower) / (ps.upper - ps.lower))))];
     for (int k = 0; k < 6; ++k) EXPECT_EQ(hits[static_cast<std::size_t>(k)], 1) << "parameter " << i << " stratum " << k;
   }
+}
+
+}  // namespace
+}  // namespace surfsup::design
+
+namespace surfsup::design {
+namespace {
+
+// A history whose datasets disagree in shape (a damaged file; found by tests/fuzz/fuzz_history)
+// is refused with the dataset named, before any row is read; one without constraints (no
+// columns) reads, the shape every unconstrained problem writes.
+TEST(DesignRun, AHistoryWithInconsistentShapesIsRefused) {
+  const auto dir = std::filesystem::temp_directory_path() / fmt::format("surfsup_history_shapes_{}", ::getpid());
+  std::filesystem::create_directories(dir);
+  const auto write = [&](Eigen::Index theta_rows) {
+    io::H5File f = io::H5File::create(dir / "history.h5", kHistorySchema, kHistoryVersion);
+    f.set_attr("problem_text", std::string("p"));
+    f.set_attr("backend", std::string("nlopt"));
+    f.write_string("names", "a\nb");
+    f.write("index", std::vector<std::int32_t>{0, 1});
+    f.write("x", Eigen::MatrixXd::Zero(2, 2).eval());
+    f.write("theta", Eigen::MatrixXd::Zero(theta_rows, 2).eval());
+    f.write("grad_x", Eigen::MatrixXd::Zero(2, 2).eval());
+    f.write("grad_theta", Eigen::MatrixXd::Zero(2, 2).eval());
+    f.write("constraints", Eigen::MatrixXd::Zero(2, 0).eval());
+    f.write("constraint_grad", Eigen::MatrixXd::Zero(2, 0).eval());
+    f.write("J", Eigen::VectorXd::Zero(2).eval());
+    f.write("f", Eigen::VectorXd::Zero(2).eval());
+    for (const char* flag : {"gradient", "penalised", "replayed"}) f.write(flag, std::vector<std::int32_t>{1, 0});
+    f.write("seconds", Eigen::VectorXd::Zero(2).eval());
+    f.write("elapsed", Eigen::VectorXd::Zero(2).eval());
+    f.write_string("status", "ok\nok");
+    f.write_string("message", "\n");
+    f.commit();
+  };
+  write(2);
+  const History h = read_history(dir / "history.h5");
+  ASSERT_EQ(h.records.size(), 2u);
+  EXPECT_EQ(h.records[0].constraints.size(), 0);
+  write(1);
+  try {
+    read_history(dir / "history.h5");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("inconsistent history: 'theta' is 1 x 2, expected 2 x 2"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

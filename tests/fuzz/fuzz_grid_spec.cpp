@@ -37,6 +37,9 @@ ground = 0.3
 band = 0.05
 softness = 0.02
 frames = [2, -1]
+[optimizer]
+backend = "nlopt"
+algorithm = "LD_MMA"
 )";
 }  // namespace
 

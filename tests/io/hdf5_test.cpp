@@ -1,6 +1,7 @@
 #include "io/hdf5.h"
 
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "core/atomic_path.h"
+#include "core/error.h"
 #include "tests/io/test_util.h"
 
 namespace surfsup::io {
@@ -347,6 +349,47 @@ TEST(Hdf5, MovedFileKeepsItsState) {
   EXPECT_EQ(H5File::open(dir / "m.h5", kSchema, 1).read<std::vector<int>>("x"), (std::vector<int>{1, 2}));
   EXPECT_FALSE(fs::exists(dir / "other.h5"));
   EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
+}
+
+}  // namespace
+}  // namespace surfsup::io
+
+namespace surfsup::io {
+namespace {
+
+// A damaged file can claim any shape (found by tests/fuzz: a trajectory asking for 2^49 bytes):
+// a dataset whose shape needs more bytes than the file stores for it is refused before anything
+// is allocated, with the dataset named.
+TEST(Hdf5, AShapeLargerThanTheStoredDataIsRefusedBeforeAllocating) {
+  const auto path = std::filesystem::temp_directory_path() / "surfsup_hdf5_huge_shape.h5";
+  {
+    H5File f = H5File::create(path, "surfsup.test", 1);
+    f.write("small", Eigen::VectorXd::Zero(4).eval());
+    f.commit();
+  }
+  {
+    // Add, with the C API, a 2^20 x 2^20 double dataset that was never written (no storage).
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    const hsize_t dims[2] = {hsize_t{1} << 20, hsize_t{1} << 20};
+    const hid_t space = H5Screate_simple(2, dims, nullptr);
+    const hid_t ds = H5Dcreate2(file, "huge", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    ASSERT_GE(ds, 0);
+    H5Dclose(ds);
+    H5Sclose(space);
+    H5Fclose(file);
+  }
+  const H5File f = H5File::open(path, "surfsup.test", 1);
+  EXPECT_EQ(f.read<Eigen::VectorXd>("small").size(), 4);
+  try {
+    (void)f.read<Eigen::MatrixXd>("huge");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("huge"), std::string::npos) << m;
+    EXPECT_NE(m.find("needs 8.8e+12 bytes, but the file stores 0 bytes for it"), std::string::npos) << m;
+  }
+  std::filesystem::remove(path);
 }
 
 }  // namespace
