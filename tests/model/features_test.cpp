@@ -317,16 +317,20 @@ INSTANTIATE_TEST_SUITE_P(Modes, FeatureVjpTest,
 
 // The VJP against central differences with most particles in (0, R) of F, where the taper and
 // the smooth clip act.
-void expect_vjp_in_range_matches_fd(const FeatureCase& c) {
-  const FeatureCase::Unpacked u = c.unpack(c.at);
-  const double r = c.fb.config().radius;
-  ASSERT_GE((u.F.array() > 0 && u.F.array() < r).count(), 3) << "too few particles in (0, R) for the check to mean anything";
+void expect_vjp_at_case_matches_fd(const FeatureCase& c) {
   ad::GradcheckOptions options;
   options.rel_step = 1e-6;
   ad::test::expect_vjp_matches_fd(
       c.at, [&](const ParamBuffer<double>& p) { return c.forward(p); },
       [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); },
       options);
+}
+
+void expect_vjp_in_range_matches_fd(const FeatureCase& c) {
+  const FeatureCase::Unpacked u = c.unpack(c.at);
+  const double r = c.fb.config().radius;
+  ASSERT_GE((u.F.array() > 0 && u.F.array() < r).count(), 3) << "too few particles in (0, R) for the check to mean anything";
+  expect_vjp_at_case_matches_fd(c);
 }
 
 TEST(Features, TaperedGradientVjpMatchesFiniteDifferences) {
@@ -340,12 +344,7 @@ TEST(Features, SmoothClipVjpMatchesFiniteDifferences) {
 TEST(Features, HistoryAccelerationsVjpMatchesFiniteDifferences) {
   for (const FeatureMode mode : {FeatureMode::kSurfsup, FeatureMode::kGnsBaseline}) {
     const FeatureCase c(mode, true, mode == FeatureMode::kSurfsup, true, true);
-    ad::GradcheckOptions options;
-    options.rel_step = 1e-6;
-    ad::test::expect_vjp_matches_fd(
-        c.at, [&](const ParamBuffer<double>& p) { return c.forward(p); },
-        [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); },
-        options);
+    expect_vjp_at_case_matches_fd(c);
     ad::test::expect_vjp_adds(c.at, c.forward(c.at).size(),
                               [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) {
                                 c.vjp(p, w, g);
