@@ -350,13 +350,12 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
                trainer.wait_seconds(), trainer.step_seconds(), net.params().size());
   if (!cluster::is_root()) return;
   if (trainer.steps() == first_step) draw();  // a finished run resumed: the checkpoint stays as it is
-  // The fingerprint (FNV-1a of the float parameters) compares runs bit for bit, e.g. 1 and K ranks.
-  const auto& w = net.params().values();
+  // The fingerprint compares runs bit for bit, e.g. on 1 and K ranks.
   fmt::print("{}: {} steps in {:.0f} s of training, last training loss {:.4e}, validation loss {:.4e}; curves {}; "
              "parameter fingerprint {:016x}\n",
              r.checkpoint.string(), trainer.steps(), state.elapsed_s,
              state.train_loss.empty() ? std::nan("") : state.train_loss.back(), last_valid, curves.string(),
-             cluster::fingerprint(w.data(), static_cast<std::size_t>(w.size()) * sizeof(float)));
+             model::parameter_fingerprint(net));
 }
 
 }  // namespace

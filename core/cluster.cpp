@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 #include <limits>
+#include <type_traits>
 
 #include "core/error.h"
 
@@ -76,23 +77,24 @@ void barrier() {
 #endif
 }
 
-void broadcast(std::span<float> data, int root) {
+namespace {
+
+template <class T>
+void broadcast_span(std::span<T> data, int root) {
 #ifdef SURFSUP_HAVE_MPI
-  if (g_mpi) MPI_Bcast(data.data(), checked_count(data.size()), MPI_FLOAT, root, MPI_COMM_WORLD);
+  if (g_mpi)
+    MPI_Bcast(data.data(), checked_count(data.size()), std::is_same_v<T, float> ? MPI_FLOAT : MPI_DOUBLE, root,
+              MPI_COMM_WORLD);
 #else
   (void)data;
   (void)root;
 #endif
 }
 
-void broadcast(std::span<double> data, int root) {
-#ifdef SURFSUP_HAVE_MPI
-  if (g_mpi) MPI_Bcast(data.data(), checked_count(data.size()), MPI_DOUBLE, root, MPI_COMM_WORLD);
-#else
-  (void)data;
-  (void)root;
-#endif
-}
+}  // namespace
+
+void broadcast(std::span<float> data, int root) { broadcast_span(data, root); }
+void broadcast(std::span<double> data, int root) { broadcast_span(data, root); }
 
 std::vector<std::string> allgather(const std::string& mine) {
 #ifdef SURFSUP_HAVE_MPI

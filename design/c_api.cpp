@@ -221,9 +221,7 @@ surfsup_status surfsup_problem_set_design(surfsup_problem* problem, const double
   if (!theta) return fail_with(SURFSUP_INVALID_ARGUMENT, "surfsup_problem_set_design: null theta");
   return guarded([&] {
     const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(theta, surfsup_problem_dim(problem));
-    const double v = problem->evaluator->space().violation(t);
-    if (v > 0) surfsup::fail("surfsup_problem_set_design: the design violates its bounds or linear constraints by {}", v);
-    problem->evaluator->surface_at(t);  // throws if not a valid shape
+    problem->evaluator->check_design(t, "surfsup_problem_set_design");
     problem->current = t;
     return SURFSUP_OK;
   });
@@ -236,10 +234,7 @@ surfsup_status surfsup_problem_export_mesh(const surfsup_problem* problem, const
     return fail_with(SURFSUP_INVALID_ARGUMENT, fmt::format("surfsup_problem_export_mesh: resolution {} outside [8, 1024]", resolution));
   return guarded([&] {
     const surfsup::sdf::SdfPtr s = problem->evaluator->surface_at(problem->current);
-    surfsup::sdf::Aabb b = s->bounds();
-    if (!b.bounded()) b = problem->problem.scene.container;
-    const double margin = 3.0 * (b.hi - b.lo).maxCoeff() / resolution;
-    surfsup::io::write_mesh(path, surfsup::sdf::mesh_sdf(*s, b.lo.array() - margin, b.hi.array() + margin, resolution));
+    surfsup::io::write_mesh(path, surfsup::design::design_mesh(*s, problem->problem, resolution));
     return SURFSUP_OK;
   });
 }

@@ -541,7 +541,7 @@ void check_against_model(const Problem& p, const model::ModelConfig& config) {
   const double steps = s.steps;
   const double workspace = 256e3 * (static_cast<double>(config.gnn.latent) / 64.0) * (config.gnn.message_passing / 5.0);
   const double adjoint = n * (24.0 * (steps + 1) * s.ensemble + workspace);
-  const double sph_check = n * (sph::kSolverBytesPerParticle + (steps + 1) * sph::kTrajectoryBytesPerParticleFrame);
+  const double sph_check = sph::simulation_bytes(n, steps);
   check_fits_in_memory(std::max(adjoint, sph_check), fmt::format("{}: the problem", s.where),
                        fmt::format("{:.3g} particles, {} steps, ensemble {}: the adjoint rollout's states and the "
                                    "network's workspaces of a model of latent {} and {} message-passing steps",

@@ -72,6 +72,13 @@ sdf::SdfPtr RolloutEvaluator<T>::surface_at(const Eigen::VectorXd& theta) const 
   return s;
 }
 
+template <class T>
+void RolloutEvaluator<T>::check_design(const Eigen::VectorXd& theta, const std::string& what) const {
+  const double v = space_.violation(theta);
+  if (v > 0) fail("{}: the design violates its bounds or linear constraints by {}", what, v);
+  surface_at(theta);  // throws if not a valid shape
+}
+
 namespace {
 
 model::TrajectoryObjective as_model_objective(const TrajectoryObjective& J) {

@@ -18,6 +18,7 @@
 // evaluation (the projection keeps particles out of the solid).
 // Not thread-safe (one per concurrent run; the model is shared read-only).
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "design/design_space.h"
@@ -56,6 +57,9 @@ class RolloutEvaluator final : public Evaluator {
   std::vector<double> metrics_at(const Eigen::VectorXd& theta);
   // The design surface at theta (a fresh copy).
   sdf::SdfPtr surface_at(const Eigen::VectorXd& theta) const;
+  // Throws Error "<what>: the design violates its bounds or linear constraints by v" or the
+  // shape's own error if theta is not a design the problem allows.
+  void check_design(const Eigen::VectorXd& theta, const std::string& what) const;
   const Positions& initial_positions() const { return x0_.front(); }
 
  private:

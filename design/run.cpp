@@ -262,14 +262,16 @@ SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface) 
 
 // ---- outputs ------------------------------------------------------------------------------
 
-namespace {
-
-io::TriangleMesh mesh_of(const sdf::Sdf& s, const Problem& p) {
+io::TriangleMesh design_mesh(const sdf::Sdf& s, const Problem& p, int resolution) {
   sdf::Aabb b = s.bounds();
   if (!b.bounded()) b = p.scene.container;
-  const double margin = 3.0 * (b.hi - b.lo).maxCoeff() / p.output.mesh_resolution;
-  return sdf::mesh_sdf(s, b.lo.array() - margin, b.hi.array() + margin, p.output.mesh_resolution);
+  const double margin = 3.0 * (b.hi - b.lo).maxCoeff() / resolution;
+  return sdf::mesh_sdf(s, b.lo.array() - margin, b.hi.array() + margin, resolution);
 }
+
+namespace {
+
+io::TriangleMesh mesh_of(const sdf::Sdf& s, const Problem& p) { return design_mesh(s, p, p.output.mesh_resolution); }
 
 std::vector<int> picture_frames(int steps, int count) {
   std::vector<int> out;

@@ -45,6 +45,7 @@
 #include "design/objective.h"
 #include "design/optimizer.h"
 #include "design/problem.h"
+#include "io/mesh.h"
 #include "model/model.h"
 
 namespace surfsup::design {
@@ -87,6 +88,11 @@ struct RunSummary {
 };
 
 RunSummary run_design(const Problem& problem, const model::Model<float>& model, const RunOptions& options = {});
+
+// The marching-cubes mesh of a design surface at `resolution` cells along the longest side of its
+// bounds (the scene's container where the surface is unbounded), padded by 3 cells: what every
+// exported design STL is (the run, sweeps, the C API, the Python module).
+io::TriangleMesh design_mesh(const sdf::Sdf& surface, const Problem& problem, int resolution);
 
 // ---- history files ------------------------------------------------------------------------
 inline constexpr const char* kHistorySchema = "surfsup.design_history";

@@ -149,7 +149,7 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
   const int workers = std::max(1, std::min<int>(problem.sweep->parallel, static_cast<int>(mine.size())));
   std::atomic<int> next{0};
   std::exception_ptr error;
-  std::mutex error_mutex, log_mutex;
+  std::mutex error_mutex;
   const auto work = [&] {
     if (workers > 1) omp_set_num_threads(1);
     while (true) {
@@ -283,11 +283,7 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
     sdf::SdfPtr fin_surface = problem.design.make_surface();
     space.apply(b.run.theta_final, *fin_surface);
     write_file_atomic(s.dir / "final_design.toml", sdf::surface_to_toml(*fin_surface));
-    sdf::Aabb box = fin_surface->bounds();
-    if (!box.bounded()) box = problem.scene.container;
-    const double margin = 3.0 * (box.hi - box.lo).maxCoeff() / problem.output.mesh_resolution;
-    io::write_mesh(s.dir / "final_design.stl",
-                   sdf::mesh_sdf(*fin_surface, box.lo.array() - margin, box.hi.array() + margin, problem.output.mesh_resolution));
+    io::write_mesh(s.dir / "final_design.stl", design_mesh(*fin_surface, problem, problem.output.mesh_resolution));
     if (problem.output.verify_sph) {
       sdf::SdfPtr ini_surface = problem.design.make_surface();
       space.apply(b.theta0, *ini_surface);

@@ -235,6 +235,11 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
   return loss;
 }
 
+std::uint64_t parameter_fingerprint(const Model<float>& model) {
+  const auto& w = model.params().values();
+  return cluster::fingerprint(w.data(), static_cast<std::size_t>(w.size()) * sizeof(float));
+}
+
 double Trainer::step() {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
@@ -296,8 +301,7 @@ double Trainer::step() {
   last_grad_norm_ = adam_.step(model_.params().values(), total.values());
   if (cluster::size() > 1) {
     const auto tf = clock::now();
-    const auto& w = model_.params().values();
-    if (!cluster::all_equal(cluster::fingerprint(w.data(), static_cast<std::size_t>(w.size()) * sizeof(float))))
+    if (!cluster::all_equal(parameter_fingerprint(model_)))
       fail("training step {}: the MPI ranks hold different parameters after the update", adam_.steps());
     comm_seconds_ += std::chrono::duration<double>(clock::now() - tf).count();
   }

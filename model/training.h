@@ -104,6 +104,10 @@ struct DatasetStatistics {
 // sqrt(std^2 + sigma^2); features.acc_scale = acc_std.
 void set_normalization(ModelConfig& config, const DatasetStatistics& stats, double noise_std);
 
+// FNV-1a of the model's float parameters (core/cluster.h): equal bits, equal fingerprint. The
+// MPI ranks' check after every step and `train`'s final line use it.
+std::uint64_t parameter_fingerprint(const Model<float>& model);
+
 class Trainer {
  public:
   // The model's weights are updated in place; scenes are shared read-only. Throws Error on bad

@@ -70,9 +70,7 @@ class PyProblem {
 
   void set_design(const Eigen::VectorXd& theta) {
     check_size(theta, "design");
-    const double v = evaluator_->space().violation(theta);
-    if (v > 0) fail("design: the design violates its bounds or linear constraints by {}", v);
-    evaluator_->surface_at(theta);  // throws if not a valid shape
+    evaluator_->check_design(theta, "design");
     current_ = theta;
   }
 
@@ -89,11 +87,7 @@ class PyProblem {
 
   void export_mesh(const std::string& path, int resolution) const {
     if (resolution < 8 || resolution > 1024) fail("export_mesh: resolution {} outside [8, 1024]", resolution);
-    const sdf::SdfPtr s = evaluator_->surface_at(current_);
-    sdf::Aabb b = s->bounds();
-    if (!b.bounded()) b = problem_.scene.container;
-    const double margin = 3.0 * (b.hi - b.lo).maxCoeff() / resolution;
-    io::write_mesh(path, sdf::mesh_sdf(*s, b.lo.array() - margin, b.hi.array() + margin, resolution));
+    io::write_mesh(path, design::design_mesh(*evaluator_->surface_at(current_), problem_, resolution));
   }
 
   design::RunSummary optimize(const std::optional<std::string>& output_dir, const py::object& progress, bool resume,

@@ -73,8 +73,9 @@ double block_particle_count(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi
 Positions block_particles(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double r) {
   const double d = 2.0 * r;
   // Refuses a lattice whose size does not fit an index (before any int arithmetic on it).
-  if (block_particle_count(lo, hi, r) > 2e9) fail("fluid block [{}, {}] - [{}, {}] holds {:.3g} particles of radius {} m (at most 2e9)",
-                                                  lo.x(), lo.y(), hi.x(), hi.y(), block_particle_count(lo, hi, r), r);
+  if (const double count = block_particle_count(lo, hi, r); count > 2e9)
+    fail("fluid block [{}, {}] - [{}, {}] holds {:.3g} particles of radius {} m (at most 2e9)", lo.x(), lo.y(), hi.x(),
+         hi.y(), count, r);
   Eigen::Vector3i n;
   for (int k = 0; k < 3; ++k) {
     const double ext = hi(k) - lo(k);

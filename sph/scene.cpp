@@ -29,7 +29,7 @@ double scene_particle_count(const std::vector<FluidBlock>& blocks, double partic
 void check_scene_memory(const Scene& s, const std::string& file) {
   const double n = scene_particle_count(s.fluid, s.settings.particle_radius);
   const double frames = std::round(s.duration / s.settings.frame_dt);
-  check_fits_in_memory(n * (kSolverBytesPerParticle + (frames + 1) * kTrajectoryBytesPerParticleFrame),
+  check_fits_in_memory(simulation_bytes(n, frames),
                        fmt::format("{}: the simulation", file),
                        fmt::format("{:.3g} particles for {:.3g} frames: about {:.0f} B of solver state per particle and "
                                    "{:.0f} B per particle and frame of trajectory",

@@ -72,6 +72,10 @@ inline constexpr double kSolverBytesPerParticle = 2048;
 inline constexpr double kTrajectoryBytesPerParticleFrame = 12;  // float positions
 // The particles of the blocks (block_particle_count summed).
 double scene_particle_count(const std::vector<FluidBlock>& blocks, double particle_radius);
+// Bytes a simulation of `particles` for `frames` frames holds (solver state and trajectory).
+inline double simulation_bytes(double particles, double frames) {
+  return particles * (kSolverBytesPerParticle + (frames + 1) * kTrajectoryBytesPerParticleFrame);
+}
 
 struct OutputOptions {
   int png_every = 10;

@@ -54,7 +54,8 @@ static char* read_text(const char* path) {
   return s;
 }
 
-/* The tiny problem with its checkpoint placeholder replaced by the model path. */
+/* The tiny problem's text, its [model] checkpoint set to the tiny model's path (the file names a
+ * dummy, "unused-the-test-passes-the-model", which every test that reads it replaces). */
 static char* problem_text(const char* problem_path, const char* model_path) {
   const char* key = "unused-the-test-passes-the-model";
   char* t = read_text(problem_path);

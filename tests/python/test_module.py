@@ -1,8 +1,8 @@
 """The Python module `surfsup` (python/surfsup_module.cpp), run by ctest (tests/python/CMakeLists.txt).
 
 Environment: PYTHONPATH has the built module; SURFSUP_EXE the CLI, SURFSUP_TINY_MODEL a tiny
-random model (tests/design/write_tiny_model.cpp), SURFSUP_PROBLEM the tiny design problem whose
-checkpoint placeholder is replaced here, SURFSUP_WORK a scratch folder.
+random model (tests/design/write_tiny_model.cpp), SURFSUP_PROBLEM the tiny design problem (its
+[model] checkpoint, a dummy name, is set here to SURFSUP_TINY_MODEL), SURFSUP_WORK a scratch folder.
 """
 import os
 import re
