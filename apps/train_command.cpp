@@ -33,6 +33,10 @@
 //                                      #   into the surface (>= 1; model/inward_loss.h)
 //   free_lambda = 1.0                  # loss weight of a particle touching nothing (no other node
 //                                      #   within R, F > alpha, alpha from every wall)
+//   rollout_steps = 1                  # S: the loss over S steps of the model's own rollout
+//                                      #   (model/training.h; 1: the one-step loss)
+//   initial_weights = ""               # a new run starts from this checkpoint's weights and
+//                                      #   normalisation (same structure; fresh optimiser, step 0)
 //   clip_norm = 0.0                    # gradient clipping (0: off)
 //   validation_samples = 64
 //   validate_every = 1000              # steps
@@ -84,6 +88,7 @@ struct Recipe {
   std::int64_t steps = 0;
   std::int64_t validate_every = 1000, checkpoint_every = 1000, curve_every = 100;
   fs::path checkpoint;
+  fs::path initial_weights;  // empty: a fresh initialisation
 };
 
 Recipe parse_recipe(const fs::path& path) {
@@ -133,7 +138,7 @@ Recipe parse_recipe(const fs::path& path) {
   else if (m.has("surface_particles")) m.fail_at("surface_particles", "only the gns_baseline kind has surface particles");
 
   const TomlReader t = root.sub("training");
-  t.allow_only({"steps", "batch_size", "seed", "noise_std", "lambda", "alpha", "lid_lambda", "impact_lambda", "impact_speed", "inward_lambda", "free_lambda", "clip_norm", "validation_samples",
+  t.allow_only({"steps", "batch_size", "seed", "noise_std", "lambda", "alpha", "lid_lambda", "impact_lambda", "impact_speed", "inward_lambda", "free_lambda", "rollout_steps", "initial_weights", "clip_norm", "validation_samples",
                 "validate_every", "checkpoint_every", "curve_every", "learning_rate"});
   r.steps = t.integer("steps");
   t.check_range("steps", static_cast<double>(r.steps), 1, 1e12);
@@ -155,6 +160,11 @@ Recipe parse_recipe(const fs::path& path) {
   t.check_range("inward_lambda", s.inward_lambda, 1.0, 1e12);
   s.free_lambda = t.number_or("free_lambda", s.free_lambda);
   t.check_range("free_lambda", s.free_lambda, 1e-12, 1e12);
+  s.rollout_steps = static_cast<int>(t.integer_or("rollout_steps", s.rollout_steps));
+  t.check_range("rollout_steps", s.rollout_steps, 1, 1000);
+  if (s.rollout_steps > 1 && s.inward_lambda != 1.0)
+    t.fail_at("rollout_steps", "inward_lambda works with the one-step loss only (rollout_steps = 1)");
+  if (t.has("initial_weights")) r.initial_weights = t.string("initial_weights");
   s.alpha = t.number_or("alpha", 0.0);
   t.check_range("alpha", s.alpha, 0, 10);
   s.adam.clip_norm = t.number_or("clip_norm", 0.0);
@@ -260,6 +270,14 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
       fmt::print(stderr, "note: the dataset's statistics changed since the run started; keeping the checkpoint's normalisation\n");
     net = previous->model;
     state = *previous->training;
+  } else if (!r.initial_weights.empty()) {
+    // Fine-tuning: the weights and normalisation of another run, a fresh optimiser at step 0.
+    const model::Checkpoint init = model::load_checkpoint(r.initial_weights);
+    if (!same_structure(init.model.config(), net.config()))
+      fail("{}: initial_weights {} hold a model that differs from what the recipe and dataset {} give",
+           recipe_path.string(), r.initial_weights.string(), index.dir.string());
+    net = init.model;
+    state.recipe = r.text;
   } else {
     net.init(r.settings.seed);
     state.recipe = r.text;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <set>
 
 #include "core/error.h"
@@ -16,17 +17,22 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 // Eigen's GEMMs on one thread for the guard's lifetime (see the header: thread-count independence).
+// Inside an active parallel region Eigen does not thread its GEMMs, and the setting is global: the
+// guard then does nothing (two samples' guards would race on it).
 class SerialEigenGemm {
  public:
-  SerialEigenGemm() : previous_(Eigen::nbThreads()) { Eigen::setNbThreads(1); }
+  SerialEigenGemm() : active_(!omp_in_parallel()), previous_(Eigen::nbThreads()) {
+    if (active_) Eigen::setNbThreads(1);
+  }
   ~SerialEigenGemm() {
     // 0 restores Eigen's default (follow omp_get_max_threads) when that is what was in effect.
-    Eigen::setNbThreads(previous_ == omp_get_max_threads() ? 0 : previous_);
+    if (active_) Eigen::setNbThreads(previous_ == omp_get_max_threads() ? 0 : previous_);
   }
   SerialEigenGemm(const SerialEigenGemm&) = delete;
   SerialEigenGemm& operator=(const SerialEigenGemm&) = delete;
 
  private:
+  bool active_;
   int previous_;
 };
 
@@ -160,6 +166,8 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
   const std::size_t lambda_bytes = lambda.size() * static_cast<std::size_t>(n) * 3 * sizeof(double);
   result.dJ_dtheta.setZero(static_cast<Eigen::Index>(which.size()));
   Eigen::VectorXd* dJ_dtheta = which.empty() ? nullptr : &result.dJ_dtheta;
+  std::optional<ad::ParamBuffer<T>> dJ_dweights;
+  if (options.weight_gradients) dJ_dweights.emplace(model.params().zeros_like());
 
   const int k = options.checkpoint_every;
   std::vector<Positions> segment(static_cast<std::size_t>(K + k));  // frames s - K .. e - 1
@@ -180,7 +188,7 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
     for (int t = e - 1; t >= s; --t) {
       const std::span<const Positions> h(segment.data() + (t - s), static_cast<std::size_t>(K) + 1);
       sim.step_vjp(h, lambda[static_cast<std::size_t>(K) + 1], std::span<Positions>(lambda.data(), static_cast<std::size_t>(K) + 1),
-                   dJ_dtheta, which);
+                   dJ_dtheta, which, dJ_dweights ? &*dJ_dweights : nullptr);
       if (t == 0) break;
       // lambda_{t+1} is spent; its buffer becomes lambda_{t-K-1} at the front.
       std::rotate(lambda.begin(), lambda.end() - 1, lambda.end());
@@ -194,6 +202,7 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
     }
   }
   result.dJ_dhistory.assign(lambda.begin(), lambda.begin() + K + 1);
+  if (dJ_dweights) result.dJ_dweights = dJ_dweights->values().template cast<double>();
   result.backward_seconds = seconds_since(backward_start);
   result.stored_bytes = peak;
   result.workspace_bytes = sim.workspace_bytes();

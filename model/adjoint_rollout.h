@@ -24,7 +24,9 @@
 // VJPs). Eigen's multithreaded GEMM blocks its products by thread count, so both passes run with
 // Eigen::setNbThreads(1) (restored after): the per-node GEMMs run on one thread, while the edge
 // tiles (most of the work), the graph and the per-particle loops still use every OpenMP thread.
-// The gradient is then bitwise independent of the thread count.
+// The gradient is then bitwise independent of the thread count. Called inside an active OpenMP
+// parallel region (the trainer's samples), Eigen's GEMMs and the inner loops are serial already
+// and the global Eigen setting is left alone.
 //
 // Surfaces: one Sdf, the whole solid the network sees, and the indices `which` of its parameters
 // wanted in dJ/dtheta. Fixed (non-design) surfaces are children of a union (sdf::Csg) with the
@@ -60,6 +62,9 @@ struct TrajectoryObjective {
 struct AdjointOptions {
   RolloutOptions rollout;    // projection, container check (as model::rollout)
   int checkpoint_every = 1;  // k >= 1, see above
+  // Also dJ/d(network weights) (AdjointResult::dJ_dweights): multi-step training
+  // (model/training.h) differentiates a rollout with respect to the model itself.
+  bool weight_gradients = false;
   // Called once between the forward and the reverse pass (benchmarks read peak memory there).
   std::function<void()> after_forward;
 };
@@ -70,6 +75,7 @@ struct AdjointResult {
   double J = std::numeric_limits<double>::quiet_NaN();
   std::vector<int> which;             // the parameter indices of dJ_dtheta
   Eigen::VectorXd dJ_dtheta;          // which.size()
+  Eigen::VectorXd dJ_dweights;        // model.params().size() with weight_gradients, else empty
   std::vector<Positions> dJ_dhistory; // K + 1 frames, N x 3 (dJ/d history[k])
   // From positions and velocities (adjoint_rollout_from_velocity only; else empty):
   Positions dJ_dpositions, dJ_dvelocities;  // N x 3 (velocities in m per frame)

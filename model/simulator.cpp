@@ -145,7 +145,8 @@ bool Simulator<T>::container_box(Eigen::RowVector3d& lo, Eigen::RowVector3d& hi)
 
 template <class T>
 void Simulator<T>::step_vjp(std::span<const Positions> history, const Positions& dL_dnext,
-                            std::span<Positions> dL_dhistory, Eigen::VectorXd* dL_dtheta, const std::vector<int>& which) {
+                            std::span<Positions> dL_dhistory, Eigen::VectorXd* dL_dtheta, const std::vector<int>& which,
+                            ad::ParamBuffer<T>* dL_dweights) {
   check_history(history);
   const Index n = history.back().rows();
   if (dL_dnext.rows() != n) fail("Simulator::step_vjp: dL_dnext has {} rows, expected {}", dL_dnext.rows(), n);
@@ -160,6 +161,10 @@ void Simulator<T>::step_vjp(std::span<const Positions> history, const Positions&
     if (static_cast<std::size_t>(dL_dtheta->size()) != k) {
       fail("Simulator::step_vjp: dL_dtheta has size {}, expected {}", dL_dtheta->size(), k);
     }
+  }
+
+  if (dL_dweights && !dL_dweights->same_layout(model_->params())) {
+    fail("Simulator::step_vjp: the weight gradient buffer's layout is not the model's");
   }
 
   evaluate(history, ForwardMode::kTraining);
@@ -213,7 +218,7 @@ void Simulator<T>::step_vjp(std::span<const Positions> history, const Positions&
 
   dL_dnode_.setZero(nodes, node_feats_.cols());
   dL_dedge_.setZero(edge_feats_.rows(), edge_feats_.cols());
-  model_->gnn().backward(model_->params(), node_feats_, edge_feats_, training_ws_, dL_dout_, nullptr, dL_dnode_,
+  model_->gnn().backward(model_->params(), node_feats_, edge_feats_, training_ws_, dL_dout_, dL_dweights, dL_dnode_,
                          dL_dedge_);
 
   FeatureInputs in;

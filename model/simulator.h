@@ -91,11 +91,14 @@ class Simulator {
   //   dL/d history[k] into dL_dhistory[k]   (history_length() matrices, N x 3 each)
   //   dL/d theta_{which[j]} into (*dL_dtheta)(j)   (the surface's parameters; may be null; size
   //                                                  which.size(), or num_params() for empty which)
+  //   dL/d weights into *dL_dweights               (the network's parameters, the model's layout;
+  //                                                  may be null; multi-step training)
   // Theta enters through F and grad F at x_t (SURFSUP features) and at p' (projection).
   // Deterministic: the same inputs give the same bits on any thread count, provided Eigen's own
   // GEMM threading is fixed (the adjoint rollout runs with Eigen::setNbThreads(1), see there).
   void step_vjp(std::span<const Positions> history, const Positions& dL_dnext, std::span<Positions> dL_dhistory,
-                Eigen::VectorXd* dL_dtheta, const std::vector<int>& which = {});
+                Eigen::VectorXd* dL_dtheta, const std::vector<int>& which = {},
+                ad::ParamBuffer<T>* dL_dweights = nullptr);
 
   // Bytes held by the workspaces (network workspaces included).
   std::size_t workspace_bytes() const;

@@ -10,6 +10,7 @@
 
 #include "core/cluster.h"
 #include "core/error.h"
+#include "model/adjoint_rollout.h"
 #include "model/baseline_graph.h"
 #include "model/free_flight.h"
 #include "model/inward_loss.h"
@@ -53,6 +54,10 @@ void TrainingSettings::validate() const {
     fail("training inward_lambda = {} must be at least 1 (1: off)", inward_lambda);
   if (!(alpha >= 0) || !std::isfinite(alpha)) fail("training alpha = {} must be >= 0 (0: the radius)", alpha);
   if (batch_size < 1) fail("training batch_size = {} must be at least 1", batch_size);
+  if (rollout_steps < 1) fail("training rollout_steps = {} must be at least 1", rollout_steps);
+  if (rollout_steps > 1 && inward_lambda != 1.0)
+    fail("training inward_lambda = {} works with the one-step loss only (rollout_steps = {})", inward_lambda,
+         rollout_steps);
   if (validation_samples < 0) fail("training validation_samples = {} must be >= 0", validation_samples);
   adam.validate();
 }
@@ -78,6 +83,7 @@ struct Trainer::Worker {
   std::vector<ParticleType> types;
   std::vector<std::int32_t> in_degree;  // free_lambda: edges into each node, its self-edge included
   ad::Mat<float> node, edge, out, d_out;
+  std::vector<double> weights;
 };
 
 Trainer::Trainer(Model<float>& model, std::vector<std::shared_ptr<const TrainingScene>> train,
@@ -98,9 +104,10 @@ Trainer::Trainer(Model<float>& model, std::vector<std::shared_ptr<const Training
       if (!s) fail("training: a null scene");
       if (s->positions.dims[2] != 3 || s->positions.data.size() != s->positions.dims[0] * s->positions.dims[1] * 3)
         fail("training scene {}: positions are not [frames, particles, 3]", s->name);
-      if (static_cast<int>(s->positions.dims[0]) < K + 2)
-        fail("training scene {}: {} frames, a sample needs {} (num_velocities + 2)", s->name, s->positions.dims[0],
-             K + 2);
+      const int need = K + 1 + settings_.rollout_steps;
+      if (static_cast<int>(s->positions.dims[0]) < need)
+        fail("training scene {}: {} frames, a sample needs {} (num_velocities + 1 + rollout_steps)", s->name,
+             s->positions.dims[0], need);
       if (!s->surface) fail("training scene {}: no surface", s->name);
       if (baseline && s->surface_particles.rows() == 0)
         fail("training scene {}: the GNS baseline needs surface particles", s->name);
@@ -126,7 +133,7 @@ Trainer::Sample Trainer::draw_sample(std::mt19937_64& rng,
   Sample s;
   s.scene = uniform_int(rng, 0, static_cast<int>(scenes.size()) - 1);
   const TrainingScene& sc = *scenes[static_cast<std::size_t>(s.scene)];
-  s.frame = uniform_int(rng, K, static_cast<int>(sc.positions.dims[0]) - 2);
+  s.frame = uniform_int(rng, K, static_cast<int>(sc.positions.dims[0]) - 1 - settings_.rollout_steps);
   if (with_noise && settings_.noise_std > 0) {
     const Eigen::Index n = static_cast<Eigen::Index>(sc.positions.dims[1]);
     const double step_std = settings_.noise_std / std::sqrt(static_cast<double>(K));
@@ -153,14 +160,7 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
   const Eigen::Index n = static_cast<Eigen::Index>(scene.positions.dims[1]);
   Worker& w = worker(worker_index);
 
-  w.history.resize(static_cast<std::size_t>(K + 1));
-  for (int k = 0; k <= K; ++k) {
-    Positions& h = w.history[static_cast<std::size_t>(k)];
-    h.resize(n, 3);
-    const int frame = sample.frame - K + k;
-    for (Eigen::Index i = 0; i < n; ++i) h.row(i) = frame_row(scene.positions, frame, i).transpose();
-    if (!sample.noise.empty()) h += sample.noise[static_cast<std::size_t>(k)];
-  }
+  fill_history(scene, sample, w);
   const Positions& current = w.history.back();
   scene.surface->values_and_gradients(current, w.F, w.grad_F);
   if (baseline) {
@@ -193,14 +193,8 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
   if (dL_dparams) w.d_out.setZero(nodes, 3);
   double loss = 0;
   const Positions& prev = w.history[static_cast<std::size_t>(K - 1)];
-  const double lid_z = cfg.features.container_hi.z();
-  const Eigen::Vector3d& lo = cfg.features.container_lo;
-  const Eigen::Vector3d& hi = cfg.features.container_hi;
-  const double impact_step = settings_.impact_speed * cfg.dt;  // m per frame
-  const bool impacts = settings_.impact_lambda != 1.0;
   const double inward_extra = settings_.inward_lambda - 1.0;
-  const bool free_weight = settings_.free_lambda != 1.0;
-  if (free_weight) in_degrees(w.graph, w.in_degree);
+  loss_weights(n, w, w.weights);
   for (Eigen::Index i = 0; i < n; ++i) {
     // The true next position shifted by the current position noise (GNS): the target corrects
     // the noisy last velocity and keeps the position offset.
@@ -209,18 +203,7 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
     const Eigen::Vector3d a = next - 2.0 * current.row(i).transpose() + prev.row(i).transpose();
     const Eigen::Vector3d target = (a - cfg.acc_mean).cwiseProduct(inv_std);
     const bool near_surface = w.F[i] <= alpha_;
-    double weight = near_surface ? settings_.lambda : 1.0;
-    if (lid_z - current(i, 2) <= alpha_) weight = std::max(weight, settings_.lid_lambda);
-    if (impacts) {
-      for (int d = 0; d < 3; ++d) {
-        const double v = current(i, d) - prev(i, d);  // m per frame, noisy like the input
-        if ((current(i, d) - lo[d] <= alpha_ && -v > impact_step) || (hi[d] - current(i, d) <= alpha_ && v > impact_step))
-          weight = std::max(weight, settings_.impact_lambda);
-      }
-    }
-    if (free_weight &&
-        touches_nothing(w.in_degree[static_cast<std::size_t>(i)], w.F[i], current.row(i).transpose(), lo, hi, alpha_))
-      weight = std::max(weight, settings_.free_lambda);
+    const double weight = w.weights[static_cast<std::size_t>(i)];
     Eigen::Vector3d r;
     for (int d = 0; d < 3; ++d) r[d] = static_cast<double>(w.out(i, d)) - target[d];
     // No surface direction (far from the surface, or inward_lambda = 1): the plain weighted loss.
@@ -233,6 +216,107 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
   }
   if (dL_dparams) model_.gnn().backward(model_.params(), w.node, w.edge, w.ws, w.d_out, dL_dparams, nullptr, nullptr);
   return loss;
+}
+
+void Trainer::fill_history(const TrainingScene& scene, const Sample& sample, Worker& w) const {
+  const int K = model_.config().features.num_velocities;
+  const Eigen::Index n = static_cast<Eigen::Index>(scene.positions.dims[1]);
+  w.history.resize(static_cast<std::size_t>(K + 1));
+  for (int k = 0; k <= K; ++k) {
+    Positions& h = w.history[static_cast<std::size_t>(k)];
+    h.resize(n, 3);
+    const int frame = sample.frame - K + k;
+    for (Eigen::Index i = 0; i < n; ++i) h.row(i) = frame_row(scene.positions, frame, i).transpose();
+    if (!sample.noise.empty()) h += sample.noise[static_cast<std::size_t>(k)];
+  }
+}
+
+void Trainer::loss_weights(Eigen::Index n, Worker& w, std::vector<double>& weights) const {
+  const ModelConfig& cfg = model_.config();
+  const int K = cfg.features.num_velocities;
+  const Positions& current = w.history.back();
+  const Positions& prev = w.history[static_cast<std::size_t>(K - 1)];
+  const double lid_z = cfg.features.container_hi.z();
+  const Eigen::Vector3d& lo = cfg.features.container_lo;
+  const Eigen::Vector3d& hi = cfg.features.container_hi;
+  const double impact_step = settings_.impact_speed * cfg.dt;  // m per frame
+  const bool impacts = settings_.impact_lambda != 1.0;
+  const bool free_weight = settings_.free_lambda != 1.0;
+  if (free_weight) in_degrees(w.graph, w.in_degree);
+  weights.resize(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double weight = w.F[i] <= alpha_ ? settings_.lambda : 1.0;
+    if (lid_z - current(i, 2) <= alpha_) weight = std::max(weight, settings_.lid_lambda);
+    if (impacts) {
+      for (int d = 0; d < 3; ++d) {
+        const double v = current(i, d) - prev(i, d);  // m per frame, noisy like the input
+        if ((current(i, d) - lo[d] <= alpha_ && -v > impact_step) || (hi[d] - current(i, d) <= alpha_ && v > impact_step))
+          weight = std::max(weight, settings_.impact_lambda);
+      }
+    }
+    if (free_weight &&
+        touches_nothing(w.in_degree[static_cast<std::size_t>(i)], w.F[i], current.row(i).transpose(), lo, hi, alpha_))
+      weight = std::max(weight, settings_.free_lambda);
+    weights[static_cast<std::size_t>(i)] = weight;
+  }
+}
+
+double Trainer::rollout_loss(const TrainingScene& scene, const Sample& sample, int steps,
+                             ad::ParamBuffer<float>* dL_dparams, float grad_scale, int worker_index) {
+  const ModelConfig& cfg = model_.config();
+  const bool baseline = cfg.features.mode == FeatureMode::kGnsBaseline;
+  const Eigen::Index n = static_cast<Eigen::Index>(scene.positions.dims[1]);
+  if (steps < 1 || sample.frame + steps >= static_cast<int>(scene.positions.dims[0]))
+    fail("training scene {}: {} steps from frame {} run past its {} frames", scene.name, steps, sample.frame,
+         scene.positions.dims[0]);
+  Worker& w = worker(worker_index);
+  fill_history(scene, sample, w);
+  // The weights read F (and, for free_lambda, the graph) at the current noisy frame.
+  scene.surface->values_and_gradients(w.history.back(), w.F, w.grad_F);
+  if (settings_.free_lambda != 1.0) {
+    if (baseline) {
+      w.baseline_builder.build(w.history, scene.surface_particles, cfg.features.radius, w.graph, w.node_history,
+                               w.types);
+    } else {
+      w.builder.build(w.history.back(), cfg.features.radius, w.graph);
+    }
+  }
+  loss_weights(n, w, w.weights);
+
+  const Eigen::Vector3d inv_var = cfg.acc_std.cwiseInverse().cwiseAbs2();
+  const double inv_count = 1.0 / (3.0 * static_cast<double>(n) * steps);
+  TrajectoryObjective objective;
+  for (int s = 1; s <= steps; ++s) objective.frames.push_back(s);
+  objective.evaluate = [&](std::span<const Positions> x, std::span<Positions> dJ_dx) {
+    double J = 0;
+    for (int s = 1; s <= steps; ++s) {
+      const Positions& xs = x[static_cast<std::size_t>(s - 1)];
+      Positions& g = dJ_dx[static_cast<std::size_t>(s - 1)];
+      for (Eigen::Index i = 0; i < n; ++i) {
+        // The true position s frames on, shifted by the current noise (as the one-step target).
+        Eigen::Vector3d target = frame_row(scene.positions, sample.frame + s, i);
+        if (!sample.noise.empty()) target += sample.noise.back().row(i).transpose();
+        const double wi = w.weights[static_cast<std::size_t>(i)] * inv_count;
+        for (int d = 0; d < 3; ++d) {
+          const double r = xs(i, d) - target[d];
+          J += wi * inv_var[d] * r * r;
+          g(i, d) = static_cast<double>(grad_scale) * 2.0 * wi * inv_var[d] * r;
+        }
+      }
+    }
+    return J;
+  };
+  AdjointOptions options;
+  options.rollout.simulator.project = false;  // as the one-step loss: the network's own step
+  options.rollout.stop_on_leave = false;      // a particle past a wall still has its loss
+  options.weight_gradients = dL_dparams != nullptr;
+  const AdjointResult r = adjoint_rollout<float>(model_, scene.surface.get(), {}, w.history, steps, objective, options,
+                                                 baseline ? &scene.surface_particles : nullptr);
+  if (!r.completed)
+    fail("training scene {}, frame {}: the {}-step rollout failed ({})", scene.name, sample.frame, steps,
+         r.status.describe());
+  if (dL_dparams) dL_dparams->values() += r.dJ_dweights.cast<float>();
+  return r.J;
 }
 
 std::uint64_t parameter_fingerprint(const Model<float>& model) {
@@ -265,8 +349,11 @@ double Trainer::step() {
       auto& g = sample_grads_[static_cast<std::size_t>(i)];
       g.values().setZero();
       const Sample& s = batch[static_cast<std::size_t>(i)];
+      const TrainingScene& scene = *train_[static_cast<std::size_t>(s.scene)];
       losses[static_cast<std::size_t>(i)] =
-          sample_loss(*train_[static_cast<std::size_t>(s.scene)], s, &g, scale, omp_get_thread_num());
+          settings_.rollout_steps == 1
+              ? sample_loss(scene, s, &g, scale, omp_get_thread_num())
+              : rollout_loss(scene, s, settings_.rollout_steps, &g, scale, omp_get_thread_num());
     } catch (...) {
 #pragma omp critical(surfsup_trainer_error)
       if (!error) error = std::current_exception();

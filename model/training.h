@@ -32,6 +32,17 @@
 // A batch is B whole graphs;
 // its loss and gradient are the means over its samples.
 //
+// Multi-step loss (rollout_steps = S > 1; issue "Learned simulator v2", item 3): the sample's
+// frame t is drawn in [K, frames - 1 - S], the model is rolled out S steps from the same noisy
+// history (no projection, model/simulator.h), and the loss is the mean over s = 1 .. S of the
+// same weighted squared error on positions,
+//   L = (1 / S) sum_s mean_{i,d} w_i ((x_s - x*_s)_{id} / acc_std_d)^2,  x*_s = p_{t+s} + n_t,
+// with the weights w_i of the current noisy frame. For S = 1 this is the one-step loss above
+// (x_1 - x*_1 = a_pred - a*). Its weight gradient comes from the adjoint rollout
+// (model/adjoint_rollout.h) through all S steps: a bias that one step hides under the data's
+// scatter grows as s^2 in the positions it leaves behind. The inward weighting is one-step only.
+// Validation stays one-step (validation_loss), so runs with different S compare.
+//
 // GNS baseline: the graph's nodes are the fluid particles followed by the scene's static surface
 // particles within R of the (noisy) fluid (zero velocities, not noised, no loss); two surface
 // particles are never joined (model/baseline_graph.h).
@@ -85,6 +96,7 @@ struct TrainingSettings {
   double inward_lambda = 1.0;  // >= 1: extra factor on the inward residual where F <= alpha (1: off)
   double free_lambda = 1.0;    // loss weight of a free particle: no other node within R, F > alpha,
                                // farther than alpha from every wall (1: no extra weight)
+  int rollout_steps = 1;    // S >= 1: steps of the loss (1: the one-step loss)
   int batch_size = 2;       // whole graphs per step
   std::uint64_t seed = 1;
   AdamSettings adam;
@@ -145,12 +157,22 @@ class Trainer {
   // Public for tests (gradient checks of the loss); `scenes` is the train or validation set.
   double sample_loss(const TrainingScene& scene, const Sample& sample, ad::ParamBuffer<float>* dL_dparams,
                      float grad_scale, int worker);
+  // The multi-step loss of one sample over `steps` steps (see above); adds its gradient times
+  // grad_scale into dL_dparams if not null. steps = 1 is the one-step loss without the inward
+  // weighting. Public for tests.
+  double rollout_loss(const TrainingScene& scene, const Sample& sample, int steps, ad::ParamBuffer<float>* dL_dparams,
+                      float grad_scale, int worker);
 
  private:
   struct Worker;
   Sample draw_sample(std::mt19937_64& rng, const std::vector<std::shared_ptr<const TrainingScene>>& scenes,
                      bool with_noise) const;
   Worker& worker(int i);
+  // The noisy history of a sample into w.history (K + 1 frames).
+  void fill_history(const TrainingScene& scene, const Sample& sample, Worker& w) const;
+  // The loss weight w_i of each fluid particle at the current (noisy) frame, from w.F, w.graph
+  // (its in-degrees, for free_lambda) and w.history; n entries.
+  void loss_weights(Eigen::Index n, Worker& w, std::vector<double>& weights) const;
 
   Model<float>& model_;
   std::vector<std::shared_ptr<const TrainingScene>> train_, valid_;

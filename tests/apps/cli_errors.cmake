@@ -34,3 +34,15 @@ execute_process(COMMAND ${EXE} fit-sdf ${OUT}/flat.obj -o ${OUT}/flat_sdf.h5 RES
 if(NOT rc EQUAL 1 OR NOT err MATCHES "flat.obj: .*no face of positive area")
   message(FATAL_ERROR "fit-sdf on a flat mesh: exit code ${rc}, message: ${err}")
 endif()
+# A training recipe: rollout_steps out of range, and with the one-step-only inward weighting, are
+# refused at their key before any data is read.
+foreach(bad "rollout_steps = 0|rollout_steps: value 0 is outside" "rollout_steps = 3\ninward_lambda = 2.0|rollout_steps: inward_lambda works with the one-step loss only")
+  string(REPLACE "|" ";" parts "${bad}")
+  list(GET parts 0 line)
+  list(GET parts 1 expect)
+  file(WRITE ${OUT}/bad_recipe.toml "[data]\ndataset = \"${OUT}/no_such_data\"\n[model]\nkind = \"surfsup\"\nradius = 0.09\n[training]\nsteps = 10\n${line}\n[output]\ncheckpoint = \"${OUT}/bad_recipe.h5\"\n")
+  execute_process(COMMAND ${EXE} train ${OUT}/bad_recipe.toml RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+  if(NOT rc EQUAL 1 OR NOT err MATCHES "bad_recipe.toml:[0-9]+:[0-9]+: .*${expect}")
+    message(FATAL_ERROR "train with '${line}': exit code ${rc}, message: ${err}")
+  endif()
+endforeach()

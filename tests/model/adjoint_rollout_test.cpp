@@ -221,6 +221,78 @@ TEST(AdjointRollout, InitialPositionsAndVelocitiesMatchFiniteDifferences) {
   }
 }
 
+// dJ/d(network weights) through 6 projected steps (multi-step training, model/training.h): the
+// largest entries and a random direction over all weights against central differences. The edge
+// envelope makes the step C1, so no edge enters the graph with a jump inside the stencil.
+TEST(AdjointRollout, WeightGradientsMatchFiniteDifferences) {
+  constexpr int kShort = 6;
+  ModelConfig config = test_config();
+  config.gnn.edge_envelope = true;
+  Model<double> model(config);
+  model.init(5);
+  // init() zeroes the biases, so the edge encoder's first ReLUs sit at their kink on every
+  // self-edge (features 0): random biases move every pre-activation off it.
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal;
+  for (const auto& slice : model.params().slices()) {
+    if (!slice.name.ends_with("/b")) continue;
+    for (Eigen::Index j = 0; j < slice.size(); ++j) model.params().values()[slice.offset + j] = 0.1 * normal(rng);
+  }
+  const Drop d = drop_scene();
+  const sdf::SdfPtr surface = sphere();
+  AdjointOptions options = projected();
+  options.weight_gradients = true;
+  const AdjointResult r =
+      adjoint_rollout_from_velocity(model, surface.get(), {}, d.x0, d.v0, kShort, test_objective(kShort), options);
+  ASSERT_TRUE(r.completed) << r.status.describe();
+  ASSERT_EQ(r.dJ_dweights.size(), model.params().size());
+  const auto J_at = [&](const Eigen::VectorXd& w) {
+    Model<double> m = model;
+    m.params().values() = w;
+    const auto history = history_from_velocity(d.x0, d.v0, m.config().features.num_velocities);
+    const RolloutResult roll = rollout(m, surface.get(), history, kShort, options.rollout);
+    EXPECT_TRUE(roll.status.ok());
+    const TrajectoryObjective o = test_objective(kShort);
+    std::vector<Positions> x, g;
+    for (const int f : o.frames) {
+      x.push_back(roll.frames.at(static_cast<std::size_t>(f)));
+      g.push_back(Positions::Zero(d.x0.rows(), 3));
+    }
+    return o.evaluate(x, g);
+  };
+  const Eigen::VectorXd w0 = model.params().values();
+  EXPECT_NEAR(J_at(w0), r.J, 1e-14);
+  const double h = 1e-6;
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(w0.size()));
+  std::iota(order.begin(), order.end(), 0);
+  std::partial_sort(order.begin(), order.begin() + 4, order.end(), [&](Eigen::Index a, Eigen::Index b) {
+    return std::abs(r.dJ_dweights[a]) > std::abs(r.dJ_dweights[b]);
+  });
+  for (int probe = 0; probe < 4; ++probe) {
+    const Eigen::Index j = order[static_cast<std::size_t>(probe)];
+    Eigen::VectorXd wp = w0, wm = w0;
+    wp[j] += h;
+    wm[j] -= h;
+    const double fd = (J_at(wp) - J_at(wm)) / (2 * h);
+    const double rel = std::abs(r.dJ_dweights[j] - fd) / std::abs(fd);
+    fmt::print("  dJ/dw[{}]: adjoint {:.10e}  fd {:.10e}  rel {:.2e}\n", j, r.dJ_dweights[j], fd, rel);
+    EXPECT_LT(rel, 1e-6) << "weight " << j;
+  }
+  Eigen::VectorXd dir(w0.size());
+  for (Eigen::Index j = 0; j < dir.size(); ++j) dir[j] = normal(rng);
+  dir /= dir.norm();
+  const double fd = (J_at(w0 + h * dir) - J_at(w0 - h * dir)) / (2 * h);
+  const double adj = r.dJ_dweights.dot(dir);
+  fmt::print("  <dJ/dw, u>: adjoint {:.10e}  fd {:.10e}  rel {:.2e}\n", adj, fd, std::abs(adj - fd) / std::abs(fd));
+  EXPECT_LT(std::abs(adj - fd), 1e-6 * std::abs(fd));
+  EXPECT_GT(std::abs(fd), 1e-8);
+  // Not asked for: no weight gradient.
+  options.weight_gradients = false;
+  EXPECT_EQ(adjoint_rollout_from_velocity(model, surface.get(), {}, d.x0, d.v0, kShort, test_objective(kShort), options)
+                .dJ_dweights.size(),
+            0);
+}
+
 // The same adjoint with a float network (cast weights) against double: J, dJ/dtheta, dJ/dx0.
 TEST(AdjointRollout, FloatAgreesWithDouble) {
   const Model<double> model = test_model();

@@ -309,6 +309,96 @@ TEST(Trainer, InwardWeightRaisesTheLossOfResidualsIntoTheSurfaceOnly) {
   EXPECT_THROW(Trainer(m, {far}, {}, bad), Error);
 }
 
+// The multi-step loss (rollout_steps = S) of a model whose output is the ballistic scene's own
+// acceleration plus a bias delta in z: the error of position s is delta s (s + 1) / 2 (the velocity
+// error grows by delta per step), so L = (1 / S) sum_s (delta s (s + 1) / 2)^2 / acc_std_z^2 / 3,
+// the one-step loss times sum_s (s (s + 1) / 2)^2 / S (74.2 for S = 5): what one step hides, five
+// show. An exact output gives a zero loss at any S.
+TEST(Trainer, RolloutLossGrowsWithTheBiasAsTheSquareOfTheSteps) {
+  ModelConfig c = tiny_config();
+  Model<float> m(c);
+  const double g = -2e-4, delta = 2e-5;
+  const Eigen::Index bias = m.params().index_of("decoder/linear_" + std::to_string(c.gnn.mlp_hidden_layers) + "/b");
+  const auto set_output = [&](double az) {
+    const Eigen::Vector3d a = m.normalize_acceleration(Eigen::Vector3d(0, 0, az));
+    for (int d = 0; d < 3; ++d) m.params().view(bias)(0, d) = static_cast<float>(a[d]);
+  };
+  const auto scene = scenes(1, 1)[0];
+  TrainingSettings s = tiny_settings();
+  s.rollout_steps = 5;
+  Trainer t(m, {scene}, {}, s);
+  const Trainer::Sample clean{0, 6, {}};
+  set_output(g);
+  // Only the float storage of the positions separates the rollout from the scene.
+  EXPECT_LT(t.rollout_loss(*scene, clean, 5, nullptr, 1.0f, 0), 1e-5);
+  set_output(g + delta);
+  const double one = t.sample_loss(*scene, clean, nullptr, 1.0f, 0);
+  const double acc_std_z = c.acc_std.z();
+  EXPECT_NEAR(one, delta * delta / (acc_std_z * acc_std_z) / 3, 2e-3 * one);
+  for (const int S : {1, 2, 5}) {
+    double expected = 0;
+    for (int k = 1; k <= S; ++k) expected += std::pow(delta * k * (k + 1) / 2, 2);
+    expected /= S * acc_std_z * acc_std_z * 3;
+    EXPECT_NEAR(t.rollout_loss(*scene, clean, S, nullptr, 1.0f, 0), expected, 2e-3 * expected) << "S = " << S;
+  }
+}
+
+// With S = 1 the multi-step loss is the one-step loss, with its noise and near-surface weights, and
+// so is its gradient (the adjoint rollout's weight gradient against the trainer's backward).
+TEST(Trainer, OneStepRolloutLossIsTheOneStepLoss) {
+  Model<float> m(tiny_config());
+  m.init(5);
+  auto scene = ballistic_scene(3, 12, 1);
+  scene->surface = std::make_shared<sdf::Plane>(Eigen::Vector3d(0, 0, 1), 0.55);  // some within alpha
+  Trainer t(m, {scene}, {}, tiny_settings());
+  std::mt19937_64 rng(3);
+  const int K = m.config().features.num_velocities;
+  Trainer::Sample noisy{0, 6, std::vector<Positions>(static_cast<std::size_t>(K + 1), Positions::Zero(27, 3))};
+  for (int k = 1; k <= K; ++k) noisy.noise[static_cast<std::size_t>(k)] = 1e-4 * Positions::Random(27, 3);
+  ad::ParamBuffer<float> g1 = m.params().zeros_like(), gS = m.params().zeros_like();
+  const double one = t.sample_loss(*scene, noisy, &g1, 0.5f, 0);
+  const double roll = t.rollout_loss(*scene, noisy, 1, &gS, 0.5f, 0);
+  ASSERT_GT(one, 0.0);
+  EXPECT_NEAR(roll, one, 1e-5 * one);
+  EXPECT_GT(g1.values().norm(), 0.0f);
+  EXPECT_LT((g1.values() - gS.values()).norm(), 1e-4f * g1.values().norm());
+}
+
+// Multi-step training: its settings are checked, it learns, and it does not depend on the thread count.
+TEST(Trainer, MultiStepTrainingLearnsAndIsThreadIndependent) {
+  const auto run = [](int threads, int steps, double* v0, double* v1) {
+    omp_set_num_threads(threads);
+    Model<float> m(tiny_config());
+    m.init(5);
+    TrainingSettings s = tiny_settings();
+    s.rollout_steps = 3;
+    Trainer t(m, scenes(3, 1), scenes(1, 100), s);
+    if (v0) *v0 = t.validation_loss();
+    for (int i = 0; i < steps; ++i) t.step();
+    if (v1) *v1 = t.validation_loss();
+    omp_set_num_threads(1);
+    return Eigen::VectorXf(m.params().values());
+  };
+  double v0 = 0, v1 = 0;
+  run(1, 300, &v0, &v1);
+  EXPECT_LT(v1, 0.2 * v0) << "validation loss " << v0 << " -> " << v1;
+  const Eigen::VectorXf a = run(1, 4, nullptr, nullptr), b = run(2, 4, nullptr, nullptr);
+  EXPECT_TRUE((a.array() == b.array()).all());
+
+  Model<float> m(tiny_config());
+  TrainingSettings bad = tiny_settings();
+  bad.rollout_steps = 0;
+  EXPECT_THROW(Trainer(m, scenes(1, 1), {}, bad), Error);
+  bad.rollout_steps = 3;
+  bad.inward_lambda = 2.0;
+  EXPECT_THROW(Trainer(m, scenes(1, 1), {}, bad), Error);
+  bad.inward_lambda = 1.0;
+  bad.rollout_steps = 6;  // 12 frames hold num_velocities + 1 + 6 = 12: one sample frame
+  EXPECT_NO_THROW(Trainer(m, scenes(1, 1), {}, bad));
+  bad.rollout_steps = 7;
+  EXPECT_THROW(Trainer(m, scenes(1, 1), {}, bad), Error);
+}
+
 // A model file written by hand from `config` attributes with a wrong value (attr "" changes none).
 void write_bad_checkpoint(const fs::path& file, const Model<float>& m, const std::string& attr, std::int64_t value) {
   const fs::path good = file.string() + ".good.h5";
