@@ -1,5 +1,7 @@
 #include "io/hdf5.h"
 
+#include "io/hdf5_integrity.h"
+
 #include <hdf5.h>
 
 #include <algorithm>
@@ -515,7 +517,11 @@ H5File H5File::create(const fs::path& path, const std::string& schema, int schem
   const std::string where = path.string();
   auto atomic = std::make_unique<AtomicPath>(path);
   const Id fapl(file_access(where), where, "cannot create property list");
-  const hid_t file = check(H5Fcreate(atomic->temp().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), where,
+  // The user block that commit() fills with the integrity header (io/hdf5_integrity.h).
+  const Id fcpl(check(H5Pcreate(H5P_FILE_CREATE), where, "cannot create property list"), where,
+                "cannot create property list");
+  check(H5Pset_userblock(fcpl.get(), kUserBlockBytes), where, "cannot reserve the user block");
+  const hid_t file = check(H5Fcreate(atomic->temp().c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()), where,
                            fmt::format("cannot create HDF5 file (temporary {})", atomic->temp().string()));
   const hid_t root = H5Gopen2(file, "/", H5P_DEFAULT);
   if (root < 0) {
@@ -528,13 +534,28 @@ H5File H5File::create(const fs::path& path, const std::string& schema, int schem
   return f;
 }
 
-H5File H5File::open(const fs::path& path, const std::string& expected_schema, int expected_version) {
+H5File H5File::open(const fs::path& path, const std::string& expected_schema, int expected_version,
+                    Integrity integrity) {
   silence_hdf5();
   const std::string where = path.string();
   const std::string expected = fmt::format("expected an HDF5 file with schema '{}' version {}", expected_schema,
                                            expected_version);
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) fail("{}: no such file ({})", where, expected);
+  // Before libhdf5 parses a byte (io/hdf5_integrity.h).
+  IntegrityStatus status;
+  try {
+    status = verify_integrity(path);
+  } catch (const Error& e) {
+    fail("{} ({})", e.what(), expected);
+  }
+  if (status == IntegrityStatus::kAbsent && integrity == Integrity::kRequired) {
+    // libhdf5 is not asked (not even H5Fis_hdf5): the file is untrusted.
+    if (!starts_with_hdf5_signature(path)) fail("{}: not an HDF5 file written by surfsup ({})", where, expected);
+    fail("{}: no surfsup integrity header (written by another HDF5 program or by an older surfsup); if you trust "
+         "the file, add one with `surfsup upgrade-h5 {}` ({})",
+         where, where, expected);
+  }
   const Id fapl(file_access(where), where, "cannot create property list");
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
   if (file < 0) {
@@ -568,6 +589,7 @@ void H5File::commit() {
   const herr_t closed = H5Fclose(file_id_);
   file_id_ = -1;
   check(closed, path_.string(), "cannot flush and close file");
+  seal_integrity(atomic_->temp());
   atomic_->commit();
   atomic_.reset();
 }

@@ -155,7 +155,13 @@ class Group : public H5Object {
                     std::span<const std::size_t> dims, Compression compression);
 };
 
+// Whether H5File::open needs surfsup's integrity header (io/hdf5_integrity.h). A header that is
+// present is always verified; kIfPresent also opens a file without one (another HDF5 writer's:
+// tests, `surfsup upgrade-h5`), which libhdf5 then parses unchecked.
+enum class Integrity { kRequired, kIfPresent };
+
 // An HDF5 file. The file object is its root group (writes and attributes on it go to "/").
+// Written files carry surfsup's integrity header in a 512-byte user block, filled by commit().
 class H5File : public Group {
  public:
   // Creates a new file, written under a temporary name beside `path` until commit(); an
@@ -164,9 +170,10 @@ class H5File : public Group {
   static H5File create(const std::filesystem::path& path, const std::string& schema,
                        int schema_version);
   // Opens `path` read-only. Error (naming the file, expected vs found) if it is missing, not
-  // HDF5, truncated or corrupt, or its schema or schema_version differ from the expected ones.
+  // HDF5, truncated or corrupt (its integrity header does not match), without an integrity header
+  // (unless kIfPresent), or its schema or schema_version differ from the expected ones.
   static H5File open(const std::filesystem::path& path, const std::string& expected_schema,
-                     int expected_version);
+                     int expected_version, Integrity integrity = Integrity::kRequired);
 
   H5File(H5File&& other) noexcept;
   H5File& operator=(H5File&& other) noexcept;

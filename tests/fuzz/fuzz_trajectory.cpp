@@ -3,6 +3,6 @@
 #include "tests/fuzz/fuzz_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const auto path = surfsup::fuzz::as_file(data, size, ".h5");
+  const auto path = surfsup::fuzz::as_hdf5_file(data, size);
   return surfsup::fuzz::refuse_or_read([&] { (void)surfsup::sph::read_trajectory(path); });
 }

@@ -56,7 +56,10 @@ TEST(Hdf5Foreign, VariableLengthStringsAndOtherIntegerWidthsAreRead) {
   write_vlen_string(file, "config", "[model]\nlatent = 128\n", false);
   ASSERT_GE(H5Fclose(file), 0);
 
-  const H5File h = H5File::open(dir / "py.h5", "surfsup.foreign", 4);
+  // No surfsup integrity header (io/hdf5_integrity.h): refused unless the caller opts in.
+  expect_error([&] { H5File::open(dir / "py.h5", "surfsup.foreign", 4); },
+               {"py.h5", "no surfsup integrity header", "surfsup upgrade-h5"});
+  const H5File h = H5File::open(dir / "py.h5", "surfsup.foreign", 4, Integrity::kIfPresent);
   EXPECT_EQ(h.schema(), "surfsup.foreign");
   EXPECT_EQ(h.read_string("config"), "[model]\nlatent = 128\n");
   EXPECT_EQ(h.get_attr<double>("half"), 0.5);

@@ -1,4 +1,5 @@
 #include "io/hdf5.h"
+#include "io/hdf5_integrity.h"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -284,7 +285,7 @@ TEST(Hdf5, TruncatedFileNamesFile) {
   write_valid(path);
   const std::string bytes = read_file(path);
   fs::resize_file(path, bytes.size() / 2);
-  expect_error([&] { H5File::open(path, kSchema, 1); }, {path.string(), "truncated or corrupt", "'surfsup.test'"});
+  expect_error([&] { H5File::open(path, kSchema, 1); }, {path.string(), "truncated", "'surfsup.test'"});
   for (std::size_t size : {std::size_t{0}, std::size_t{7}, std::size_t{100}, std::size_t{4096}, bytes.size() - 1}) {
     write_file_atomic(path, bytes.substr(0, size));
     expect_error([&] { H5File::open(path, kSchema, 1); }, {path.string()});
@@ -378,6 +379,7 @@ TEST(Hdf5, AShapeLargerThanTheStoredDataIsRefusedBeforeAllocating) {
     H5Dclose(ds);
     H5Sclose(space);
     H5Fclose(file);
+    seal_integrity(path);  // changed in place: a new integrity header
   }
   const H5File f = H5File::open(path, "surfsup.test", 1);
   EXPECT_EQ(f.read<Eigen::VectorXd>("small").size(), 4);
