@@ -1,5 +1,6 @@
 #include "core/cluster.h"
 
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <type_traits>
@@ -13,6 +14,14 @@
 #define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
 #endif
+
+// Every MPI call below goes through its PMPI_ name, the profiling entry point the MPI standard
+// guarantees. Debian's sequential MUMPS (libdmumps_seq, pulled in by Ipopt) exports C stubs named
+// MPI_Init, MPI_Comm_rank, MPI_Finalize and MPI_Wtime; where the dynamic linker meets it before
+// libmpi (the ASan build's link order did), MPI_Comm_rank returned 0 on every rank and
+// MPI_Finalize did nothing, so both ranks acted as rank 0 and mpirun reported an improper exit.
+// No stub library defines PMPI_ names. The cost: MPI profilers that wrap MPI_ names do not see
+// these calls. Session also checks that the ranks are distinct.
 
 namespace surfsup::cluster {
 namespace {
@@ -41,10 +50,20 @@ Session::Session(int* argc, char*** argv) {
 #ifdef SURFSUP_HAVE_MPI
   if (!launched_by_mpi()) return;
   int provided = 0;
-  MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
+  PMPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
   g_mpi = true;
-  MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+  PMPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+  PMPI_Comm_size(MPI_COMM_WORLD, &g_size);
+  // Each rank must hold its own index (see the PMPI_ note above): gathered, they are 0 .. size - 1.
+  std::vector<int> ranks(static_cast<std::size_t>(g_size), -1);
+  PMPI_Allgather(&g_rank, 1, MPI_INT, ranks.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  for (int r = 0; r < g_size; ++r) {
+    if (ranks[static_cast<std::size_t>(r)] != r) {
+      std::fprintf(stderr, "error: MPI: process %d of %d reports rank %d; the MPI library is shadowed\n", r, g_size,
+                   ranks[static_cast<std::size_t>(r)]);
+      PMPI_Abort(MPI_COMM_WORLD, 1);
+    }
+  }
 #else
   (void)argc;
   (void)argv;
@@ -53,7 +72,7 @@ Session::Session(int* argc, char*** argv) {
 
 Session::~Session() {
 #ifdef SURFSUP_HAVE_MPI
-  if (g_mpi) MPI_Finalize();
+  if (g_mpi) PMPI_Finalize();
   g_mpi = false;
 #endif
   g_rank = 0;
@@ -73,7 +92,7 @@ int size() { return g_size; }
 
 void barrier() {
 #ifdef SURFSUP_HAVE_MPI
-  if (g_mpi) MPI_Barrier(MPI_COMM_WORLD);
+  if (g_mpi) PMPI_Barrier(MPI_COMM_WORLD);
 #endif
 }
 
@@ -83,7 +102,7 @@ template <class T>
 void broadcast_span(std::span<T> data, int root) {
 #ifdef SURFSUP_HAVE_MPI
   if (g_mpi)
-    MPI_Bcast(data.data(), checked_count(data.size()), std::is_same_v<T, float> ? MPI_FLOAT : MPI_DOUBLE, root,
+    PMPI_Bcast(data.data(), checked_count(data.size()), std::is_same_v<T, float> ? MPI_FLOAT : MPI_DOUBLE, root,
               MPI_COMM_WORLD);
 #else
   (void)data;
@@ -101,14 +120,14 @@ std::vector<std::string> allgather(const std::string& mine) {
   if (g_mpi) {
     const int n = checked_count(mine.size());
     std::vector<int> counts(static_cast<std::size_t>(g_size)), displs(static_cast<std::size_t>(g_size));
-    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+    PMPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
     std::size_t total = 0;
     for (int r = 0; r < g_size; ++r) {
       displs[static_cast<std::size_t>(r)] = checked_count(total);
       total += static_cast<std::size_t>(counts[static_cast<std::size_t>(r)]);
     }
     std::string all(total, '\0');
-    MPI_Allgatherv(mine.data(), n, MPI_CHAR, all.data(), counts.data(), displs.data(), MPI_CHAR, MPI_COMM_WORLD);
+    PMPI_Allgatherv(mine.data(), n, MPI_CHAR, all.data(), counts.data(), displs.data(), MPI_CHAR, MPI_COMM_WORLD);
     std::vector<std::string> out;
     for (int r = 0; r < g_size; ++r)
       out.push_back(all.substr(static_cast<std::size_t>(displs[static_cast<std::size_t>(r)]),
@@ -123,7 +142,7 @@ std::int64_t sum(std::int64_t value) {
 #ifdef SURFSUP_HAVE_MPI
   if (g_mpi) {
     long long in = value, out = 0;
-    MPI_Allreduce(&in, &out, 1, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+    PMPI_Allreduce(&in, &out, 1, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
     return out;
   }
 #endif
@@ -134,8 +153,8 @@ bool all_equal(std::uint64_t value) {
 #ifdef SURFSUP_HAVE_MPI
   if (g_mpi) {
     unsigned long long in = value, lo = 0, hi = 0;
-    MPI_Allreduce(&in, &lo, 1, MPI_UNSIGNED_LONG_LONG, MPI_MIN, MPI_COMM_WORLD);
-    MPI_Allreduce(&in, &hi, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
+    PMPI_Allreduce(&in, &lo, 1, MPI_UNSIGNED_LONG_LONG, MPI_MIN, MPI_COMM_WORLD);
+    PMPI_Allreduce(&in, &hi, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
     return lo == hi;
   }
 #endif
@@ -145,7 +164,7 @@ bool all_equal(std::uint64_t value) {
 
 void abort_all(int code) {
 #ifdef SURFSUP_HAVE_MPI
-  if (g_mpi) MPI_Abort(MPI_COMM_WORLD, code);
+  if (g_mpi) PMPI_Abort(MPI_COMM_WORLD, code);
 #endif
   std::exit(code);
 }
