@@ -62,6 +62,7 @@
 #include "core/cluster.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/resources.h"
 #include "core/toml_reader.h"
 #include "io/plot.h"
 #include "io/png.h"
@@ -248,6 +249,14 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     fail("--resume: there is no checkpoint {} to continue", r.checkpoint.string());
   }
 
+  // Limits before work (core/resources.h): the trajectories are held in memory as float positions.
+  {
+    const double bytes = index.load_bytes("train", r.train_scenes, r.surface_particles) +
+                         index.load_bytes("valid", r.valid_scenes, r.surface_particles);
+    check_fits_in_memory(bytes, fmt::format("training on {}", index.dir.string()),
+                         fmt::format("its train and valid trajectories held as float positions, 12 B per "
+                                     "particle and frame"));
+  }
   const auto train = load_split(index, "train", r.train_scenes, r.surface_particles);
   const auto valid = load_split(index, "valid", r.valid_scenes, r.surface_particles);
   if (train.empty()) fail("dataset {}: the training split is empty", index.dir.string());

@@ -1,5 +1,7 @@
 #include "apps/training_data.h"
 
+#include <tuple>
+
 #include <atomic>
 
 #include <fmt/format.h>
@@ -50,14 +52,30 @@ DatasetIndex read_dataset_index(const fs::path& dir) {
     out.stats.vel_std = vec3(j.at("velocity").at("std"), "velocity.std", file);
     out.stats.acc_mean = vec3(j.at("acceleration").at("mean"), "acceleration.mean", file);
     out.stats.acc_std = vec3(j.at("acceleration").at("std"), "acceleration.std", file);
-    for (const auto& [name, list] : {std::pair{"train", &out.train}, {"valid", &out.valid}, {"test", &out.test}}) {
+    for (const auto& [name, list, sizes] : {std::tuple{"train", &out.train, &out.train_size},
+                                            {"valid", &out.valid, &out.valid_size},
+                                            {"test", &out.test, &out.test_size}}) {
       if (!j.at("scenes").contains(name)) continue;
-      for (const auto& s : j.at("scenes").at(name)) list->push_back(s.at("file").get<std::string>());
+      for (const auto& s : j.at("scenes").at(name)) {
+        list->push_back(s.at("file").get<std::string>());
+        sizes->push_back(s.contains("frames") && s.contains("particles")
+                             ? s.at("frames").get<double>() * s.at("particles").get<double>()
+                             : 0.0);
+      }
     }
   } catch (const nlohmann::json::exception& e) {
     fail("{}: malformed dataset index: {}", file.string(), e.what());
   }
   return out;
+}
+
+double DatasetIndex::load_bytes(const std::string& name, int limit, int surface_particles) const {
+  const std::vector<double>& sizes = name == "train" ? train_size : name == "valid" ? valid_size : test_size;
+  (void)split(name);  // Error if unknown
+  const std::size_t n = limit < 0 ? sizes.size() : std::min(sizes.size(), static_cast<std::size_t>(limit));
+  double bytes = 0;
+  for (std::size_t i = 0; i < n; ++i) bytes += sizes[i] * 3 * sizeof(float) + surface_particles * 3 * sizeof(double);
+  return bytes;
 }
 
 model::Positions sample_surface_particles(const sdf::Sdf& surface, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,

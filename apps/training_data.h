@@ -18,7 +18,13 @@ struct DatasetIndex {
   model::DatasetStatistics stats;
   // Files of each split, relative to dir, in index order.
   std::vector<std::filesystem::path> train, valid, test;
+  // Particle-frames (frames x particles) of each file of each split, as index.json lists them
+  // (0 where an older index does not).
+  std::vector<double> train_size, valid_size, test_size;
   const std::vector<std::filesystem::path>& split(const std::string& name) const;  // Error if unknown
+  // Bytes load_split holds for the first `limit` (all if < 0) trajectories of a split: their
+  // float positions (12 B per particle-frame) and, for the baseline, their surface particles.
+  double load_bytes(const std::string& name, int limit, int surface_particles) const;
 };
 
 // Reads <dir>/index.json. Error naming the file if it is missing (with the generate command that

@@ -49,6 +49,13 @@ set_tests_properties(cli.tiny_rollout PROPERTIES LABELS fast FIXTURES_REQUIRED "
 set_tests_properties(cli.tiny_evaluate PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
                      ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "Chamfer surface per frame it counts \\(cm.*\\| tiny \\(test\\) \\| 1 \\| [0-9.]+ \\| [0-9.]+ \\|.*Mean Chamfer by horizon \\(cm per frame; frames 1-50 / 51-100 / 101-200 / 201-end\\).*\\| tiny \\(test\\) \\| 1 \\| [0-9.]+ / [-0-9.]+ / [-0-9.]+ / [-0-9.]+ \\|.*Chamfer surface per frame it counts, by horizon.*Chamfer surface on the scenes every column ran to the end.*Scenes that every column ran to the trajectory's end: tiny [01] of 1\\..*Diverged rollouts.*tiny \\(test\\) \\| 1 \\| [01] / 1 \\| [01] / 1 \\|.*written: ev/table1.md, ev/table1.json")
+# Limits before work: a training set that does not fit the (claimed) memory is refused before it
+# is loaded, with the estimate.
+add_test(NAME cli.train_refused_over_memory
+         COMMAND bash -c "sed 's#^checkpoint = .*#checkpoint = \"build/tmp/never.h5\"#' ${PROJECT_SOURCE_DIR}/problems/training/tiny.toml > over_memory.toml && SURFSUP_MEMORY_BYTES=10000 $<TARGET_FILE:surfsup> train over_memory.toml; test $? -eq 1 && test ! -e build/tmp/never.h5 && echo refused-before-work"
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.train_refused_over_memory PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_data
+                     PASS_REGULAR_EXPRESSION "error: training on data/tiny needs about [0-9.e+-]+ GiB of memory \\(its train and valid trajectories held as float positions, 12 B per particle and frame\\); this machine has")
 add_test(NAME cli.rollout_prints_the_failed_particle
          COMMAND surfsup rollout --model build/tmp/tiny-model.h5 --scene ${CMAKE_CURRENT_SOURCE_DIR}/fast_block_scene.toml
                  -o fast_block.h5
