@@ -1,50 +1,7 @@
 // surfsup train <recipe.toml> [--resume] [--steps N]: train a learned simulator (model/training.h)
 // on a generated dataset, with checkpoints, validation, progress and training curves.
 //
-// Recipe (problems/training/*.toml; every key listed, unknown keys are errors):
-//   [data]
-//   dataset = "data/primshapes"        # folder with index.json (surfsup generate)
-//   train_scenes = -1                  # use the first N training scenes (-1: all)
-//   valid_scenes = -1
-//   [model]
-//   kind = "surfsup"                   # surfsup | gns_baseline
-//   latent = 64                        # L
-//   message_passing = 5                # M
-//   mlp_hidden_layers = 2
-//   radius = 0.09                      # R (m)
-//   num_velocities = 5
-//   wall_features = true
-//   sdf_gradient_taper = false         # surfsup: grad F tapered to 0 at F = R (model/features.h)
-//   smooth_clip = false                # F / R and wall distances / R reach 1 at R with zero slope (C1)
-//   history_accelerations = false      # the history's accelerations as features, at the output's scale
-//   edge_envelope = false              # messages weighted by a smooth cutoff of |d| / R (model/envelope.h)
-//   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
-//   [training]
-//   steps = 60000                      # optimiser steps in all (a resumed run continues to it)
-//   batch_size = 2                     # whole graphs per step (run in parallel, one per core)
-//   seed = 1
-//   noise_std = 3e-4                   # m per frame
-//   lambda = 5.0                       # loss weight where F <= alpha
-//   alpha = 0.0                        # m; 0: alpha = R
-//   lid_lambda = 1.0                   # loss weight within alpha below the container's lid
-//   impact_lambda = 1.0                # loss weight within alpha of a container wall, moving toward
-//   impact_speed = 2.0                 #   it faster than this (m/s)
-//   inward_lambda = 1.0                # where F <= alpha, the factor on the residual's component
-//                                      #   into the surface (>= 1; model/inward_loss.h)
-//   free_lambda = 1.0                  # loss weight of a particle touching nothing (no other node
-//                                      #   within R, F > alpha, alpha from every wall)
-//   rollout_steps = 1                  # S: the loss over S steps of the model's own rollout
-//                                      #   (model/training.h; 1: the one-step loss)
-//   initial_weights = ""               # a new run starts from this checkpoint's weights and
-//                                      #   normalisation (same structure; fresh optimiser, step 0)
-//   clip_norm = 0.0                    # gradient clipping (0: off)
-//   validation_samples = 64
-//   validate_every = 1000              # steps
-//   checkpoint_every = 1000            # steps
-//   curve_every = 100                  # steps averaged per point of the training curve
-//   learning_rate = { initial = 1e-3, final = 1e-5, decay = 0.1, decay_steps = 30000 }
-//   [output]
-//   checkpoint = "results/models/surfsup-small.h5"   # the curves go beside it as <stem>.png
+// The recipe's keys: apps/training_recipe.h.
 //
 // Without --resume an existing checkpoint is an error (nothing is overwritten); with it, the run
 // continues from the checkpoint's step with its optimiser and sampler state, bit for bit as if it
@@ -58,6 +15,7 @@
 
 #include "apps/commands.h"
 #include "apps/training_data.h"
+#include "apps/training_recipe.h"
 #include "core/atomic_path.h"
 #include "core/cluster.h"
 #include "core/error.h"
@@ -76,126 +34,6 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_stop_signal(int) { g_stop = true; }
-
-struct Recipe {
-  std::string text;
-  fs::path dataset;
-  int train_scenes = -1, valid_scenes = -1;
-  model::FeatureMode mode = model::FeatureMode::kSurfsup;
-  model::GnnConfig gnn;
-  model::FeatureConfig features;
-  int surface_particles = 0;
-  model::TrainingSettings settings;
-  std::int64_t steps = 0;
-  std::int64_t validate_every = 1000, checkpoint_every = 1000, curve_every = 100;
-  fs::path checkpoint;
-  fs::path initial_weights;  // empty: a fresh initialisation
-};
-
-Recipe parse_recipe(const fs::path& path) {
-  Recipe r;
-  r.text = read_file(path);
-  const toml::table doc = parse_toml(r.text, path.string());
-  const TomlReader root(doc, path.string(), "");
-  root.allow_only({"data", "model", "training", "output"});
-
-  const TomlReader data = root.sub("data");
-  data.allow_only({"dataset", "train_scenes", "valid_scenes"});
-  r.dataset = data.string("dataset");
-  r.train_scenes = static_cast<int>(data.integer_or("train_scenes", -1));
-  r.valid_scenes = static_cast<int>(data.integer_or("valid_scenes", -1));
-
-  const TomlReader m = root.sub("model");
-  m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
-                "sdf_gradient_taper", "smooth_clip", "history_accelerations", "edge_envelope",
-                "surface_particles"});
-  try {
-    r.mode = model::parse_feature_mode(m.string("kind"));
-  } catch (const Error& e) {
-    m.fail_at("kind", e.what());
-  }
-  r.features.mode = r.mode;
-  r.features.radius = m.number("radius");
-  m.check_range("radius", r.features.radius, 1e-6, 10.0);
-  r.features.num_velocities = static_cast<int>(m.integer_or("num_velocities", 5));
-  m.check_range("num_velocities", r.features.num_velocities, 1, 20);
-  r.features.wall_features = m.boolean_or("wall_features", true);
-  r.features.sdf_gradient_taper = m.boolean_or("sdf_gradient_taper", false);
-  r.features.smooth_clip = m.boolean_or("smooth_clip", false);
-  r.features.history_accelerations = m.boolean_or("history_accelerations", false);
-  if (r.features.sdf_gradient_taper && r.mode != model::FeatureMode::kSurfsup)
-    m.fail_at("sdf_gradient_taper", "only the surfsup kind has SDF features");
-  const model::FeatureBuilder probe(r.features);
-  r.gnn = model::GnnConfig::small(probe.node_dim());
-  r.gnn.latent = m.integer_or("latent", r.gnn.latent);
-  m.check_range("latent", static_cast<double>(r.gnn.latent), 1, 4096);
-  r.gnn.message_passing = static_cast<int>(m.integer_or("message_passing", r.gnn.message_passing));
-  m.check_range("message_passing", r.gnn.message_passing, 0, 100);
-  r.gnn.mlp_hidden_layers = static_cast<int>(m.integer_or("mlp_hidden_layers", r.gnn.mlp_hidden_layers));
-  m.check_range("mlp_hidden_layers", r.gnn.mlp_hidden_layers, 0, 10);
-  r.gnn.edge_envelope = m.boolean_or("edge_envelope", false);
-  r.surface_particles = static_cast<int>(m.integer_or("surface_particles", r.mode == model::FeatureMode::kGnsBaseline ? 2000 : 0));
-  if (r.mode == model::FeatureMode::kGnsBaseline) m.check_range("surface_particles", r.surface_particles, 1, 1000000);
-  else if (m.has("surface_particles")) m.fail_at("surface_particles", "only the gns_baseline kind has surface particles");
-
-  const TomlReader t = root.sub("training");
-  t.allow_only({"steps", "batch_size", "seed", "noise_std", "lambda", "alpha", "lid_lambda", "impact_lambda", "impact_speed", "inward_lambda", "free_lambda", "rollout_steps", "initial_weights", "clip_norm", "validation_samples",
-                "validate_every", "checkpoint_every", "curve_every", "learning_rate"});
-  r.steps = t.integer("steps");
-  t.check_range("steps", static_cast<double>(r.steps), 1, 1e12);
-  auto& s = r.settings;
-  s.batch_size = static_cast<int>(t.integer_or("batch_size", s.batch_size));
-  t.check_range("batch_size", s.batch_size, 1, 1024);
-  s.seed = static_cast<std::uint64_t>(t.integer_or("seed", 1));
-  s.noise_std = t.number_or("noise_std", s.noise_std);
-  t.check_range("noise_std", s.noise_std, 0, 1);
-  s.lambda = t.number_or("lambda", s.lambda);
-  t.check_range("lambda", s.lambda, 1e-12, 1e12);
-  s.lid_lambda = t.number_or("lid_lambda", s.lid_lambda);
-  t.check_range("lid_lambda", s.lid_lambda, 1e-12, 1e12);
-  s.impact_lambda = t.number_or("impact_lambda", s.impact_lambda);
-  t.check_range("impact_lambda", s.impact_lambda, 1e-12, 1e12);
-  s.impact_speed = t.number_or("impact_speed", s.impact_speed);
-  t.check_range("impact_speed", s.impact_speed, 1e-6, 1e3);
-  s.inward_lambda = t.number_or("inward_lambda", s.inward_lambda);
-  t.check_range("inward_lambda", s.inward_lambda, 1.0, 1e12);
-  s.free_lambda = t.number_or("free_lambda", s.free_lambda);
-  t.check_range("free_lambda", s.free_lambda, 1e-12, 1e12);
-  s.rollout_steps = static_cast<int>(t.integer_or("rollout_steps", s.rollout_steps));
-  t.check_range("rollout_steps", s.rollout_steps, 1, 1000);
-  if (s.rollout_steps > 1 && s.inward_lambda != 1.0)
-    t.fail_at("rollout_steps", "inward_lambda works with the one-step loss only (rollout_steps = 1)");
-  if (t.has("initial_weights")) r.initial_weights = t.string("initial_weights");
-  s.alpha = t.number_or("alpha", 0.0);
-  t.check_range("alpha", s.alpha, 0, 10);
-  s.adam.clip_norm = t.number_or("clip_norm", 0.0);
-  t.check_range("clip_norm", s.adam.clip_norm, 0, 1e12);
-  s.validation_samples = static_cast<int>(t.integer_or("validation_samples", s.validation_samples));
-  t.check_range("validation_samples", s.validation_samples, 0, 100000);
-  r.validate_every = t.integer_or("validate_every", r.validate_every);
-  t.check_range("validate_every", static_cast<double>(r.validate_every), 1, 1e12);
-  r.checkpoint_every = t.integer_or("checkpoint_every", r.checkpoint_every);
-  t.check_range("checkpoint_every", static_cast<double>(r.checkpoint_every), 1, 1e12);
-  r.curve_every = t.integer_or("curve_every", r.curve_every);
-  t.check_range("curve_every", static_cast<double>(r.curve_every), 1, 1e12);
-  if (t.has("learning_rate")) {
-    const TomlReader lr = t.sub("learning_rate");
-    lr.allow_only({"initial", "final", "decay", "decay_steps"});
-    s.adam.lr_initial = lr.number_or("initial", s.adam.lr_initial);
-    s.adam.lr_final = lr.number_or("final", s.adam.lr_final);
-    s.adam.decay = lr.number_or("decay", s.adam.decay);
-    s.adam.decay_steps = lr.number_or("decay_steps", s.adam.decay_steps);
-    try {
-      s.adam.validate();
-    } catch (const Error& e) {
-      t.fail_at("learning_rate", e.what());
-    }
-  }
-  const TomlReader o = root.sub("output");
-  o.allow_only({"checkpoint"});
-  r.checkpoint = o.string("checkpoint");
-  return r;
-}
 
 // Whether two configs describe the same network and inputs. The normalisation is left out: a
 // resumed run keeps its checkpoint's, even if the dataset has grown since.

@@ -2,9 +2,12 @@
 # and UBSan (scripts/fuzz configures build-fuzz/ and runs them). One target per reader of outside
 # input; seeds in tests/fuzz/corpus/<target>/.
 foreach(t surface_toml scene_toml dataset_recipe problem_toml grid_spec mesh checkpoint trajectory history grid_sdf
-          neural_sdf)
+          neural_sdf training_recipe)
   add_executable(fuzz_${t} fuzz_${t}.cpp)
   target_link_libraries(fuzz_${t} PRIVATE surfsup_options surfsup::design)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The training recipe's reader lives in the CLI (apps/), which is no library: compiled in.
+target_sources(fuzz_training_recipe PRIVATE ${PROJECT_SOURCE_DIR}/apps/training_recipe.cpp)
+target_link_libraries(fuzz_training_recipe PRIVATE surfsup::model)
