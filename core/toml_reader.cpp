@@ -154,6 +154,16 @@ std::vector<TomlReader> TomlReader::subs(std::string_view key) const {
 }
 
 double TomlReader::number_or(std::string_view key, double dflt) const { return has(key) ? number(key) : dflt; }
+double TomlReader::number_in(std::string_view key, double dflt, double lo, double hi) const {
+  const double v = number_or(key, dflt);
+  check_range(key, v, lo, hi);
+  return v;
+}
+std::int64_t TomlReader::integer_in(std::string_view key, std::int64_t dflt, double lo, double hi) const {
+  const std::int64_t v = integer_or(key, dflt);
+  check_range(key, static_cast<double>(v), lo, hi);
+  return v;
+}
 std::int64_t TomlReader::integer_or(std::string_view key, std::int64_t dflt) const {
   return has(key) ? integer(key) : dflt;
 }

@@ -49,6 +49,11 @@ class TomlReader {
   std::string string_or(std::string_view key, const std::string& dflt) const;
   bool boolean_or(std::string_view key, bool dflt) const;
 
+  // Optional values that must lie in [lo, hi] (Error naming the key and the range otherwise);
+  // the default when the key is absent.
+  double number_in(std::string_view key, double dflt, double lo, double hi) const;
+  std::int64_t integer_in(std::string_view key, std::int64_t dflt, double lo, double hi) const;
+
   // Throws Error if `v` is outside [lo, hi], naming the key and the range.
   void check_range(std::string_view key, double v, double lo, double hi) const;
   // Throws Error naming the first key not in `allowed`, and listing the allowed ones.

@@ -98,18 +98,15 @@ void parse_scene(const TomlReader& root, Problem& p) {
   const std::int64_t steps = s.integer("steps");
   s.check_range("steps", static_cast<double>(steps), 1, 100000);
   sc.steps = static_cast<int>(steps);
-  sc.dt = s.number_or("dt", sc.dt);
-  s.check_range("dt", sc.dt, 1e-5, 1.0);
-  sc.particle_radius = s.number_or("particle_radius", sc.particle_radius);
-  s.check_range("particle_radius", sc.particle_radius, 1e-4, 1.0);
+  sc.dt = s.number_in("dt", sc.dt, 1e-5, 1.0);
+  sc.particle_radius = s.number_in("particle_radius", sc.particle_radius, 1e-4, 1.0);
 
   const std::int64_t ensemble = s.integer_or("ensemble", 1);
   s.check_range("ensemble", static_cast<double>(ensemble), 1, 1024);
   sc.ensemble = static_cast<int>(ensemble);
   // A fifth of a radius: the copies' lattices stay lattices (spacing 2r), yet after an impact the
   // chaotic splash differs between them (what the average is for).
-  sc.ensemble_jitter = s.number_or("ensemble_jitter", 0.2 * sc.particle_radius);
-  s.check_range("ensemble_jitter", sc.ensemble_jitter, 0.0, sc.particle_radius);
+  sc.ensemble_jitter = s.number_in("ensemble_jitter", 0.2 * sc.particle_radius, 0.0, sc.particle_radius);
   sc.ensemble_seed = static_cast<std::uint64_t>(p.seed);
 
   if (s.has("fluid") == s.has("particles"))
@@ -159,8 +156,7 @@ void parse_scene(const TomlReader& root, Problem& p) {
   if (s.has("sph")) {
     const TomlReader g = s.sub("sph");
     g.allow_only({"viscosity", "artificial_viscosity", "cfl", "max_density_error", "max_divergence_error", "gravity", "map_spacing"});
-    st.map_spacing = g.number_or("map_spacing", st.map_spacing);
-    g.check_range("map_spacing", st.map_spacing, 0.0, 1.0);
+    st.map_spacing = g.number_in("map_spacing", st.map_spacing, 0.0, 1.0);
     sph::read_solver_tolerances(g, st);
   }
   sph::check_container_width(c, sc.container, st);
@@ -290,8 +286,7 @@ void parse_optimizer(const TomlReader& root, Problem& p) {
   const std::int64_t me = o.integer_or("max_evaluations", 0);
   o.check_range("max_evaluations", static_cast<double>(me), 0, 1e7);
   os.max_evaluations = static_cast<int>(me);
-  os.max_seconds = o.number_or("max_seconds", 0.0);
-  o.check_range("max_seconds", os.max_seconds, 0.0, 1e7);
+  os.max_seconds = o.number_in("max_seconds", 0.0, 0.0, 1e7);
   const std::string pol = o.string_or("on_failure", "backtrack");
   if (pol == "backtrack") os.on_failure = FailurePolicy::kBacktrack;
   else if (pol == "penalty") os.on_failure = FailurePolicy::kPenalty;
@@ -364,10 +359,8 @@ void parse_output(const TomlReader& root, Problem& p) {
   o.vtk = t.boolean_or("vtk", o.vtk);
   o.png = t.boolean_or("png", o.png);
   o.verify_sph = t.boolean_or("verify_sph", o.verify_sph);
-  o.png_frames = static_cast<int>(t.integer_or("png_frames", o.png_frames));
-  t.check_range("png_frames", o.png_frames, 1, 100);
-  o.mesh_resolution = static_cast<int>(t.integer_or("mesh_resolution", o.mesh_resolution));
-  t.check_range("mesh_resolution", o.mesh_resolution, 8, 1024);
+  o.png_frames = static_cast<int>(t.integer_in("png_frames", o.png_frames, 1, 100));
+  o.mesh_resolution = static_cast<int>(t.integer_in("mesh_resolution", o.mesh_resolution, 8, 1024));
   if (t.has("metrics"))
     for (const TomlReader& m : t.subs("metrics")) {
       if (m.has("weight")) m.fail_at("weight", "a metric has no weight");

@@ -139,8 +139,7 @@ DatasetRecipe parse_recipe(const fs::path& path) {
   R.seed = static_cast<std::uint64_t>(d.integer("seed"));
   R.frames = static_cast<int>(d.integer("frames"));
   d.check_range("frames", R.frames, 1, 100000);
-  R.radius = d.number_or("particle_radius", 0.025);
-  d.check_range("particle_radius", R.radius, 1e-3, 0.1);
+  R.radius = d.number_in("particle_radius", 0.025, 1e-3, 0.1);
   const TomlReader sp = d.sub("splits");
   for (const char* s : {"train", "valid", "test"})
     if (sp.has(s)) {

@@ -60,16 +60,11 @@ FluidBlock parse_fluid_block(const TomlReader& b, double particle_radius, const 
 }
 
 void read_solver_tolerances(const TomlReader& t, SolverSettings& st) {
-  st.xsph = t.number_or("viscosity", st.xsph);
-  t.check_range("viscosity", st.xsph, 0.0, 1.0);
-  st.artificial_viscosity = t.number_or("artificial_viscosity", st.artificial_viscosity);
-  t.check_range("artificial_viscosity", st.artificial_viscosity, 0.0, 100.0);
-  st.cfl = t.number_or("cfl", st.cfl);
-  t.check_range("cfl", st.cfl, 0.01, 1.0);
-  st.max_density_error = t.number_or("max_density_error", st.max_density_error);
-  t.check_range("max_density_error", st.max_density_error, 1e-7, 0.1);
-  st.max_divergence_error = t.number_or("max_divergence_error", st.max_divergence_error);
-  t.check_range("max_divergence_error", st.max_divergence_error, 1e-7, 0.1);
+  st.xsph = t.number_in("viscosity", st.xsph, 0.0, 1.0);
+  st.artificial_viscosity = t.number_in("artificial_viscosity", st.artificial_viscosity, 0.0, 100.0);
+  st.cfl = t.number_in("cfl", st.cfl, 0.01, 1.0);
+  st.max_density_error = t.number_in("max_density_error", st.max_density_error, 1e-7, 0.1);
+  st.max_divergence_error = t.number_in("max_divergence_error", st.max_divergence_error, 1e-7, 0.1);
   if (t.has("gravity")) st.gravity = vec3(t, "gravity");
 }
 
@@ -117,13 +112,11 @@ Scene parse_scene(const toml::table& doc, const std::string& file) {
   SolverSettings& st = s.settings;
   s.duration = sim.number("duration");
   sim.check_range("duration", s.duration, 0.0, 1e6);
-  st.frame_dt = sim.number_or("dt", st.frame_dt);
-  sim.check_range("dt", st.frame_dt, 1e-5, 1.0);
+  st.frame_dt = sim.number_in("dt", st.frame_dt, 1e-5, 1.0);
   const double frames = s.duration / st.frame_dt;
   if (std::abs(frames - std::round(frames)) > 1e-9 * std::max(1.0, frames) || std::round(frames) < 1)
     sim.fail_at("duration", fmt::format("{} s is not a whole number (>= 1) of frames of dt = {} s", s.duration, st.frame_dt));
-  st.particle_radius = sim.number_or("particle_radius", st.particle_radius);
-  sim.check_range("particle_radius", st.particle_radius, 1e-4, 1.0);
+  st.particle_radius = sim.number_in("particle_radius", st.particle_radius, 1e-4, 1.0);
   read_solver_tolerances(sim, st);
   s.seed = sim.integer_or("seed", 0);
   st.min_dt = std::min(st.min_dt, 0.5 * st.frame_dt);
@@ -142,10 +135,8 @@ Scene parse_scene(const toml::table& doc, const std::string& file) {
   if (root.has("output")) {
     const TomlReader o = root.sub("output");
     o.allow_only({"png_every", "vtk_every", "png_size"});
-    s.output.png_every = static_cast<int>(o.integer_or("png_every", s.output.png_every));
-    o.check_range("png_every", s.output.png_every, 1, 1e6);
-    s.output.vtk_every = static_cast<int>(o.integer_or("vtk_every", s.output.vtk_every));
-    o.check_range("vtk_every", s.output.vtk_every, 1, 1e6);
+    s.output.png_every = static_cast<int>(o.integer_in("png_every", s.output.png_every, 1, 1e6));
+    s.output.vtk_every = static_cast<int>(o.integer_in("vtk_every", s.output.vtk_every, 1, 1e6));
     if (o.has("png_size")) {
       const std::vector<double> sz = o.numbers("png_size", 2);
       o.check_range("png_size", sz[0], 16, 8192);
