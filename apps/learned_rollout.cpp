@@ -75,6 +75,17 @@ void check_model_matches(const model::ModelConfig& c, double dt, double particle
          c.features.container_lo[2], c.features.container_hi[0], c.features.container_hi[1], c.features.container_hi[2]);
 }
 
+model::Model<float> hosted_in_container(const model::Model<float>& model, const Eigen::Vector3d& lo,
+                                        const Eigen::Vector3d& hi, int surface_particles) {
+  model::ModelConfig c = model.config();
+  c.features.container_lo = lo;
+  c.features.container_hi = hi;
+  if (surface_particles > 0) c.surface_particles = surface_particles;
+  model::Model<float> out(c);
+  out.params() = model.params();
+  return out;
+}
+
 LearnedRollout rollout_from_trajectory(const model::Model<float>& m, const sph::Trajectory& truth, int steps,
                                        const model::RolloutOptions& options) {
   const int K = m.config().features.num_velocities;

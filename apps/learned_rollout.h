@@ -37,6 +37,13 @@ void check_model_matches(const model::ModelConfig& config, double dt, double par
                          const Eigen::Vector3d& container_lo, const Eigen::Vector3d& container_hi,
                          const std::string& what);
 
+// The same weights with the container of the wall features (and of the baseline's surface
+// sampling and the leave check) set to [lo, hi], and, if surface_particles > 0, that many baseline
+// surface particles: a model runs in a box it was not trained in. Sound because every wall feature
+// saturates at R (model/features.h): a particle farther than R from the walls sees no wall, in any box.
+model::Model<float> hosted_in_container(const model::Model<float>& model, const Eigen::Vector3d& lo,
+                                        const Eigen::Vector3d& hi, int surface_particles);
+
 // From the first num_velocities + 1 frames of `truth`, `steps` steps (-1: to the trajectory's
 // end); metrics compare every predicted frame with the true one (alpha = the model's R).
 LearnedRollout rollout_from_trajectory(const model::Model<float>& model, const sph::Trajectory& truth, int steps,

@@ -1,5 +1,5 @@
 // surfsup rollout --model M.h5 (--scene S.toml | --data T.h5) [--steps N] -o out.h5 [--vtk DIR]
-// [--png DIR] [--png-every K] [--project]: a learned rollout (model/rollout.h), written in the
+// [--png DIR] [--png-every K] [--project] [--scene-container] [--surface-particles N]: a learned rollout (model/rollout.h), written in the
 // trajectory layout of the SPH output (sph/trajectory.h; attribute solver names the model). From
 // a trajectory, the first num_velocities + 1 frames seed it and the metrics against the rest are
 // printed; PNG frames then show the prediction (left) next to the ground truth (right).
@@ -22,8 +22,8 @@ namespace {
 
 struct Args {
   std::string model, scene, data, out, vtk, png;
-  int steps = -1, png_every = 10;
-  bool project = false;
+  int steps = -1, png_every = 10, surface_particles = 0;
+  bool project = false, scene_container = false;
 };
 
 model::Positions frame_positions(const io::Tensor3f& x, int f) {
@@ -84,7 +84,15 @@ void print_failed_particle(const LearnedRollout& r, const model::ModelConfig& co
 
 void run(const Args& a) {
   if (a.scene.empty() == a.data.empty()) fail("give exactly one of --scene and --data");
-  const model::Model<float> m = model::load_model(a.model);
+  model::Model<float> m = model::load_model(a.model);
+  if (a.surface_particles > 0 && m.config().features.mode != model::FeatureMode::kGnsBaseline)
+    fail("--surface-particles: {} is not a GNS baseline model", a.model);
+  // With --scene-container the model runs in the input's box (hosted_in_container).
+  const auto host = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    if (a.scene_container || a.surface_particles > 0)
+      m = hosted_in_container(m, a.scene_container ? lo : m.config().features.container_lo,
+                              a.scene_container ? hi : m.config().features.container_hi, a.surface_particles);
+  };
   model::RolloutOptions opt;
   opt.simulator.project = a.project;
   LearnedRollout r;
@@ -94,12 +102,14 @@ void run(const Args& a) {
     truth = sph::read_trajectory(a.data);
     lo = truth->container_min;
     hi = truth->container_max;
+    host(lo, hi);
     check_model_matches(m.config(), truth->settings.frame_dt, truth->settings.particle_radius, lo, hi, a.data);
     r = rollout_from_trajectory(m, *truth, a.steps, opt);
   } else {
     const sph::Scene scene = sph::load_scene(a.scene);
     lo = scene.container.lo;
     hi = scene.container.hi;
+    host(lo, hi);
     check_model_matches(m.config(), scene.settings.frame_dt, scene.settings.particle_radius, lo, hi, a.scene);
     r = rollout_from_scene(m, scene, a.steps, opt);
   }
@@ -172,6 +182,12 @@ void add_rollout_command(CLI::App& app) {
   cmd->add_option("--png", a->png, "folder for PNG pictures (prediction | ground truth)");
   cmd->add_option("--png-every", a->png_every, "frame stride of the pictures")->check(CLI::Range(1, 100000));
   cmd->add_flag("--project", a->project, "zero-penetration projection after each step");
+  cmd->add_flag("--scene-container", a->scene_container,
+                "run in the scene's (or trajectory's) container even if the model was trained in another: its wall "
+                "features see walls only within R");
+  cmd->add_option("--surface-particles", a->surface_particles,
+                  "GNS baseline: sample this many surface particles instead of the model's count")
+      ->check(CLI::Range(1, 100000000));
   cmd->callback([a] { run(*a); });
 }
 

@@ -63,6 +63,19 @@ add_test(NAME cli.rollout_prints_the_failed_particle
 set_tests_properties(cli.rollout_prints_the_failed_particle PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
                      ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "status left_container at step [0-9]+ \\(particle [0-9]+, .*\nparticle [0-9]+ before it failed \\(frame: position m \\| velocity m/s \\| acceleration in g \\| neighbours within R = 0.11 m; frames before 0 are the history a scene's velocities imply\\):\n +-5: \\( *0\\.[0-9]+, .*\\| \\( +-, +-, +-\\) \\|")
+# A model trained in one box runs in a larger room only when asked (--scene-container).
+add_test(NAME cli.rollout_refuses_another_container
+         COMMAND surfsup rollout --model build/tmp/tiny-model.h5 --scene ${CMAKE_CURRENT_SOURCE_DIR}/big_room_scene.toml -o big_room.h5
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.rollout_refuses_another_container PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
+                     PASS_REGULAR_EXPRESSION "error: .*big_room_scene.toml: container \\[-1, -0.5, 0\\] - \\[2, 1.5, 1.5\\], but the model.s wall features assume")
+add_test(NAME cli.rollout_in_the_scene_container
+         COMMAND surfsup rollout --model build/tmp/tiny-model.h5 --scene ${CMAKE_CURRENT_SOURCE_DIR}/big_room_scene.toml
+                 --scene-container -o big_room.h5
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.rollout_in_the_scene_container PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
+                     ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "big_room.h5: 10 steps, status ok")
 add_test(NAME cli.tiny_probe COMMAND surfsup probe --model build/tmp/tiny-model.h5 --speeds 1,5 --distances 0.1,0,-0.05
          WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.tiny_probe PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
