@@ -7,7 +7,6 @@
 #include "sdf/surface_toml.h"
 
 namespace surfsup::apps {
-namespace {
 
 model::Positions frame_of(const io::Tensor3f& x, int f) {
   const auto n = static_cast<Eigen::Index>(x.dims[1]);
@@ -17,6 +16,8 @@ model::Positions frame_of(const io::Tensor3f& x, int f) {
     for (int d = 0; d < 3; ++d) p(i, d) = src[i * 3 + d];
   return p;
 }
+
+namespace {
 
 bool close(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
 

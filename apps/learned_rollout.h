@@ -32,6 +32,9 @@ struct LearnedRollout {
   double mean_nodes = 0.0, mean_edges = 0.0;
 };
 
+// Frame f of a [frames, N, 3] position tensor (a trajectory's positions) as an N x 3 matrix.
+model::Positions frame_of(const io::Tensor3f& positions, int f);
+
 // Errors unless the model was trained for this frame spacing, particle radius and container.
 void check_model_matches(const model::ModelConfig& config, double dt, double particle_radius,
                          const Eigen::Vector3d& container_lo, const Eigen::Vector3d& container_hi,

@@ -26,14 +26,6 @@ struct Args {
   bool project = false, scene_container = false;
 };
 
-model::Positions frame_positions(const io::Tensor3f& x, int f) {
-  const auto n = static_cast<Eigen::Index>(x.dims[1]);
-  model::Positions p(n, 3);
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (int d = 0; d < 3; ++d) p(i, d) = x.data[(static_cast<std::size_t>(f) * x.dims[1] + i) * 3 + d];
-  return p;
-}
-
 io::Image side_by_side(const io::Image& a, const io::Image& b) {
   io::Image out(a.width + b.width, std::max(a.height, b.height), {255, 255, 255});
   for (int y = 0; y < a.height; ++y)
@@ -75,7 +67,7 @@ void print_failed_particle(const LearnedRollout& r, const model::ModelConfig& co
     fmt::print("  {:4d}: {} | {} | {} | {:2d}", p.frame, vec(p.position, 1.0, 7, 4), vec(p.velocity, 1.0, 6, 2),
                vec(p.acceleration, 1.0 / g, 6, 1), p.neighbours);
     if (truth && p.frame < truth->num_frames()) {
-      const model::Positions x = frame_positions(truth->positions, p.frame);
+      const model::Positions x = frame_of(truth->positions, p.frame);
       fmt::print(" | ({:6.3f}, {:6.3f}, {:6.3f})", x(i, 0), x(i, 1), x(i, 2));
     }
     fmt::print("\n");
@@ -141,7 +133,7 @@ void run(const Args& a) {
     std::vector<std::pair<double, std::string>> list;
     for (int f = 0; f < frames; ++f) {
       const std::string name = fmt::format("frame_{:05d}.vtp", f);
-      io::write_vtp_points(fs::path(a.vtk) / name, frame_positions(out.positions, f), {});
+      io::write_vtp_points(fs::path(a.vtk) / name, frame_of(out.positions, f), {});
       list.emplace_back(out.times[static_cast<std::size_t>(f)], name);
     }
     io::write_pvd(fs::path(a.vtk) / "rollout.pvd", list);
@@ -155,11 +147,11 @@ void run(const Args& a) {
     ro.frame = {lo, hi};
     ro.particle_radius = m.config().particle_radius;
     for (int f = 0; f < frames; f += a.png_every) {
-      const model::Positions p = frame_positions(out.positions, f);
+      const model::Positions p = frame_of(out.positions, f);
       ro.particles = &p;
       io::Image img = sdf::render(*shown, ro);
       if (truth && f < truth->num_frames()) {
-        const model::Positions q = frame_positions(truth->positions, f);
+        const model::Positions q = frame_of(truth->positions, f);
         ro.particles = &q;
         img = side_by_side(img, sdf::render(*shown, ro));
       }

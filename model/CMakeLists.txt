@@ -7,6 +7,7 @@ surfsup_add_module(model
     metrics.cpp
     free_flight.cpp
     free_fall_window.cpp
+    free_fall_response.cpp
     particle_track.cpp
     gnn.cpp
     radius_graph.cpp

@@ -76,6 +76,11 @@ add_test(NAME cli.rollout_in_the_scene_container
 set_tests_properties(cli.rollout_in_the_scene_container PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
                      ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "big_room.h5: 10 steps, status ok")
+add_test(NAME cli.tiny_free_fall COMMAND surfsup free-fall --model build/tmp/tiny-model.h5 --set data/tiny:test --min-window 3
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.tiny_free_fall PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
+                     ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "\\| scene \\| window \\| truth \\| one step \\| with noise \\| configuration c \\| history k \\| fixed point c / \\(1 - k\\) \\| rollout \\|.*(\\| mean of [0-9]+ \\||no scene of the first)")
 add_test(NAME cli.tiny_probe COMMAND surfsup probe --model build/tmp/tiny-model.h5 --speeds 1,5 --distances 0.1,0,-0.05
          WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.tiny_probe PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model

@@ -8,6 +8,7 @@ surfsup_add_test(surfsup_model_tests
     metrics_test.cpp
     free_flight_test.cpp
     free_fall_window_test.cpp
+    free_fall_response_test.cpp
     particle_track_test.cpp
     inward_loss_test.cpp
   DEPS surfsup::model)

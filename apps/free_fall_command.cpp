@@ -1,0 +1,102 @@
+// surfsup free-fall --model M.h5 --set DIR:split [--scenes N] [--noise S] [--min-window F]: how a
+// model falls (model/free_fall_response.h), per scene of a data set whose truth has a free-fall
+// window of at least F frames: one step from the truth's history, the same with the training's
+// noise, the part c it takes from the configuration and k from the history, the fixed point
+// c / (1 - k) its rollout tends to, and its rollout; in g (the truth: 1). The measurement behind
+// results/models/README.md ("Why the rollout's fall swings").
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "apps/commands.h"
+#include "apps/learned_rollout.h"
+#include "apps/training_data.h"
+#include "core/error.h"
+#include "model/checkpoint.h"
+#include "model/free_fall_response.h"
+#include "sph/trajectory.h"
+
+namespace surfsup::apps {
+namespace fs = std::filesystem;
+namespace {
+
+struct Args {
+  std::string model, set;
+  int scenes = 20, min_window = 10;
+  double noise = 1e-4;
+};
+
+void run(const Args& a) {
+  const model::Model<float> m = model::load_model(a.model);
+  const auto colon = a.set.rfind(':');
+  if (colon == std::string::npos) fail("--set: '{}' is not DIR:split (e.g. data/primshapes:train)", a.set);
+  const DatasetIndex index = read_dataset_index(a.set.substr(0, colon));
+  const std::string split = a.set.substr(colon + 1);
+  const auto& files = index.split(split);
+  const int n = std::min<int>(a.scenes, static_cast<int>(files.size()));
+  const bool baseline = m.config().features.mode == model::FeatureMode::kGnsBaseline;
+  fmt::print("{} on {} ({} scenes of {}; free-fall windows of at least {} frames; noise {} m per frame), in g:\n\n",
+             fs::path(a.model).filename().string(), a.set, n, files.size(), a.min_window, a.noise);
+  fmt::print("| scene | window | truth | one step | with noise | configuration c | history k | fixed point c / (1 - k) | rollout |\n");
+  fmt::print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  model::FreeFallResponse sum;
+  int counted = 0, stopped = 0;
+  for (int s = 0; s < n; ++s) {
+    const fs::path file = index.dir / files[static_cast<std::size_t>(s)];
+    const sph::Trajectory t = sph::read_trajectory(file);
+    check_model_matches(m.config(), t.settings.frame_dt, t.settings.particle_radius, t.container_min, t.container_max,
+                        file.string());
+    std::vector<model::Positions> frames;
+    for (int f = 0; f < t.num_frames(); ++f) frames.push_back(frame_of(t.positions, f));
+    const auto surface = t.surface();
+    std::optional<model::Positions> particles;
+    if (baseline)
+      particles = sample_surface_particles(*surface, m.config().features.container_lo, m.config().features.container_hi,
+                                           m.config().surface_particles, 1);
+    const model::FreeFallResponse r =
+        model::free_fall_response(m, frames, surface.get(), particles ? &*particles : nullptr, t.container_min,
+                                  t.container_max, t.settings.gravity, a.noise, 7 + static_cast<std::uint64_t>(s),
+                                  a.min_window);
+    if (r.window == 0) continue;
+    fmt::print("| {} | {} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.2f} | {} |\n", s, r.window, r.truth,
+               r.one_step, r.noisy, r.configuration, r.history(), r.fixed_point(),
+               std::isnan(r.rollout) ? std::string("stopped") : fmt::format("{:.3f}", r.rollout));
+    ++counted;
+    sum.truth += r.truth;
+    sum.one_step += r.one_step;
+    sum.noisy += r.noisy;
+    sum.configuration += r.configuration;
+    if (std::isnan(r.rollout)) ++stopped;
+    else sum.rollout += r.rollout;
+  }
+  if (counted == 0) {
+    fmt::print("\nno scene of the first {} has a free-fall window of {} frames or more\n", n, a.min_window);
+    return;
+  }
+  const double c = counted;
+  model::FreeFallResponse mean{0, sum.truth / c, sum.one_step / c, sum.noisy / c, sum.configuration / c,
+                               counted > stopped ? sum.rollout / (counted - stopped) : std::nan("")};
+  fmt::print("| mean of {} | | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.2f} | {:.3f}{} |\n", counted, mean.truth,
+             mean.one_step, mean.noisy, mean.configuration, mean.history(), mean.fixed_point(), mean.rollout,
+             stopped ? fmt::format(" ({} stopped)", stopped) : "");
+}
+
+}  // namespace
+
+void add_free_fall_command(CLI::App& app) {
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "free-fall", "How a model falls: one step, the parts from configuration and history, the rollout's fixed point");
+  cmd->add_option("--model", a->model, "model checkpoint (HDF5)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--set", a->set, "DIR:split, e.g. data/primshapes:train")->required();
+  cmd->add_option("--scenes", a->scenes, "the first N scenes of the split")->capture_default_str()->check(CLI::Range(1, 1000000));
+  cmd->add_option("--noise", a->noise, "random-walk noise of the 'with noise' column (m per frame)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--min-window", a->min_window, "scenes whose free-fall window is shorter are left out (frames)")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 100000));
+  cmd->callback([a] { run(*a); });
+}
+
+}  // namespace surfsup::apps

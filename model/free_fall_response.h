@@ -1,0 +1,47 @@
+#pragma once
+// How a model falls, one step against its rollout (issue "Learned simulator v2", item 3;
+// results/models/README.md, "Why the rollout's fall swings"). Over a trajectory's free-fall window
+// (model/free_fall_window.h), in units of g, the centre-of-mass acceleration along g of
+//   one_step:       one step from the truth's own history at every frame of the window (no noise)
+//   noisy:          the same with the training's random-walk noise (model/training.h)
+//   configuration:  the same current positions and velocity with a history that shows no
+//                   acceleration (constant velocity): the part c the step takes from the
+//                   configuration; k = one_step - configuration is the part it takes from the
+//                   history's acceleration (the truth's history shows 1 g)
+//   rollout:        the model's own rollout over the window from its first num_velocities + 1
+//                   frames (least-squares fit, as free_fall_stats)
+// A step that answers a history acceleration a_h with c + k a_h falls at c + k in one step and
+// converges to c / (1 - k) in a rollout; with one velocity (num_velocities = 1) k = 0.
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "model/model.h"
+#include "model/radius_graph.h"
+#include "sdf/sdf.h"
+
+namespace surfsup::model {
+
+struct FreeFallResponse {
+  int window = 0;             // frames 0..window of the free-fall window (0: no window)
+  double truth = 0;           // the truth's acceleration over the window, in g
+  double one_step = 0, noisy = 0, configuration = 0;
+  double rollout = 0;         // NaN if the rollout stopped before the window's end
+  double history() const { return one_step - configuration; }  // k
+  // c / (1 - k); NaN when k = 1.
+  double fixed_point() const;
+};
+
+// `frames`: the whole trajectory (frame 0 first, N x 3 each); the window starts at frame
+// num_velocities. surface may be null (SURFSUP only: no solid); surface_particles for the GNS
+// baseline (null otherwise). The noise uses `noise_std` (m per frame) and `seed`. Returns window 0
+// (and nothing else) when the window holds fewer than min_window frames. Throws Error on a
+// trajectory shorter than num_velocities + 3 frames.
+FreeFallResponse free_fall_response(const Model<float>& model, const std::vector<Positions>& frames,
+                                    const sdf::Sdf* surface, const Positions* surface_particles,
+                                    const Eigen::Vector3d& container_lo, const Eigen::Vector3d& container_hi,
+                                    const Eigen::Vector3d& gravity, double noise_std, std::uint64_t seed,
+                                    int min_window = 10);
+
+}  // namespace surfsup::model

@@ -1,0 +1,88 @@
+// model/free_fall_response.h: a model whose step is exactly the ballistic acceleration (zero
+// weights, the decoder bias = g) falls at 1 g in one step, in its rollout and from the
+// configuration alone (k = 0), whatever its history; windows too short are left out.
+#include "model/free_fall_response.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "model/model.h"
+
+namespace surfsup::model {
+namespace {
+
+ModelConfig config() {
+  ModelConfig c;
+  c.features.radius = 0.09;
+  c.features.container_lo = Eigen::Vector3d::Zero();
+  c.features.container_hi = Eigen::Vector3d::Ones();
+  c.features.vel_std = Eigen::Vector3d::Constant(2e-3);
+  c.acc_std = Eigen::Vector3d::Constant(1e-4);
+  c.gnn = GnnConfig::small(FeatureBuilder(c.features).node_dim());
+  c.gnn.latent = 8;
+  c.gnn.message_passing = 1;
+  return c;
+}
+
+// A 3 x 3 x 3 lattice falling freely from rest, far from the walls: `frames` frames.
+std::vector<Positions> ballistic(int frames, double g_frame) {
+  std::vector<Positions> out;
+  for (int f = 0; f < frames; ++f) {
+    Positions p(27, 3);
+    for (int i = 0; i < 27; ++i)
+      p.row(i) << 0.4 + 0.04 * (i % 3), 0.4 + 0.04 * ((i / 3) % 3), 0.6 + 0.04 * (i / 9) + 0.5 * g_frame * f * f;
+    out.push_back(p);
+  }
+  return out;
+}
+
+TEST(FreeFallResponse, AModelThatReturnsGFallsAtOneGEverywhere) {
+  const ModelConfig c = config();
+  Model<float> m(c);
+  const Eigen::Vector3d gravity(0, 0, -9.81);
+  const double g_frame = gravity.z() * c.dt * c.dt;
+  const Eigen::Vector3d a = m.normalize_acceleration(Eigen::Vector3d(0, 0, g_frame));
+  const Eigen::Index bias = m.params().index_of("decoder/linear_" + std::to_string(c.gnn.mlp_hidden_layers) + "/b");
+  for (int d = 0; d < 3; ++d) m.params().view(bias)(0, d) = static_cast<float>(a[d]);
+  const auto frames = ballistic(40, g_frame);
+  const FreeFallResponse r =
+      free_fall_response(m, frames, nullptr, nullptr, c.features.container_lo, c.features.container_hi, gravity, 1e-4, 3);
+  EXPECT_EQ(r.window, 40 - 1 - c.features.num_velocities);
+  EXPECT_NEAR(r.truth, 1.0, 1e-6);
+  // Float storage of the output is the only error.
+  EXPECT_NEAR(r.one_step, 1.0, 1e-4);
+  EXPECT_NEAR(r.noisy, 1.0, 1e-4);
+  EXPECT_NEAR(r.configuration, 1.0, 1e-4);
+  EXPECT_NEAR(r.history(), 0.0, 1e-4);
+  EXPECT_NEAR(r.fixed_point(), 1.0, 1e-3);
+  EXPECT_NEAR(r.rollout, 1.0, 1e-3);
+  // A model that returns 0.6 g: c = 0.6, k = 0, and its rollout falls at 0.6 g too.
+  const Eigen::Vector3d a6 = m.normalize_acceleration(Eigen::Vector3d(0, 0, 0.6 * g_frame));
+  for (int d = 0; d < 3; ++d) m.params().view(bias)(0, d) = static_cast<float>(a6[d]);
+  const FreeFallResponse r6 =
+      free_fall_response(m, frames, nullptr, nullptr, c.features.container_lo, c.features.container_hi, gravity, 1e-4, 3);
+  EXPECT_NEAR(r6.one_step, 0.6, 1e-4);
+  EXPECT_NEAR(r6.history(), 0.0, 1e-4);
+  EXPECT_NEAR(r6.rollout, 0.6, 1e-3);
+}
+
+TEST(FreeFallResponse, ShortWindowsAreLeftOutAndShortTrajectoriesRefused) {
+  const ModelConfig c = config();
+  const Model<float> m(c);
+  const Eigen::Vector3d gravity(0, 0, -9.81);
+  const auto frames = ballistic(14, gravity.z() * c.dt * c.dt);  // a window of 8 frames
+  EXPECT_EQ(free_fall_response(m, frames, nullptr, nullptr, c.features.container_lo, c.features.container_hi, gravity,
+                               1e-4, 3, 10)
+                .window,
+            0);
+  EXPECT_EQ(free_fall_response(m, frames, nullptr, nullptr, c.features.container_lo, c.features.container_hi, gravity,
+                               1e-4, 3, 5)
+                .window,
+            8);
+  EXPECT_THROW(free_fall_response(m, ballistic(7, -2e-4), nullptr, nullptr, c.features.container_lo,
+                                  c.features.container_hi, gravity, 1e-4, 3),
+               Error);
+}
+
+}  // namespace
+}  // namespace surfsup::model
