@@ -144,6 +144,12 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     state.elapsed_s = elapsed;
     if (!cluster::is_root()) return;
     model::save_checkpoint(r.checkpoint, net, &state);
+    if (trainer.average_weights().size() > 0) {
+      // The weights' moving average as a model file of its own (rollout, evaluate, design read it).
+      model::Model<float> average = net;
+      average.params().values() = trainer.average_weights();
+      model::save_checkpoint(fs::path(r.checkpoint).replace_extension(".ema.h5"), average);
+    }
     draw();
   };
   // A stop signal reaches the ranks of an MPI job at different steps: they stop together at the

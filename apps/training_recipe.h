@@ -37,6 +37,8 @@
 //                                      #   (model/training.h; 1: the one-step loss)
 //   initial_weights = ""               # a new run starts from this checkpoint's weights and
 //                                      #   normalisation (same structure; fresh optimiser, step 0)
+//   ema_decay = 0.0                    # d in [0, 1): keep the weights' moving average and write it
+//                                      #   beside each checkpoint as <stem>.ema.h5 (0: off)
 //   clip_norm = 0.0                    # gradient clipping (0: off)
 //   validation_samples = 64
 //   validate_every = 1000              # steps

@@ -130,6 +130,11 @@ void save_checkpoint(const std::filesystem::path& path, const Model<float>& mode
       g.write("adam_m", t.adam_m);
       g.write("adam_v", t.adam_v);
     }
+    if (t.ema.size() > 0) {
+      if (t.ema.size() != p.size())
+        fail("{}: the weights' average has {} values for {} parameters", path.string(), t.ema.size(), p.size());
+      g.write("ema", t.ema);
+    }
     io::Group c = g.create_group("curves");
     c.write("train_step", t.train_step);
     c.write("train_loss", t.train_loss);
@@ -190,6 +195,11 @@ Checkpoint load_checkpoint(const std::filesystem::path& path) {
       if (t.adam_m.size() != p.size() || t.adam_v.size() != p.size())
         fail("{}: Adam state has {} and {} values for {} parameters", file_name, t.adam_m.size(), t.adam_v.size(),
              p.size());
+    }
+    if (g.has("ema")) {
+      t.ema = g.read<Eigen::VectorXf>("ema");
+      if (t.ema.size() != p.size())
+        fail("{}: the weights' average has {} values for {} parameters", file_name, t.ema.size(), p.size());
     }
     const io::Group c = g.group("curves");
     t.train_step = c.read<std::vector<double>>("train_step");

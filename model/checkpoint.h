@@ -7,7 +7,8 @@
 //   /params/slices       names: string (one per line), rows, cols, offset: int64 [S]
 //   /training            optional; present in training checkpoints:
 //     step (attr), seed (attr), elapsed_s (attr), rng (string: the sampler's engine state),
-//     adam_m, adam_v float32 [P], recipe (string: the training recipe TOML),
+//     adam_m, adam_v float32 [P], ema float32 [P] (optional: the weights' moving average),
+//     recipe (string: the training recipe TOML),
 //     curves/{train_step, train_loss, valid_step, valid_loss} float64
 // A model file for rollout and design needs only /config and /params. Loading checks that the
 // stored slice table is exactly the layout the stored config builds, so a file edited by hand or
@@ -34,6 +35,7 @@ struct TrainingState {
   double elapsed_s = 0.0;       // training wall time so far
   std::string rng;              // std::mt19937_64 state as written by operator<<
   Eigen::VectorXf adam_m, adam_v;  // P each (empty before the first step)
+  Eigen::VectorXf ema;             // P, the weights' exponential moving average (empty: none)
   std::string recipe;           // the recipe TOML text the run was started with
   std::vector<double> train_step, train_loss, valid_step, valid_loss;
 };

@@ -55,6 +55,7 @@ void TrainingSettings::validate() const {
   if (!(alpha >= 0) || !std::isfinite(alpha)) fail("training alpha = {} must be >= 0 (0: the radius)", alpha);
   if (batch_size < 1) fail("training batch_size = {} must be at least 1", batch_size);
   if (rollout_steps < 1) fail("training rollout_steps = {} must be at least 1", rollout_steps);
+  if (!(ema_decay >= 0 && ema_decay < 1)) fail("training ema_decay = {} must be in [0, 1)", ema_decay);
   if (rollout_steps > 1 && inward_lambda != 1.0)
     fail("training inward_lambda = {} works with the one-step loss only (rollout_steps = {})", inward_lambda,
          rollout_steps);
@@ -115,6 +116,7 @@ Trainer::Trainer(Model<float>& model, std::vector<std::shared_ptr<const Training
   }
   const int threads = std::max(1, omp_get_max_threads());
   for (int i = 0; i < threads; ++i) workers_.push_back(std::make_unique<Worker>());
+  if (settings_.ema_decay > 0) ema_ = model_.params().values();
   sample_grads_.assign(static_cast<std::size_t>(settings_.batch_size), model_.params().zeros_like());
   if (!valid_.empty()) {
     std::mt19937_64 vrng(settings_.seed ^ 0x5eedf00dULL);
@@ -386,6 +388,10 @@ double Trainer::step() {
   if (!std::isfinite(loss) || !total.values().allFinite())
     fail("training step {}: the loss or its gradient is not finite (loss {})", adam_.steps(), loss);
   last_grad_norm_ = adam_.step(model_.params().values(), total.values());
+  if (ema_.size() > 0) {
+    const float d = static_cast<float>(settings_.ema_decay);
+    ema_ = d * ema_ + (1.0f - d) * model_.params().values();
+  }
   if (cluster::size() > 1) {
     const auto tf = clock::now();
     if (!cluster::all_equal(parameter_fingerprint(model_)))
@@ -431,6 +437,7 @@ void Trainer::save_state(TrainingState& state) const {
   state.rng = out.str();
   state.adam_m = adam_.m();
   state.adam_v = adam_.v();
+  state.ema = ema_;
 }
 
 void Trainer::restore_state(const TrainingState& state) {
@@ -439,6 +446,12 @@ void Trainer::restore_state(const TrainingState& state) {
   std::istringstream in(state.rng);
   in >> rng_;
   if (in.fail()) fail("resume: the checkpoint's random-number state is unreadable");
+  if (settings_.ema_decay > 0) {
+    if (state.ema.size() > 0 && state.ema.size() != model_.params().size())
+      fail("resume: the checkpoint's weight average has {} values for {} parameters", state.ema.size(),
+           model_.params().size());
+    ema_ = state.ema.size() > 0 ? state.ema : Eigen::VectorXf(model_.params().values());
+  }
   if (state.adam_m.size() == 0 && state.step == 0) return;
   adam_.restore(state.step, state.adam_m, state.adam_v);
 }

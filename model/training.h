@@ -97,6 +97,11 @@ struct TrainingSettings {
   double free_lambda = 1.0;    // loss weight of a free particle: no other node within R, F > alpha,
                                // farther than alpha from every wall (1: no extra weight)
   int rollout_steps = 1;    // S >= 1: steps of the loss (1: the one-step loss)
+  // d in [0, 1): after every step the average w_avg <- d w_avg + (1 - d) w of the weights is kept
+  // (0: off). It does not change the training; it smooths what the batch noise does to the
+  // weights over about 1 / (1 - d) steps (results/models/README.md: the free fall swings
+  // between checkpoints 29 steps apart).
+  double ema_decay = 0.0;
   int batch_size = 2;       // whole graphs per step
   std::uint64_t seed = 1;
   AdamSettings adam;
@@ -136,6 +141,8 @@ class Trainer {
   double validation_loss();
 
   std::int64_t steps() const { return adam_.steps(); }
+  // The weights' moving average (ema_decay > 0; empty otherwise), the model's layout.
+  const Eigen::VectorXf& average_weights() const { return ema_; }
   double last_gradient_norm() const { return last_grad_norm_; }
   // Wall seconds of all step() calls so far in this process; of their MPI transfers (the
   // gradient broadcasts and the fingerprint check); and of waiting, before them, for the slowest
@@ -143,9 +150,11 @@ class Trainer {
   double step_seconds() const { return step_seconds_; }
   double communication_seconds() const { return comm_seconds_; }
   double wait_seconds() const { return wait_seconds_; }
-  // The optimiser and sampler state (weights are the model's); fills step, seed, rng and Adam.
+  // The optimiser and sampler state (weights are the model's); fills step, seed, rng, Adam and
+  // the weights' average.
   void save_state(TrainingState& state) const;
-  // Restores what save_state wrote (same model layout). Throws Error on a mismatch.
+  // Restores what save_state wrote (same model layout). Throws Error on a mismatch. A state
+  // without an average (an older checkpoint) starts it from the current weights.
   void restore_state(const TrainingState& state);
 
   struct Sample {
@@ -183,6 +192,7 @@ class Trainer {
   std::vector<Sample> valid_samples_;
   std::vector<std::unique_ptr<Worker>> workers_;
   std::vector<ad::ParamBuffer<float>> sample_grads_;
+  Eigen::VectorXf ema_;  // empty unless ema_decay > 0
   double last_grad_norm_ = 0.0;
   double step_seconds_ = 0.0, comm_seconds_ = 0.0, wait_seconds_ = 0.0;
 };

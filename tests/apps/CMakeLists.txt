@@ -49,6 +49,13 @@ set_tests_properties(cli.tiny_rollout PROPERTIES LABELS fast FIXTURES_REQUIRED "
 set_tests_properties(cli.tiny_evaluate PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
                      ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "Chamfer surface per frame it counts \\(cm.*\\| tiny \\(test\\) \\| 1 \\| [0-9.]+ \\| [0-9.]+ \\|.*Mean Chamfer by horizon \\(cm per frame; frames 1-50 / 51-100 / 101-200 / 201-end\\).*\\| tiny \\(test\\) \\| 1 \\| [0-9.]+ / [-0-9.]+ / [-0-9.]+ / [-0-9.]+ \\|.*Chamfer surface per frame it counts, by horizon.*Chamfer surface on the scenes every column ran to the end.*Scenes that every column ran to the trajectory's end: tiny [01] of 1\\..*Diverged rollouts.*tiny \\(test\\) \\| 1 \\| [01] / 1 \\| [01] / 1 \\|.*written: ev/table1.md, ev/table1.json")
+# The weights' moving average (ema_decay) is written beside the checkpoint as a model file of its own.
+add_test(NAME cli.train_writes_the_weight_average
+         COMMAND bash -c "sed -e 's#^checkpoint = .*#checkpoint = \"build/tmp/ema-model.h5\"#' -e 's#^seed = 3#seed = 3\\nema_decay = 0.99#' ${PROJECT_SOURCE_DIR}/problems/training/tiny.toml > ema.toml && rm -f build/tmp/ema-model.h5 build/tmp/ema-model.ema.h5 && $<TARGET_FILE:surfsup> train ema.toml --steps 20 && $<TARGET_FILE:surfsup> rollout --model build/tmp/ema-model.ema.h5 --data data/tiny/test/00000.h5 --steps 3 -o ema_rollout.h5"
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.train_writes_the_weight_average PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_data
+                     ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "ema-model.h5: 20 steps in .*ema_rollout.h5: 3 steps, status ok")
 # Limits before work: a training set that does not fit the (claimed) memory is refused before it
 # is loaded, with the estimate.
 add_test(NAME cli.train_refused_over_memory

@@ -399,6 +399,50 @@ TEST(Trainer, MultiStepTrainingLearnsAndIsThreadIndependent) {
   EXPECT_THROW(Trainer(m, scenes(1, 1), {}, bad), Error);
 }
 
+// The weights' moving average: it follows w_avg <- d w_avg + (1 - d) w from the start weights,
+// leaves the training itself unchanged, survives a checkpoint, and starts from the current weights
+// when resuming a checkpoint without one.
+TEST(Trainer, WeightAverageFollowsItsRecursionAndResumes) {
+  omp_set_num_threads(1);
+  const Eigen::VectorXf plain = train_steps(1, 6);
+  Model<float> m(tiny_config());
+  m.init(5);
+  TrainingSettings s = tiny_settings();
+  s.ema_decay = 0.9;
+  Trainer t(m, scenes(3, 1), {}, s);
+  Eigen::VectorXf expected = m.params().values();
+  for (int i = 0; i < 6; ++i) {
+    t.step();
+    expected = 0.9f * expected + 0.1f * m.params().values();
+  }
+  EXPECT_TRUE((m.params().values().array() == plain.array()).all());  // the training is unchanged
+  ASSERT_EQ(t.average_weights().size(), m.params().size());
+  EXPECT_LT((t.average_weights() - expected).cwiseAbs().maxCoeff(), 1e-6f);
+  EXPECT_GT((t.average_weights() - m.params().values()).cwiseAbs().maxCoeff(), 1e-6f);
+
+  const fs::path file = fs::temp_directory_path() / "surfsup_training_test_ema.h5";
+  TrainingState st;
+  t.save_state(st);
+  st.recipe = "test";
+  save_checkpoint(file, m, &st);
+  Checkpoint c = load_checkpoint(file);
+  ASSERT_TRUE(c.training.has_value());
+  EXPECT_TRUE((c.training->ema.array() == t.average_weights().array()).all());
+  Trainer resumed(c.model, scenes(3, 1), {}, s);
+  resumed.restore_state(*c.training);
+  EXPECT_TRUE((resumed.average_weights().array() == t.average_weights().array()).all());
+  c.training->ema.resize(0);  // an older checkpoint: the average starts from its weights
+  Trainer older(c.model, scenes(3, 1), {}, s);
+  older.restore_state(*c.training);
+  EXPECT_TRUE((older.average_weights().array() == c.model.params().values().array()).all());
+  fs::remove(file);
+
+  TrainingSettings bad = tiny_settings();
+  bad.ema_decay = 1.0;
+  EXPECT_THROW(Trainer(m, scenes(1, 1), {}, bad), Error);
+  EXPECT_EQ(Trainer(m, scenes(1, 1), {}, tiny_settings()).average_weights().size(), 0);
+}
+
 // A model file written by hand from `config` attributes with a wrong value (attr "" changes none).
 void write_bad_checkpoint(const fs::path& file, const Model<float>& m, const std::string& attr, std::int64_t value) {
   const fs::path good = file.string() + ".good.h5";
