@@ -117,6 +117,17 @@ Eigen::VectorXf train_steps(int threads, int steps) {
   return m.params().values();
 }
 
+// The trainer's state and the model saved as a training checkpoint at `file`, and read back.
+Checkpoint round_trip(const Trainer& t, const Model<float>& m, const fs::path& file) {
+  TrainingState st;
+  t.save_state(st);
+  st.recipe = "test";
+  save_checkpoint(file, m, &st);
+  Checkpoint c = load_checkpoint(file);
+  EXPECT_TRUE(c.training.has_value());
+  return c;
+}
+
 TEST(Trainer, OneAndTwoThreadsGiveTheSameParametersBitwise) {
   const Eigen::VectorXf a = train_steps(1, 6), b = train_steps(2, 6);
   ASSERT_EQ(a.size(), b.size());
@@ -128,17 +139,11 @@ TEST(Trainer, ResumeFromACheckpointContinuesBitwise) {
   const Eigen::VectorXf straight = train_steps(1, 20);
 
   const fs::path file = fs::temp_directory_path() / "surfsup_training_test_resume.h5";
-  {
-    Model<float> m(tiny_config());
-    m.init(5);
-    Trainer t(m, scenes(3, 1), {}, tiny_settings());
-    for (int i = 0; i < 10; ++i) t.step();
-    TrainingState st;
-    t.save_state(st);
-    st.recipe = "test";
-    save_checkpoint(file, m, &st);
-  }
-  Checkpoint c = load_checkpoint(file);
+  Model<float> m(tiny_config());
+  m.init(5);
+  Trainer first(m, scenes(3, 1), {}, tiny_settings());
+  for (int i = 0; i < 10; ++i) first.step();
+  Checkpoint c = round_trip(first, m, file);
   ASSERT_TRUE(c.training.has_value());
   EXPECT_EQ(c.training->step, 10);
   Trainer t(c.model, scenes(3, 1), {}, tiny_settings());
@@ -421,11 +426,7 @@ TEST(Trainer, WeightAverageFollowsItsRecursionAndResumes) {
   EXPECT_GT((t.average_weights() - m.params().values()).cwiseAbs().maxCoeff(), 1e-6f);
 
   const fs::path file = fs::temp_directory_path() / "surfsup_training_test_ema.h5";
-  TrainingState st;
-  t.save_state(st);
-  st.recipe = "test";
-  save_checkpoint(file, m, &st);
-  Checkpoint c = load_checkpoint(file);
+  Checkpoint c = round_trip(t, m, file);
   ASSERT_TRUE(c.training.has_value());
   EXPECT_TRUE((c.training->ema.array() == t.average_weights().array()).all());
   Trainer resumed(c.model, scenes(3, 1), {}, s);
