@@ -578,6 +578,14 @@ TriangleMesh read_off(const fs::path& path) {
   else if (magic != "OFF") fail("{}:1: not an OFF file (it starts with '{}', expected OFF, COFF, NOFF or CNOFF)", where, magic);
   const long long nv = integer("the vertex count", 0, 100000000), nf = integer("the face count", 0, 100000000);
   integer("the edge count", 0, 1LL << 40);
+  // The counts are checked against what the file holds before anything is allocated (found by
+  // tests/fuzz: a header claiming 33 million vertices asked for 800 MB): a vertex needs 3 values
+  // (more with normals or colours), a face at least its vertex count.
+  const long long per_vertex = 3 + (normals ? 3 : 0) + (colours ? 4 : 0);
+  const long long left = static_cast<long long>(tokens.size() - at);
+  if (nv * per_vertex + nf > left)
+    fail("{}:{}: the header claims {} vertices and {} faces, which need at least {} values, but the file holds {}",
+         where, tokens[at - 1].second, nv, nf, nv * per_vertex + nf, left);
   std::vector<Vec3> vertices(static_cast<std::size_t>(nv));
   for (auto& v : vertices) {
     for (int k = 0; k < 3; ++k) {

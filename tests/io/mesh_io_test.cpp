@@ -255,8 +255,18 @@ TEST(MeshIo, MalformedOffNamesFileAndLine) {
   expect_error([&] { read_off(p); }, {p.string() + ":4:", "finite vertex coordinate", "'nan'"});
   write_file_atomic(p, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
   expect_error([&] { read_off(p); }, {p.string() + ":6:", "vertex index", "[0, 2]", "'3'"});
+  // Counts larger than the file can hold are refused before anything is allocated (a fuzz finding:
+  // a header claiming 33333781 vertices asked for 800 MB).
   write_file_atomic(p, "OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
   expect_error([&] { read_off(p); }, {"the file ends", "face's vertex count"});
+  write_file_atomic(p, "OFF\n3 5 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  expect_error([&] { read_off(p); }, {p.string() + ":2:", "claims 3 vertices and 5 faces", "at least 14 values", "holds 13"});
+  write_file_atomic(p, "\003OFF\n033333781 0\n0 0 1\n");
+  expect_error([&] { read_off(p); }, {"not an OFF file"});
+  write_file_atomic(p, "OFF\n033333781 0 0\n0 0 1\n");
+  expect_error([&] { read_off(p); }, {"claims 33333781 vertices and 0 faces", "holds 3"});
+  write_file_atomic(p, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2\n");
+  expect_error([&] { read_off(p); }, {"the file ends", "vertex index"});
   write_file_atomic(p, "OFF\n-3 1 0\n");
   expect_error([&] { read_off(p); }, {p.string() + ":2:", "vertex count"});
   write_file_atomic(p, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n");
