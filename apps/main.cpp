@@ -3,8 +3,10 @@
 //
 // Under an MPI launcher (core/cluster.h) every rank runs the same command on its share of the
 // work. An error on any rank stops the whole job, printed once: rank 0 prints at once and aborts
-// the job; another rank waits a second first, so that an error every rank meets (bad input is
-// read by all of them) is printed by rank 0 alone, which aborts the job during that second.
+// the job; another rank waits 3 seconds first, so that an error every rank meets (bad input is
+// read by all of them) is printed by rank 0 alone, which aborts the job during that wait (1 s was
+// too short under load: cli.mpi_two_ranks saw rank 1's copy of the message in a loaded CI run). A
+// refused command line is printed by rank 0 only.
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -19,9 +21,14 @@
 
 namespace {
 
-int report_error(const char* kind, const char* what, int code, const char* hint = nullptr) {
+// every_rank: the error is one that every rank meets alike (the command line itself), so only
+// rank 0 prints it; the others wait to be stopped by its abort (and abort themselves after 30 s).
+int report_error(const char* kind, const char* what, int code, const char* hint = nullptr, bool every_rank = false) {
   if (surfsup::cluster::size() > 1) {
-    if (!surfsup::cluster::is_root()) std::this_thread::sleep_for(std::chrono::seconds(1));
+    if (!surfsup::cluster::is_root()) {
+      std::this_thread::sleep_for(std::chrono::seconds(every_rank ? 30 : 3));
+      if (every_rank) surfsup::cluster::abort_all(code);
+    }
     std::fprintf(stderr, "%s: %s (rank %d of %d)\n", kind, what, surfsup::cluster::rank(), surfsup::cluster::size());
     if (hint) std::fprintf(stderr, "%s", hint);
     std::fflush(stderr);
@@ -60,7 +67,7 @@ int main(int argc, char** argv) {
       return report_error("error",
                           ("'" + cmd + "' does not divide its work over MPI ranks (design with a [sweep], landscape, "
                            "generate and train do); run it without mpirun").c_str(),
-                          1);
+                          1, nullptr, true);
   }
   try {
     app.parse(argc, argv);
