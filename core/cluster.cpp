@@ -20,8 +20,9 @@
 // MPI_Init, MPI_Comm_rank, MPI_Finalize and MPI_Wtime; where the dynamic linker meets it before
 // libmpi (the ASan build's link order did), MPI_Comm_rank returned 0 on every rank and
 // MPI_Finalize did nothing, so both ranks acted as rank 0 and mpirun reported an improper exit.
-// No stub library defines PMPI_ names. The cost: MPI profilers that wrap MPI_ names do not see
-// these calls. Session also checks that the ranks are distinct.
+// Neither MUMPS library defines a PMPI_ name (nm -D --defined-only), so these always reach libmpi.
+// The cost: MPI profilers that wrap the MPI_ names do not see these calls. Session also checks
+// that the ranks are distinct, so any other shadowing library is caught at start.
 
 namespace surfsup::cluster {
 namespace {
