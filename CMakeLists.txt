@@ -31,6 +31,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# io/zip_archive.h (libzip-dev). Not its CMake package: Debian 12's libzip-config.cmake fails unless
+# the separate zipcmp, zipmerge and ziptool packages are installed (it checks for their executables).
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip>=1.7)
 if(SURFSUP_MPI)
   find_package(MPI COMPONENTS C)  # OpenMPI from Debian (libopenmpi-dev); optional
 endif()

@@ -2,7 +2,8 @@
 // model falls (model/free_fall_response.h), per scene of a data set whose truth has a free-fall
 // window of at least F frames: one step from the truth's history, the same with the training's
 // noise, the part c it takes from the configuration and k from the history, the fixed point
-// c / (1 - k) its rollout tends to, and its rollout; in g (the truth: 1). The measurement behind
+// c / (1 - k) its rollout tends to, its rollout, and how much the step's fall changes per m/s of
+// velocity added to the whole block (0 for the truth); in g (the truth: 1). The measurement behind
 // results/models/README.md ("Why the rollout's fall swings").
 #include <cmath>
 
@@ -37,8 +38,8 @@ void run(const Args& a) {
   const bool baseline = m.config().features.mode == model::FeatureMode::kGnsBaseline;
   fmt::print("{} on {} ({} scenes of {}; free-fall windows of at least {} frames; noise {} m per frame), in g:\n\n",
              fs::path(a.model).filename().string(), a.set, n, files.size(), a.min_window, a.noise);
-  fmt::print("| scene | window | truth | one step | with noise | configuration c | history k | fixed point c / (1 - k) | rollout |\n");
-  fmt::print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  fmt::print("| scene | window | truth | one step | with noise | configuration c | history k | fixed point c / (1 - k) | rollout | per m/s down | per m/s sideways |\n");
+  fmt::print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   model::FreeFallResponse sum;
   int counted = 0, stopped = 0;
   for (int s = 0; s < n; ++s) {
@@ -58,14 +59,17 @@ void run(const Args& a) {
                                   t.container_max, t.settings.gravity, a.noise, 7 + static_cast<std::uint64_t>(s),
                                   a.min_window);
     if (r.window == 0) continue;
-    fmt::print("| {} | {} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.2f} | {} |\n", s, r.window, r.truth,
-               r.one_step, r.noisy, r.configuration, r.history(), r.fixed_point(),
-               std::isnan(r.rollout) ? std::string("stopped") : fmt::format("{:.3f}", r.rollout));
+    fmt::print("| {} | {} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.2f} | {} | {:+.3f} | {:+.3f} |\n", s, r.window,
+               r.truth, r.one_step, r.noisy, r.configuration, r.history(), r.fixed_point(),
+               std::isnan(r.rollout) ? std::string("stopped") : fmt::format("{:.3f}", r.rollout), r.velocity_slope_down,
+               r.velocity_slope_side);
     ++counted;
     sum.truth += r.truth;
     sum.one_step += r.one_step;
     sum.noisy += r.noisy;
     sum.configuration += r.configuration;
+    sum.velocity_slope_down += r.velocity_slope_down;
+    sum.velocity_slope_side += r.velocity_slope_side;
     if (std::isnan(r.rollout)) ++stopped;
     else sum.rollout += r.rollout;
   }
@@ -74,11 +78,17 @@ void run(const Args& a) {
     return;
   }
   const double c = counted;
-  model::FreeFallResponse mean{0, sum.truth / c, sum.one_step / c, sum.noisy / c, sum.configuration / c,
-                               counted > stopped ? sum.rollout / (counted - stopped) : std::nan("")};
-  fmt::print("| mean of {} | | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.2f} | {:.3f}{} |\n", counted, mean.truth,
-             mean.one_step, mean.noisy, mean.configuration, mean.history(), mean.fixed_point(), mean.rollout,
-             stopped ? fmt::format(" ({} stopped)", stopped) : "");
+  model::FreeFallResponse mean{0,
+                               sum.truth / c,
+                               sum.one_step / c,
+                               sum.noisy / c,
+                               sum.configuration / c,
+                               counted > stopped ? sum.rollout / (counted - stopped) : std::nan(""),
+                               sum.velocity_slope_down / c,
+                               sum.velocity_slope_side / c};
+  fmt::print("| mean of {} | | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.2f} | {:.3f}{} | {:+.3f} | {:+.3f} |\n", counted,
+             mean.truth, mean.one_step, mean.noisy, mean.configuration, mean.history(), mean.fixed_point(), mean.rollout,
+             stopped ? fmt::format(" ({} stopped)", stopped) : "", mean.velocity_slope_down, mean.velocity_slope_side);
 }
 
 }  // namespace

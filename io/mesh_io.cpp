@@ -88,12 +88,12 @@ std::vector<std::string_view> split(std::string_view line) {
 
 // Calls fn(line number, line without its # comment) for each line of a text file.
 template <class Fn>
-void for_each_line(const std::string& text, Fn&& fn) {
+void for_each_line(std::string_view text, Fn&& fn) {
   std::size_t pos = 0;
   for (int line_number = 1; pos < text.size(); ++line_number) {
     std::size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    const std::string_view line = std::string_view(text).substr(pos, end - pos);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view line = text.substr(pos, end - pos);
     pos = end + 1;
     fn(line_number, line.substr(0, line.find('#')));
   }
@@ -441,9 +441,9 @@ void write_obj(const fs::path& path, const TriangleMesh& mesh) {
   write_file_atomic(path, out);
 }
 
-TriangleMesh read_obj(const fs::path& path) {
-  const std::string where = path.string();
-  const std::string text = read_file(path);
+TriangleMesh read_obj(const fs::path& path) { return parse_obj(read_file(path), path.string()); }
+
+TriangleMesh parse_obj(std::string_view text, const std::string& where) {
   std::vector<Vec3> vertices;
   std::vector<Tri> faces;
   for_each_line(text, [&](int line_number, std::string_view line) {

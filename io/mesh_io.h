@@ -21,6 +21,7 @@
 //               3..1000, fan-triangulated; a colour after the indices is skipped); # comments.
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "io/mesh.h"
 
@@ -31,6 +32,8 @@ TriangleMesh read_stl(const std::filesystem::path& path);
 
 void write_obj(const std::filesystem::path& path, const TriangleMesh& mesh);
 TriangleMesh read_obj(const std::filesystem::path& path);
+// The same from OBJ text held in memory (e.g. an archive entry); errors name `where` and the line.
+TriangleMesh parse_obj(std::string_view text, const std::string& where);
 
 void write_ply(const std::filesystem::path& path, const TriangleMesh& mesh);
 TriangleMesh read_ply(const std::filesystem::path& path);

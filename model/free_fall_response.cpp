@@ -69,7 +69,21 @@ FreeFallResponse free_fall_response(const Model<float>& model, const std::vector
     for (int k = 0; k < K; ++k) constant[static_cast<std::size_t>(k)] = history[K] - (K - k) * v;
     sim.step(constant, next);
     r.configuration += step_accel(constant, next, g);
+    // The same history seen from a frame moving at -dv: every velocity (and the next step's) +dv.
+    const auto shifted_fall = [&](const Eigen::Vector3d& dv_per_s) {
+      const Eigen::RowVector3d dv = (dv_per_s * model.config().dt).transpose();  // m per frame
+      std::vector<Positions> moved = history;
+      for (int k = 0; k < K; ++k) moved[static_cast<std::size_t>(k)].rowwise() -= static_cast<double>(K - k) * dv;
+      sim.step(moved, next);
+      return step_accel(moved, next, g);
+    };
+    const double dv = 0.5;  // m/s
+    const Eigen::Vector3d down = gravity.normalized(), side = Eigen::Vector3d::UnitX();
+    r.velocity_slope_down += (shifted_fall(dv * down) - shifted_fall(-dv * down)) / (2 * dv);
+    r.velocity_slope_side += (shifted_fall(dv * side) - shifted_fall(-dv * side)) / (2 * dv);
   }
+  r.velocity_slope_down /= last;
+  r.velocity_slope_side /= last;
   r.one_step /= last;
   r.noisy /= last;
   r.configuration /= last;

@@ -10,6 +10,12 @@
 //                   history's acceleration (the truth's history shows 1 g)
 //   rollout:        the model's own rollout over the window from its first num_velocities + 1
 //                   frames (least-squares fit, as free_fall_stats)
+//   velocity_slope_down / _side:  the change of one_step per m/s of a uniform velocity added to the
+//                   whole history (down along g / along x), by central differences at +-0.5 m/s
+//                   (in g per m/s). The truth's fall does not depend on the velocity (Galilean
+//                   invariance: nothing within reach moves relative to the block), so a step
+//                   that has learned free flight has 0; anything else makes the fall depend on
+//                   how fast the block happens to move.
 // A step that answers a history acceleration a_h with c + k a_h falls at c + k in one step and
 // converges to c / (1 - k) in a rollout; with one velocity (num_velocities = 1) k = 0.
 #include <cstdint>
@@ -28,6 +34,7 @@ struct FreeFallResponse {
   double truth = 0;           // the truth's acceleration over the window, in g
   double one_step = 0, noisy = 0, configuration = 0;
   double rollout = 0;         // NaN if the rollout stopped before the window's end
+  double velocity_slope_down = 0, velocity_slope_side = 0;  // g per m/s
   double history() const { return one_step - configuration; }  // k
   // c / (1 - k); NaN when k = 1.
   double fixed_point() const;

@@ -10,8 +10,8 @@
 #include "core/error.h"
 #include "io/hdf5.h"
 #include "sdf/mesh_distance.h"
+#include "sdf/signed_samples.h"
 #include "sdf/surface_sampling.h"
-#include "sdf/winding_number.h"
 
 namespace surfsup::sdf {
 namespace {
@@ -204,39 +204,7 @@ using ChunkWorkspaces = std::array<LossWorkspace<float>, kChunks>;
 
 Shape shape_of(const SirenFitSettings& s) { return {s.width, s.depth, s.first_omega, s.hidden_omega}; }
 
-std::uint64_t mix(std::uint64_t seed, std::uint64_t k) { return seed * 0x9E3779B97F4A7C15ull + k * 0xBF58476D1CE4E5B9ull + 1; }
-
-Points uniform_box(int n, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  Points p(n, 3);
-  for (int i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a) p(i, a) = lo[a] + (hi[a] - lo[a]) * u(rng);
-  return p;
-}
-
-Points jitter(const Points& p, double sigma_a, double sigma_b, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> nd(0.0, 1.0);
-  Points out = p;
-  for (Eigen::Index i = 0; i < p.rows(); ++i) {
-    const double s = i % 2 ? sigma_b : sigma_a;
-    for (int a = 0; a < 3; ++a) out(i, a) += s * nd(rng);
-  }
-  return out;
-}
-
-// Signed distances: exact distance, sign by pseudo-normals (closed) or winding numbers (open).
-Eigen::VectorXd signed_distances(const MeshDistance& md, const Points& p) {
-  Eigen::VectorXd d;
-  md.signed_distances(p, d);
-  if (!md.closed()) {
-    Eigen::VectorXd w;
-    winding_numbers(md.mesh(), p, w);
-    for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = w[i] > 0.5 ? -std::abs(d[i]) : std::abs(d[i]);
-  }
-  return d;
-}
+std::uint64_t mix(std::uint64_t seed, std::uint64_t k) { return mix_seed(seed, k); }
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;

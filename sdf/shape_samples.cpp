@@ -1,0 +1,96 @@
+#include "sdf/shape_samples.h"
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "io/hdf5.h"
+#include "sdf/mesh_distance.h"
+#include "sdf/signed_samples.h"
+#include "sdf/surface_sampling.h"
+
+namespace surfsup::sdf {
+
+void ShapeSampleSettings::validate() const {
+  if (near < 0) fail("samples: near = {}: must be >= 0", near);
+  if (volume < 0) fail("samples: volume = {}: must be >= 0", volume);
+  if (surface < 0) fail("samples: surface = {}: must be >= 0", surface);
+  if (near + volume == 0) fail("samples: near + volume must be positive");
+  if (!(near_sigma > 0)) fail("samples: near_sigma = {}: must be positive (m)", near_sigma);
+  if (!(far_sigma > 0)) fail("samples: far_sigma = {}: must be positive (m)", far_sigma);
+  if (!(padding > 0)) fail("samples: padding = {}: must be positive (m)", padding);
+}
+
+std::string ShapeSampleSettings::to_string() const {
+  return fmt::format("near={} volume={} surface={} near_sigma={} far_sigma={} padding={} seed={}", near, volume, surface,
+                     near_sigma, far_sigma, padding, seed);
+}
+
+ShapeSamples sample_shape(const io::TriangleMesh& mesh, const ShapeSampleSettings& settings, std::string name,
+                          std::string source) {
+  settings.validate();
+  const MeshDistance md(mesh, false);  // checks the faces and vertices
+  ShapeSamples s;
+  s.name = std::move(name);
+  s.source = std::move(source);
+  s.settings = settings.to_string();
+  s.lo = mesh.vertices.colwise().minCoeff().transpose();
+  s.hi = mesh.vertices.colwise().maxCoeff().transpose();
+  const std::uint64_t seed = settings.seed;
+  const Points base = sample_surface(mesh, settings.near, mix_seed(seed, 1));
+  const Points near = jitter(base, settings.near_sigma, settings.far_sigma, mix_seed(seed, 2));
+  const Eigen::Vector3d pad = Eigen::Vector3d::Constant(settings.padding);
+  const Points vol = uniform_box(settings.volume, s.lo - pad, s.hi + pad, mix_seed(seed, 3));
+  s.near = settings.near;
+  s.points.resize(near.rows() + vol.rows(), 3);
+  s.points << near, vol;
+  s.sdf = signed_distances(md, s.points);
+  const SurfaceSamples surf = sample_surface_with_normals(mesh, settings.surface, mix_seed(seed, 4));
+  s.surface = surf.points;
+  s.normals = surf.normals;
+  return s;
+}
+
+namespace {
+constexpr const char* kSchema = "surfsup.shape_samples";
+constexpr int kVersion = 1;
+}  // namespace
+
+void ShapeSamples::save(const std::filesystem::path& path) const {
+  io::H5File f = io::H5File::create(path, kSchema, kVersion);
+  f.set_attr("name", name);
+  f.set_attr("source", source);
+  f.set_attr("settings", settings);
+  f.set_attr("near", near);
+  f.set_attr("bounds_lo", std::vector<double>(lo.data(), lo.data() + 3));
+  f.set_attr("bounds_hi", std::vector<double>(hi.data(), hi.data() + 3));
+  f.write("points", points, io::Compression::kGzip);
+  f.write("sdf", sdf, io::Compression::kGzip);
+  f.write("surface", surface, io::Compression::kGzip);
+  f.write("normals", normals, io::Compression::kGzip);
+  f.commit();
+}
+
+ShapeSamples ShapeSamples::load(const std::filesystem::path& path) {
+  const io::H5File f = io::H5File::open(path, kSchema, kVersion);
+  ShapeSamples s;
+  s.name = f.get_attr<std::string>("name");
+  s.source = f.get_attr<std::string>("source");
+  s.settings = f.get_attr<std::string>("settings");
+  s.near = f.get_attr<int>("near");
+  const std::vector<double> lo = f.get_attr<std::vector<double>>("bounds_lo"), hi = f.get_attr<std::vector<double>>("bounds_hi");
+  if (lo.size() != 3 || hi.size() != 3) fail("{}: bounds_lo and bounds_hi must hold 3 numbers", path.string());
+  s.lo = Eigen::Vector3d(lo[0], lo[1], lo[2]);
+  s.hi = Eigen::Vector3d(hi[0], hi[1], hi[2]);
+  s.points = f.read<Points>("points");
+  s.sdf = f.read<Eigen::VectorXd>("sdf");
+  s.surface = f.read<Points>("surface");
+  s.normals = f.read<Points>("normals");
+  if (s.sdf.size() != s.points.rows()) fail("{}: {} points but {} signed distances", path.string(), s.points.rows(), s.sdf.size());
+  if (s.normals.rows() != s.surface.rows()) fail("{}: {} surface points but {} normals", path.string(), s.surface.rows(), s.normals.rows());
+  if (s.near < 0 || s.near > s.points.rows()) fail("{}: near = {} with {} points", path.string(), s.near, s.points.rows());
+  if (!s.points.allFinite() || !s.sdf.allFinite() || !s.surface.allFinite() || !s.normals.allFinite())
+    fail("{}: non-finite values", path.string());
+  return s;
+}
+
+}  // namespace surfsup::sdf

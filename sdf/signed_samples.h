@@ -1,0 +1,35 @@
+#pragma once
+// Samples of a triangle mesh's signed distance for fitting neural SDFs (sdf/siren_fit.h, the
+// DeepSDF shape families of sdf/sdf_family.h): points near the surface and in a box, each with its
+// signed distance (negative inside).
+//
+// Sign: from angle-weighted pseudo-normals for a closed, consistently oriented mesh
+// (sdf/mesh_distance.h); from the generalised winding number (sdf/winding_number.h, inside where
+// w > 1/2) for an open, multi-part or self-intersecting one (scans, furniture models). The winding
+// number is brute force, O(points x faces): about 2.5e8 point-triangle pairs per second on 2 cores.
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "io/mesh.h"
+#include "sdf/sdf.h"
+
+namespace surfsup::sdf {
+
+class MeshDistance;
+
+// Signed distances of the rows of p (N x 3) to md's mesh, as above.
+Eigen::VectorXd signed_distances(const MeshDistance& md, const Points& p);
+
+// n points uniform in the box [lo, hi], deterministic for the seed.
+Points uniform_box(int n, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, std::uint64_t seed);
+
+// p with Gaussian noise per axis: standard deviation sigma_a on even rows, sigma_b on odd rows.
+Points jitter(const Points& p, double sigma_a, double sigma_b, std::uint64_t seed);
+
+// The seeds of one sampling run's independent streams.
+inline std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t k) {
+  return seed * 0x9E3779B97F4A7C15ull + k * 0xBF58476D1CE4E5B9ull + 1;
+}
+
+}  // namespace surfsup::sdf
