@@ -42,7 +42,8 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
   const auto& fb = b.features;
   return fa.mode == fb.mode && fa.radius == fb.radius && fa.num_velocities == fb.num_velocities &&
          fa.wall_features == fb.wall_features && fa.sdf_gradient_taper == fb.sdf_gradient_taper && fa.smooth_clip == fb.smooth_clip &&
-         fa.history_accelerations == fb.history_accelerations && fa.container_lo == fb.container_lo &&
+         fa.history_accelerations == fb.history_accelerations && fa.relative_velocities == fb.relative_velocities &&
+         fa.container_lo == fb.container_lo && a.gnn.edge_in == b.gnn.edge_in &&
          fa.container_hi == fb.container_hi && a.gnn.latent == b.gnn.latent &&
          a.gnn.message_passing == b.gnn.message_passing && a.gnn.mlp_hidden_layers == b.gnn.mlp_hidden_layers &&
          a.gnn.edge_envelope == b.gnn.edge_envelope &&

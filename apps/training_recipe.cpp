@@ -22,7 +22,7 @@ Recipe parse_recipe(const fs::path& path) {
 
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
-                "sdf_gradient_taper", "smooth_clip", "history_accelerations", "edge_envelope",
+                "sdf_gradient_taper", "smooth_clip", "history_accelerations", "relative_velocities", "edge_envelope",
                 "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
@@ -37,10 +37,12 @@ Recipe parse_recipe(const fs::path& path) {
   r.features.sdf_gradient_taper = m.boolean_or("sdf_gradient_taper", false);
   r.features.smooth_clip = m.boolean_or("smooth_clip", false);
   r.features.history_accelerations = m.boolean_or("history_accelerations", false);
+  r.features.relative_velocities = m.boolean_or("relative_velocities", false);
   if (r.features.sdf_gradient_taper && r.mode != model::FeatureMode::kSurfsup)
     m.fail_at("sdf_gradient_taper", "only the surfsup kind has SDF features");
   const model::FeatureBuilder probe(r.features);
   r.gnn = model::GnnConfig::small(probe.node_dim());
+  r.gnn.edge_in = probe.edge_dim();
   r.gnn.latent = m.integer_in("latent", r.gnn.latent, 1, 4096);
   r.gnn.message_passing = static_cast<int>(m.integer_in("message_passing", r.gnn.message_passing, 0, 100));
   r.gnn.mlp_hidden_layers = static_cast<int>(m.integer_in("mlp_hidden_layers", r.gnn.mlp_hidden_layers, 0, 10));

@@ -17,6 +17,8 @@
 //   sdf_gradient_taper = false         # surfsup: grad F tapered to 0 at F = R (model/features.h)
 //   smooth_clip = false                # F / R and wall distances / R reach 1 at R with zero slope (C1)
 //   history_accelerations = false      # the history's accelerations as features, at the output's scale
+//   relative_velocities = false        # Galilean-invariant velocity inputs: edges carry relative
+//                                      #   velocities, a node its own only near a solid (model/features.h)
 //   edge_envelope = false              # messages weighted by a smooth cutoff of |d| / R (model/envelope.h)
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]

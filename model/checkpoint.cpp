@@ -28,6 +28,7 @@ void write_config(io::Group& g, const ModelConfig& c) {
   g.set_attr("sdf_gradient_taper", c.features.sdf_gradient_taper ? 1 : 0);
   g.set_attr("smooth_clip", c.features.smooth_clip ? 1 : 0);
   g.set_attr("history_accelerations", c.features.history_accelerations ? 1 : 0);
+  g.set_attr("relative_velocities", c.features.relative_velocities ? 1 : 0);
   if (c.features.history_accelerations) g.set_attr("acc_scale", as_vec(c.features.acc_scale));
   g.set_attr("latent", static_cast<std::int64_t>(c.gnn.latent));
   g.set_attr("message_passing", c.gnn.message_passing);
@@ -58,6 +59,8 @@ ModelConfig read_config(const io::Group& g, const std::string& file) {
   c.features.smooth_clip = g.has_attr("smooth_clip") && g.get_attr<int>("smooth_clip") != 0;  // absent: before session 14
   // Absent before session 15: off.
   c.features.history_accelerations = g.has_attr("history_accelerations") && g.get_attr<int>("history_accelerations") != 0;
+  // absent: before session 17
+  c.features.relative_velocities = g.has_attr("relative_velocities") && g.get_attr<int>("relative_velocities") != 0;
   if (c.features.history_accelerations) c.features.acc_scale = as_vector3(g, "acc_scale", file);
   c.gnn.latent = g.get_attr<std::int64_t>("latent");
   c.gnn.message_passing = g.get_attr<int>("message_passing");

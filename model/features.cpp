@@ -30,6 +30,46 @@ double taper(double x) {
 }
 double taper_slope(double x) { return x > 0 && x < 1 ? -6.0 * x * (1.0 - x) : 0.0; }
 
+// FeatureConfig::relative_velocities: a node's nearness to a solid, w = 1 - (1 - e_s) P with
+// e_s = t(F / R) (SURFSUP) and P = prod over the six walls of (1 - t(x_j)), x_j the wall distances
+// / R, and its derivatives dw/dF and dw/dp (the current position, through the walls).
+struct Nearness {
+  double w = 0, dw_dF = 0;
+  Eigen::Vector3d dw_dp = Eigen::Vector3d::Zero();
+};
+
+Nearness nearness(const FeatureConfig& c, const Eigen::RowVector3d& p, const double* F) {
+  const double inv_r = 1 / c.radius;
+  double es = 0, des_dF = 0;
+  if (F) {
+    es = taper(*F * inv_r);
+    des_dF = taper_slope(*F * inv_r) * inv_r;
+  }
+  double q[6] = {1, 1, 1, 1, 1, 1}, dq_dp[6] = {0, 0, 0, 0, 0, 0};  // walls: lower x, y, z, upper x, y, z
+  if (c.wall_features) {
+    for (int d = 0; d < 3; ++d) {
+      const double lower = (p[d] - c.container_lo[d]) * inv_r, upper = (c.container_hi[d] - p[d]) * inv_r;
+      q[d] = 1 - taper(lower);
+      dq_dp[d] = -taper_slope(lower) * inv_r;
+      q[3 + d] = 1 - taper(upper);
+      dq_dp[3 + d] = taper_slope(upper) * inv_r;
+    }
+  }
+  double P = 1;
+  for (double v : q) P *= v;
+  Nearness n;
+  n.w = 1 - (1 - es) * P;
+  n.dw_dF = P * des_dF;
+  for (int j = 0; j < 6; ++j) {
+    if (dq_dp[j] == 0) continue;
+    double others = 1;
+    for (int i = 0; i < 6; ++i)
+      if (i != j) others *= q[i];
+    n.dw_dp[j % 3] += -(1 - es) * others * dq_dp[j];
+  }
+  return n;
+}
+
 }  // namespace
 
 std::string_view to_string(FeatureMode mode) {
@@ -84,6 +124,7 @@ FeatureBuilder::FeatureBuilder(const FeatureConfig& config) : config_(config) {
     col += kNumParticleTypes;
   }
   layout_.dim = col;
+  edge_dim_ = kEdgeFeatureDim + (config_.relative_velocities ? 3 * config_.num_velocities : 0);
 }
 
 void FeatureBuilder::check_inputs(const FeatureInputs& in, const Graph& graph) const {
@@ -117,8 +158,8 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
   if (node.rows() != n || node.cols() != layout_.dim) {
     fail("features: node output is {}x{}, expected {}x{}", node.rows(), node.cols(), n, layout_.dim);
   }
-  if (edge.rows() != num_edges || edge.cols() != kEdgeFeatureDim) {
-    fail("features: edge output is {}x{}, expected {}x{}", edge.rows(), edge.cols(), num_edges, kEdgeFeatureDim);
+  if (edge.rows() != num_edges || edge.cols() != edge_dim_) {
+    fail("features: edge output is {}x{}, expected {}x{}", edge.rows(), edge.cols(), num_edges, edge_dim_);
   }
   const Positions& p = in.history.back();
   const double inv_r = 1 / config_.radius;
@@ -130,10 +171,16 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
 #pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
   for (Index i = 0; i < n; ++i) {
     auto row = node.row(i);
+    const double w = config_.relative_velocities
+                         ? nearness(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr).w
+                         : 1.0;
     for (int k = 0; k < config_.num_velocities; ++k) {
       const auto uk = static_cast<std::size_t>(k);
       const Eigen::Array3d v = (in.history[uk + 1].row(i) - in.history[uk].row(i)).transpose().array();
-      row.template segment<3>(3 * k) = ((v - mean) * inv_std).template cast<T>().transpose();
+      if (config_.relative_velocities)
+        row.template segment<3>(3 * k) = (w * v * inv_std).template cast<T>().transpose();
+      else
+        row.template segment<3>(3 * k) = ((v - mean) * inv_std).template cast<T>().transpose();
     }
     if (layout_.accelerations >= 0) {
       for (int k = 0; k + 1 < config_.num_velocities; ++k) {
@@ -168,6 +215,17 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
     const Eigen::RowVector3d d = (p.row(graph.senders[ue]) - p.row(graph.receivers[ue])) * inv_r;
     edge.row(e).template head<3>() = d.cast<T>();
     edge(e, kEdgeNormColumn) = static_cast<T>(d.norm());
+    if (config_.relative_velocities) {
+      const std::int32_t snd = graph.senders[ue], rcv = graph.receivers[ue];
+      for (int k = 0; k < config_.num_velocities; ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        const Eigen::Array3d dv = (in.history[uk + 1].row(snd) - in.history[uk].row(snd) - in.history[uk + 1].row(rcv) +
+                                   in.history[uk].row(rcv))
+                                      .transpose()
+                                      .array();
+        edge.row(e).template segment<3>(kEdgeFeatureDim + 3 * k) = (dv * inv_std).template cast<T>().transpose();
+      }
+    }
   }
 }
 
@@ -180,8 +238,8 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
   if (dL_dnode.rows() != n || dL_dnode.cols() != layout_.dim) {
     fail("features vjp: dL_dnode is {}x{}, expected {}x{}", dL_dnode.rows(), dL_dnode.cols(), n, layout_.dim);
   }
-  if (dL_dedge.rows() != num_edges || dL_dedge.cols() != kEdgeFeatureDim) {
-    fail("features vjp: dL_dedge is {}x{}, expected {}x{}", dL_dedge.rows(), dL_dedge.cols(), num_edges, kEdgeFeatureDim);
+  if (dL_dedge.rows() != num_edges || dL_dedge.cols() != edge_dim_) {
+    fail("features vjp: dL_dedge is {}x{}, expected {}x{}", dL_dedge.rows(), dL_dedge.cols(), num_edges, edge_dim_);
   }
   const bool want_history = !out.history.empty();
   if (want_history) {
@@ -211,14 +269,27 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
 #pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
   for (Index i = 0; i < n; ++i) {
     const auto g = dL_dnode.row(i).template cast<double>();
-    if (want_history) {
-      // v_k = history[k + 1] - history[k]
+    // relative_velocities: node_k = w v_k / vel_std, w = nearness(p, F).
+    Nearness near;
+    double dL_dw = 0;
+    if (config_.relative_velocities) {
+      near = nearness(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr);
       for (int k = 0; k < config_.num_velocities; ++k) {
         const auto uk = static_cast<std::size_t>(k);
-        const Eigen::RowVector3d gv = g.template segment<3>(3 * k).cwiseProduct(inv_std);
+        const Eigen::RowVector3d v = in.history[uk + 1].row(i) - in.history[uk].row(i);
+        dL_dw += g.template segment<3>(3 * k).cwiseProduct(inv_std).dot(v);
+      }
+    }
+    if (want_history) {
+      // v_k = history[k + 1] - history[k]
+      const double wv = config_.relative_velocities ? near.w : 1.0;
+      for (int k = 0; k < config_.num_velocities; ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        const Eigen::RowVector3d gv = wv * g.template segment<3>(3 * k).cwiseProduct(inv_std);
         out.history[uk + 1].row(i) += gv;
         out.history[uk].row(i) -= gv;
       }
+      if (config_.relative_velocities) out.history[last].row(i) += dL_dw * near.dw_dp.transpose();
       // a_k = history[k + 2] - 2 history[k + 1] + history[k]
       if (layout_.accelerations >= 0) {
         for (int k = 0; k + 1 < config_.num_velocities; ++k) {
@@ -244,7 +315,7 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
       if (out.sdf_values) {
         double dF = g(layout_.sdf) * clip_slope(f);
         if (config_.sdf_gradient_taper) dF += g_grad.dot(in.sdf_gradients->row(i)) * taper_slope(f);
-        (*out.sdf_values)[i] += dF * inv_r;
+        (*out.sdf_values)[i] += dF * inv_r + dL_dw * near.dw_dF;
       }
       if (out.sdf_gradients) out.sdf_gradients->row(i) += (config_.sdf_gradient_taper ? taper(f) : 1.0) * g_grad;
     }
@@ -264,6 +335,18 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
     gd *= inv_r;
     dL_dp.row(s) += gd;
     dL_dp.row(r) -= gd;
+    if (config_.relative_velocities) {
+      // (v_k,s - v_k,r) / vel_std, v_k = history[k + 1] - history[k]
+      for (int k = 0; k < config_.num_velocities; ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        const Eigen::RowVector3d gv =
+            dL_dedge.row(e).template segment<3>(kEdgeFeatureDim + 3 * k).template cast<double>().cwiseProduct(inv_std);
+        out.history[uk + 1].row(s) += gv;
+        out.history[uk].row(s) -= gv;
+        out.history[uk + 1].row(r) -= gv;
+        out.history[uk].row(r) += gv;
+      }
+    }
   }
 }
 

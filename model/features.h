@@ -19,7 +19,18 @@
 //                                 are the constant (1, 0, 0, 0) beyond R of the surface
 //   baseline:   types 2           one-hot particle type (fluid, surface)
 // Edge features, one row per edge in Graph order, 4 columns: d = (p_sender - p_receiver) / R at the
-// current positions (3), then |d|.
+// current positions (3), then |d|; with relative_velocities 3 num_velocities more, the sender's
+// velocities relative to the receiver's, (v_k,sender - v_k,receiver) / vel_std, oldest first.
+//
+// relative_velocities (Galilean-invariant inputs): the velocity block of a node is then
+// w v_k / vel_std (no mean subtracted), where w in [0, 1] is how near the node is to a solid:
+// w = 1 - (1 - t(F / R)) prod_walls (1 - t(wall distance / R)), t the taper of sdf_gradient_taper
+// (1 at and inside a solid, 0 from R on, C1); F only in SURFSUP mode, the walls only with
+// wall_features. A node farther than R from every solid and wall therefore sees no absolute
+// velocity: its inputs are the same in every frame moving uniformly, as the truth's forces are
+// (SPH's pressure and viscosity depend on relative positions and velocities; only the solids are
+// at rest in one frame). The GNS baseline's kinematic surface particles, at rest, enter through
+// the edges' relative velocities.
 //
 // GNS baseline: the node set is the fluid particles and the kinematic surface particles (their
 // history is given like the fluid's; a static surface has zero velocities). The particle type
@@ -76,6 +87,10 @@ struct FeatureConfig {
   // reproduces the models trained before it (fifteenth session); results/models/README.md.
   bool history_accelerations = false;
   Eigen::Vector3d acc_scale = Eigen::Vector3d::Ones();  // m per frame^2, > 0
+  // Galilean-invariant velocity inputs (above). Off reproduces the models trained before it
+  // (seventeenth session): their fall depended on the block's velocity by 0.15-0.2 g per m/s
+  // (surfsup free-fall, results/models/README.md).
+  bool relative_velocities = false;
 
   // Throws Error naming the offending field.
   void validate() const;
@@ -91,7 +106,7 @@ struct NodeFeatureLayout {
   Eigen::Index dim = 0;     // total width
 };
 
-inline constexpr Eigen::Index kEdgeFeatureDim = 4;
+inline constexpr Eigen::Index kEdgeFeatureDim = 4;  // without relative_velocities
 inline constexpr Eigen::Index kEdgeNormColumn = 3;  // |d| (in units of R)
 
 struct FeatureInputs {
@@ -116,8 +131,10 @@ class FeatureBuilder {
   const FeatureConfig& config() const { return config_; }
   const NodeFeatureLayout& layout() const { return layout_; }
   Eigen::Index node_dim() const { return layout_.dim; }
+  // kEdgeFeatureDim, plus 3 num_velocities with relative_velocities.
+  Eigen::Index edge_dim() const { return edge_dim_; }
 
-  // Overwrites node (N x node_dim()) and edge (E x kEdgeFeatureDim). Throws Error on inputs of the
+  // Overwrites node (N x node_dim()) and edge (E x edge_dim()). Throws Error on inputs of the
   // wrong count or shape, a graph that does not fit them, or a type outside ParticleType.
   template <class T>
   void forward(const FeatureInputs& in, const Graph& graph, ad::MatRef<T> node, ad::MatRef<T> edge) const;
@@ -133,6 +150,7 @@ class FeatureBuilder {
 
   FeatureConfig config_;
   NodeFeatureLayout layout_;
+  Eigen::Index edge_dim_ = kEdgeFeatureDim;
 };
 
 }  // namespace surfsup::model

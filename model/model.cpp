@@ -14,7 +14,9 @@ void ModelConfig::validate() const {
     fail("model config: gnn.node_in = {} but the {} features have {} columns", gnn.node_in,
          to_string(features.mode), builder.node_dim());
   }
-  if (gnn.edge_in != kEdgeFeatureDim) fail("model config: gnn.edge_in = {} must be {}", gnn.edge_in, kEdgeFeatureDim);
+  if (gnn.edge_in != builder.edge_dim())
+    fail("model config: gnn.edge_in = {} but the {} features have {} edge columns", gnn.edge_in, to_string(features.mode),
+         builder.edge_dim());
   if (gnn.out_dim != 3) fail("model config: gnn.out_dim = {} must be 3 (an acceleration)", gnn.out_dim);
   if (!acc_mean.allFinite()) fail("model config: acc_mean must be finite");
   if (!acc_std.allFinite() || (acc_std.array() <= 0).any()) {

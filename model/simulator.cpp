@@ -78,7 +78,7 @@ void Simulator<T>::evaluate(std::span<const Positions> history, ForwardMode mode
   }
   const Positions& nodes = in.history.back();
   node_feats_.resize(nodes.rows(), features.node_dim());
-  edge_feats_.resize(graph_.num_edges(), kEdgeFeatureDim);
+  edge_feats_.resize(graph_.num_edges(), features.edge_dim());
   features.forward<T>(in, graph_, node_feats_, edge_feats_);
   out_.resize(nodes.rows(), 3);
   GnnWorkspace<T>& ws = mode == ForwardMode::kTraining ? training_ws_ : inference_ws_;

@@ -183,7 +183,7 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
     in.sdf_gradients = &w.grad_F;
   }
   w.node.resize(nodes, model_.features().node_dim());
-  w.edge.resize(w.graph.num_edges(), kEdgeFeatureDim);
+  w.edge.resize(w.graph.num_edges(), model_.features().edge_dim());
   model_.features().forward<float>(in, w.graph, w.node, w.edge);
   w.out.resize(nodes, 3);
   const ForwardMode mode = dL_dparams ? ForwardMode::kTraining : ForwardMode::kInference;

@@ -12,8 +12,10 @@ namespace {
 using ad::Mat;
 using ad::ParamBuffer;
 
-FeatureConfig config(FeatureMode mode, bool walls, bool taper = false, bool smooth = false, bool accel = false) {
+FeatureConfig config(FeatureMode mode, bool walls, bool taper = false, bool smooth = false, bool accel = false,
+                     bool relative = false) {
   FeatureConfig c;
+  c.relative_velocities = relative;
   c.sdf_gradient_taper = taper;
   c.smooth_clip = smooth;
   c.history_accelerations = accel;
@@ -217,8 +219,9 @@ struct FeatureCase {
   Graph graph;
   ad::Index n = 0;
 
-  FeatureCase(FeatureMode mode, bool walls, bool taper = false, bool smooth = false, bool accel = false)
-      : fb(config(mode, walls, taper, smooth, accel)) {
+  FeatureCase(FeatureMode mode, bool walls, bool taper = false, bool smooth = false, bool accel = false,
+              bool relative = false)
+      : fb(config(mode, walls, taper, smooth, accel, relative)) {
     // Particles in [-0.05, 0.55]^3 around a container of [0, 0.5] x [0, 0.6] x [0, 0.7] and R 0.1:
     // some wall features are clipped, some not; F / R spans beyond [-1, 1] as well.
     const std::vector<Positions> history = test::random_history(24, 6, -0.05, 0.6, 4e-3, 17);
@@ -234,7 +237,7 @@ struct FeatureCase {
       grad = at.add("grad_F", n, 3);
       // The features take F and grad F as independent inputs; with the taper or the smooth clip
       // F is scaled so that many particles fall in their range (0, R).
-      at.view(f) = taper || smooth ? Eigen::VectorXd(0.25 * s.values) : s.values;
+      at.view(f) = taper || smooth || relative ? Eigen::VectorXd(0.25 * s.values) : s.values;
       at.view(grad) = s.gradients;
     } else {
       for (ad::Index i = 0; i < n; ++i) types.push_back(i % 3 ? ParticleType::kFluid : ParticleType::kSurface);
@@ -261,7 +264,7 @@ struct FeatureCase {
   }
   Eigen::VectorXd forward(const ParamBuffer<double>& p) const {
     const Unpacked u = unpack(p);
-    Mat<double> node(n, fb.node_dim()), edge(graph.num_edges(), kEdgeFeatureDim);
+    Mat<double> node(n, fb.node_dim()), edge(graph.num_edges(), fb.edge_dim());
     fb.forward<double>(inputs(u), graph, node, edge);
     Eigen::VectorXd out(node.size() + edge.size());
     out << ad::test::flat(node), ad::test::flat(edge);
@@ -271,7 +274,7 @@ struct FeatureCase {
     const Unpacked u = unpack(p);
     const ad::Index node_size = n * fb.node_dim();
     const Mat<double> dn = Eigen::Map<const Mat<double>>(w.data(), n, fb.node_dim());
-    const Mat<double> de = Eigen::Map<const Mat<double>>(w.data() + node_size, graph.num_edges(), kEdgeFeatureDim);
+    const Mat<double> de = Eigen::Map<const Mat<double>>(w.data() + node_size, graph.num_edges(), fb.edge_dim());
     std::vector<Positions> dh(frames.size(), Positions::Zero(n, 3));
     Eigen::VectorXd dF = Eigen::VectorXd::Zero(n);
     Positions dgrad = Positions::Zero(n, 3);
@@ -350,6 +353,56 @@ TEST(Features, HistoryAccelerationsVjpMatchesFiniteDifferences) {
                                 c.vjp(p, w, g);
                               });
   }
+}
+
+TEST(Features, RelativeVelocitiesVjpMatchesFiniteDifferences) {
+  for (const FeatureMode mode : {FeatureMode::kSurfsup, FeatureMode::kGnsBaseline}) {
+    const FeatureCase c(mode, true, mode == FeatureMode::kSurfsup, true, false, true);
+    EXPECT_EQ(c.fb.edge_dim(), kEdgeFeatureDim + 3 * 5);
+    if (mode == FeatureMode::kSurfsup) expect_vjp_in_range_matches_fd(c);
+    else expect_vjp_at_case_matches_fd(c);
+    ad::test::expect_vjp_adds(c.at, c.forward(c.at).size(),
+                              [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) {
+                                c.vjp(p, w, g);
+                              });
+  }
+}
+
+// relative_velocities: the same block seen from a frame moving uniformly (every velocity + dv)
+// gives the same features at every node farther than R from the solid and the walls, and the
+// same edges everywhere; a node within R sees the change, weighted by its nearness.
+TEST(Features, RelativeVelocitiesAreTheSameInEveryUniformlyMovingFrame) {
+  const FeatureConfig c = config(FeatureMode::kSurfsup, true, true, true, false, true);
+  const FeatureBuilder fb(c);
+  std::vector<Positions> history = test::random_history(40, 6, 0.05, 0.45, 3e-3, 5);
+  const Graph g = radius_graph(history.back(), 0.1);
+  test::SdfSample s = test::sphere_sdf(history.back());
+  s.values *= 0.5;  // some particles within R of the "surface", most beyond
+  Mat<double> node(40, fb.node_dim()), edge(g.num_edges(), fb.edge_dim());
+  fb.forward<double>({history, &s.values, &s.gradients, {}}, g, node, edge);
+  // The moving frame: the current positions as they are, every earlier frame shifted back.
+  const Eigen::RowVector3d dv(2e-3, -1e-3, -5e-3);
+  std::vector<Positions> moved = history;
+  for (std::size_t k = 0; k + 1 < moved.size(); ++k) moved[k].rowwise() -= static_cast<double>(moved.size() - 1 - k) * dv;
+  Mat<double> node2(40, fb.node_dim()), edge2(g.num_edges(), fb.edge_dim());
+  fb.forward<double>({moved, &s.values, &s.gradients, {}}, g, node2, edge2);
+  EXPECT_LT((edge2 - edge).cwiseAbs().maxCoeff(), 1e-12);
+  int far = 0, near = 0;
+  for (Eigen::Index i = 0; i < 40; ++i) {
+    const Eigen::RowVector3d p = history.back().row(i);
+    const double wall = std::min((p - c.container_lo.transpose()).minCoeff(), (c.container_hi.transpose() - p).minCoeff());
+    const double change = (node2.row(i) - node.row(i)).cwiseAbs().maxCoeff();
+    if (s.values[i] >= c.radius && wall >= c.radius) {
+      ++far;
+      EXPECT_LT(change, 1e-12) << "node " << i;
+      EXPECT_EQ(node.row(i).head(15), Eigen::RowVectorXd::Zero(15)) << "node " << i;  // no absolute velocity
+    } else if (s.values[i] <= 0.5 * c.radius) {
+      ++near;
+      EXPECT_GT(change, 0.1) << "node " << i;
+    }
+  }
+  EXPECT_GE(far, 3);
+  EXPECT_GE(near, 3);
 }
 
 TEST(Features, FloatIsTheRoundedDouble) {
