@@ -65,7 +65,14 @@ std::string ZipArchive::read(const std::string& name, std::uint64_t max_bytes) c
     }
     done += static_cast<zip_uint64_t>(got);
   }
-  // zip_fclose reports a CRC mismatch, found once the whole entry has been read.
+  // libzip checks the entry's CRC-32 when a read reaches the end of the data: one more read,
+  // which returns 0 bytes, or -1 on a mismatch.
+  char extra = 0;
+  if (const zip_int64_t got = zip_fread(f, &extra, 1); got != 0) {
+    const std::string why = got < 0 ? zip_file_strerror(f) : "more data than its recorded size";
+    zip_fclose(f);
+    fail("{}: entry '{}': {}", path_.string(), name, why);
+  }
   if (const int rc = zip_fclose(f); rc != 0) {
     zip_error_t error;
     zip_error_init_with_code(&error, rc);

@@ -147,3 +147,14 @@ add_test(NAME cli.kill9_resume
                  ${PROJECT_SOURCE_DIR}/problems/training/tiny.toml ${cli_out}/kill9 20
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.kill9_resume PROPERTIES LABELS slow FIXTURES_REQUIRED design_tiny_model TIMEOUT 1800)
+
+# A shape family's samples from a tiny furniture library (issue "DeepSDF latent-code design"):
+# selection by name, the held-out split, resume (the second run samples nothing), family.json and
+# ATTRIBUTION.md; a library that is not there names the package that provides the real ones.
+set(sdf_family ${cli_out}/sdf_family)
+file(MAKE_DIRECTORY ${sdf_family})
+add_test(NAME cli.sdf_samples_tiny
+         COMMAND bash -c "rm -rf sdf_tiny && python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_sh3f.py tiny-lib.sh3f && cp ${CMAKE_CURRENT_SOURCE_DIR}/tiny_chairs.toml . && $<TARGET_FILE:surfsup> sdf-samples tiny_chairs.toml --list && $<TARGET_FILE:surfsup> sdf-samples tiny_chairs.toml && $<TARGET_FILE:surfsup> sdf-samples tiny_chairs.toml && grep -c Test.Maker sdf_tiny/ATTRIBUTION.md && grep -o '\"split\": \"held_out\"' sdf_tiny/family.json && ls sdf_tiny/tiny-lib-001-chair.obj sdf_tiny/tiny-lib-002-stool.h5 && sed -i 's/tiny-lib.sh3f/gone.sh3f/' tiny_chairs.toml && ! $<TARGET_FILE:surfsup> sdf-samples tiny_chairs.toml"
+         WORKING_DIRECTORY ${sdf_family})
+set_tests_properties(cli.sdf_samples_tiny PROPERTIES LABELS fast ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "tiny-lib-001-chair +train +tiny-lib #1 \"Chair\" by Test Maker \\(40 x 40 x 90 cm\\).*tiny-lib-002-stool +held_out.*tiny_chairs: 2 pieces \\(1 for training, 1 held out\\).*tiny_chairs: 2 shapes \\(1 for training, 1 held out\\): 2 sampled, 0 already there.*: 0 sampled, 2 already there.*\"split\": \"held_out\".*error: tiny_chairs.toml: library gone.sh3f does not exist .*scripts/setup --furniture")

@@ -1,0 +1,135 @@
+#include "sdf/shape_samples.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "io/hdf5.h"
+#include "sdf/marching_cubes.h"
+#include "sdf/primitives.h"
+
+namespace surfsup::sdf {
+namespace {
+namespace fs = std::filesystem;
+
+// A closed box mesh [-0.2, 0.2] x [-0.1, 0.1] x [0, 0.3] (12 triangles, outward).
+io::TriangleMesh box_mesh() {
+  io::TriangleMesh m;
+  m.vertices.resize(8, 3);
+  for (int i = 0; i < 8; ++i) m.vertices.row(i) << (i & 1 ? 0.2 : -0.2), (i >> 1 & 1 ? 0.1 : -0.1), (i >> 2 & 1 ? 0.3 : 0.0);
+  m.faces.resize(12, 3);
+  m.faces << 0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4, 2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5;
+  return m;
+}
+
+double box_sdf(const Eigen::RowVector3d& p) {
+  const Eigen::Array3d q = (p.transpose().array() - Eigen::Array3d(0, 0, 0.15)).abs() - Eigen::Array3d(0.2, 0.1, 0.15);
+  return q.max(0.0).matrix().norm() + std::min(q.maxCoeff(), 0.0);
+}
+
+ShapeSampleSettings small() {
+  ShapeSampleSettings s;
+  s.near = 2000;
+  s.volume = 1000;
+  s.surface = 500;
+  s.near_sigma = 0.005;
+  s.far_sigma = 0.05;
+  s.padding = 0.05;
+  return s;
+}
+
+TEST(ShapeSamples, ClosedMeshSamplesAreItsSignedDistance) {
+  const ShapeSamples s = sample_shape(box_mesh(), small(), "box", "test");
+  ASSERT_EQ(s.points.rows(), 3000);
+  EXPECT_EQ(s.near, 2000);
+  EXPECT_EQ(s.surface.rows(), 500);
+  int inside = 0;
+  for (Eigen::Index i = 0; i < s.points.rows(); ++i) {
+    EXPECT_NEAR(s.sdf[i], box_sdf(s.points.row(i)), 1e-12) << i;
+    inside += s.sdf[i] < 0;
+  }
+  EXPECT_GT(inside, 500);  // near points fall on both sides
+  // Volume points lie in the box grown by the padding.
+  const Points vol = s.points.bottomRows(1000);
+  EXPECT_LE(vol.colwise().maxCoeff()(2), 0.35);
+  EXPECT_GE(vol.colwise().minCoeff()(0), -0.25);
+  // Surface points are on the surface with the face's outward normal.
+  for (Eigen::Index i = 0; i < s.surface.rows(); ++i) {
+    EXPECT_NEAR(box_sdf(s.surface.row(i)), 0.0, 1e-12);
+    const Eigen::RowVector3d out = s.surface.row(i) + 1e-4 * s.normals.row(i);
+    EXPECT_GT(box_sdf(out), 0.0);
+  }
+}
+
+// The same box with its top face missing and a second box overlapping it: open and multi-part,
+// so the sign comes from the winding number, and points well inside either box are inside.
+TEST(ShapeSamples, OpenMultiPartMeshTakesItsSignFromWindingNumbers) {
+  io::TriangleMesh m = box_mesh();
+  io::TriangleMesh two;
+  two.vertices.resize(16, 3);
+  two.vertices << m.vertices, (m.vertices.rowwise() + Eigen::RowVector3d(0.1, 0, 0.05));
+  std::vector<Eigen::RowVector3i> faces;
+  for (Eigen::Index f = 0; f < 12; ++f) {
+    if (f == 2 || f == 3) continue;  // the first box's top (z = 0.3) is open
+    faces.push_back(m.faces.row(f));
+  }
+  for (Eigen::Index f = 0; f < 12; ++f) faces.push_back(m.faces.row(f).array() + 8);
+  two.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (std::size_t f = 0; f < faces.size(); ++f) two.faces.row(static_cast<Eigen::Index>(f)) = faces[f];
+  const ShapeSamples s = sample_shape(two, small(), "open", "test");
+  int checked = 0;
+  for (Eigen::Index i = 0; i < s.points.rows(); ++i) {
+    const Eigen::RowVector3d p = s.points.row(i);
+    const double a = box_sdf(p), b = box_sdf(p - Eigen::RowVector3d(0.1, 0, 0.05));
+    // Deep inside the union, or well outside both (away from the open face), the sign is clear.
+    if (std::min(a, b) < -0.02 && p[2] < 0.25) {
+      EXPECT_LT(s.sdf[i], 0) << i;
+      ++checked;
+    } else if (std::min(a, b) > 0.02 && p[2] < 0.3) {
+      EXPECT_GT(s.sdf[i], 0) << i;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 1000);
+}
+
+TEST(ShapeSamples, SaveLoadRoundTripsAndChecksTheSchema) {
+  const fs::path dir = fs::temp_directory_path() / "surfsup_shape_samples_test";
+  fs::create_directories(dir);
+  const ShapeSamples s = sample_shape(box_mesh(), small(), "box", "lib.sh3f:box.obj");
+  s.save(dir / "box.h5");
+  const ShapeSamples r = ShapeSamples::load(dir / "box.h5");
+  EXPECT_EQ(r.name, "box");
+  EXPECT_EQ(r.source, "lib.sh3f:box.obj");
+  EXPECT_EQ(r.settings, small().to_string());
+  EXPECT_EQ(r.near, s.near);
+  EXPECT_EQ(r.points, s.points);
+  EXPECT_EQ(r.sdf, s.sdf);
+  EXPECT_EQ(r.surface, s.surface);
+  EXPECT_EQ(r.normals, s.normals);
+  EXPECT_EQ(r.lo, s.lo);
+  {
+    io::H5File f = io::H5File::create(dir / "other.h5", "surfsup.something_else", 1);
+    f.commit();
+  }
+  EXPECT_THROW(ShapeSamples::load(dir / "other.h5"), Error);
+}
+
+TEST(ShapeSamples, SettingsAreValidated) {
+  ShapeSampleSettings s = small();
+  s.near = 0;
+  s.volume = 0;
+  EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
+  s = small();
+  s.near_sigma = 0;
+  EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
+  s = small();
+  s.padding = -1;
+  EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
+  io::TriangleMesh empty;
+  EXPECT_THROW(sample_shape(empty, small(), "x", ""), Error);
+}
+
+}  // namespace
+}  // namespace surfsup::sdf
