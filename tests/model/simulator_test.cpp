@@ -178,12 +178,14 @@ TEST(Simulator, BaselineStepEqualsTheNetworkOverAllSurfaceParticles) {
 // container_hi_x < 1 moves the container's x = hi wall into the particle cloud (x in [0.4, 0.6]),
 // so that the projection clamps some particles to it.
 void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false,
-                                bool envelope = false) {
-  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}", to_string(mode), project,
-                           container_hi_x, taper, envelope));
+                                bool envelope = false, bool relative = false, double theta_step = 1e-5) {
+  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}, relative velocities {}",
+                           to_string(mode), project, container_hi_x, taper, envelope, relative));
   ModelConfig config = small_config(mode);
   config.features.container_hi.x() = container_hi_x;
   config.features.sdf_gradient_taper = taper;
+  config.features.relative_velocities = relative;
+  config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
   config.gnn.edge_envelope = envelope;
   Model<double> model(config);
   model.init(4);
@@ -253,7 +255,7 @@ void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container
     return Eigen::VectorXd(vjp(x, w).tail(3));
   };
   options.max_full_entries = 1 << 14;
-  options.rel_step = 1e-5;  // theta moves few particles' features: a wider step is safe and beats rounding
+  options.rel_step = theta_step;  // theta moves few particles' features: a wider step is safe and beats rounding
   ad::test::expect_vjp_matches_fd(f_theta, vjp_theta, x0.tail(3), options, 1e-5);
   unpack(x0);
 }
@@ -360,6 +362,62 @@ TEST(Simulator, TaperedModelIgnoresASurfaceBeyondR) {
       EXPECT_GT((a - b).norm(), 1e-9);
       EXPECT_GT((a - c).norm(), 1e-9);
     }
+  }
+}
+
+TEST(Simulator, StepVjpWithRelativeVelocitiesMatchesFiniteDifferences) {
+  // The theta stencil is narrower than the others': at the default 1e-5 (F moves 1.5e-6 m) some
+  // particle's nearness weight has the corner of its second derivative (F = 0 or R) inside it
+  // (0.8 % error at 1e-5; within the 1e-5 tolerance at 3e-6 and below).
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6);
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6);
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true);
+}
+
+// With relative_velocities a block farther than R from every solid and wall falls the same at any
+// speed: adding a uniform velocity to its history changes its predicted acceleration by rounding
+// only. Without it the velocity is a node feature and the fall depends on it (the cause measured
+// by surfsup free-fall: 0.19 g per m/s on surfsup-v2-markov).
+TEST(Simulator, RelativeVelocityModelFallsTheSameAtEverySpeed) {
+  for (const bool relative : {true, false}) {
+    SCOPED_TRACE(relative ? "relative velocities" : "absolute velocities");
+    ModelConfig config = small_config();
+    config.features.sdf_gradient_taper = true;
+    config.features.relative_velocities = relative;
+    config.features.container_lo = Eigen::Vector3d::Zero();
+    config.features.container_hi = Eigen::Vector3d::Ones();
+    config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
+    Model<double> model(config);
+    model.init(9);
+    // Randomise the biases too: with Model::init's zero biases the first ReLUs sit at their kink.
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> nd(0.0, 0.3);
+    for (Eigen::Index i = 0; i < model.params().size(); ++i) model.params().values()[i] += 0.05 * nd(rng);
+    auto h = random_history(30, config.features.num_velocities + 1, 12);
+    for (auto& p : h) p.col(2).array() += 0.3;  // z in [0.53, 0.73]: F > R from the sphere, > R from every wall
+    const sdf::SdfPtr below = sphere();
+    Eigen::VectorXd F;
+    Positions grad;
+    below->values_and_gradients(h.back(), F, grad);
+    ASSERT_GT(F.minCoeff(), config.features.radius);
+    Simulator<double> sim(model, below.get(), nullptr, {.project = false});
+    const auto accel = [&](const std::vector<Positions>& hist) {
+      Positions next;
+      sim.step(hist, next);
+      return Positions(next - 2 * hist.back() + hist[hist.size() - 2]);
+    };
+    const Positions a0 = accel(h);
+    double largest = 0;
+    for (const Eigen::RowVector3d& dv_per_s : {Eigen::RowVector3d(0, 0, -2), Eigen::RowVector3d(1, 0.5, 0)}) {
+      std::vector<Positions> moved = h;
+      const Eigen::RowVector3d dv = dv_per_s * config.dt;
+      for (std::size_t k = 0; k + 1 < moved.size(); ++k) moved[k].rowwise() -= static_cast<double>(moved.size() - 1 - k) * dv;
+      largest = std::max(largest, (accel(moved) - a0).cwiseAbs().maxCoeff());
+    }
+    const double scale = a0.cwiseAbs().maxCoeff();
+    ASSERT_GT(scale, 1e-6);
+    if (relative) EXPECT_LT(largest, 1e-12 * 1e3 * scale);
+    else EXPECT_GT(largest, 1e-3 * scale);
   }
 }
 
