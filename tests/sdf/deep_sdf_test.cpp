@@ -1,0 +1,197 @@
+#include "sdf/deep_sdf_fit.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "sdf/marching_cubes.h"
+#include "sdf/primitives.h"
+#include "tests/ad/expect_vjp.h"
+
+namespace surfsup::sdf {
+namespace {
+namespace fs = std::filesystem;
+
+ShapeSamples samples_of(const Sdf& shape, const std::string& name, int near = 600, int volume = 300) {
+  const io::TriangleMesh mesh = mesh_sdf(shape, Eigen::Vector3d::Constant(-0.4), Eigen::Vector3d::Constant(0.4), 24);
+  ShapeSampleSettings s;
+  s.near = near;
+  s.volume = volume;
+  s.surface = 50;
+  s.near_sigma = 0.01;
+  s.far_sigma = 0.05;
+  return sample_shape(mesh, s, name, "test");
+}
+
+std::vector<ShapeSamples> three_shapes() {
+  return {samples_of(Sphere(0.2), "sphere"), samples_of(Box(Eigen::Vector3d(0.5, 0.3, 0.2)), "box"),
+          samples_of(Sphere(0.12), "small_sphere")};
+}
+
+DeepSdfFitSettings tiny(int steps = 100) {
+  DeepSdfFitSettings s;
+  s.width = 12;
+  s.depth = 2;
+  s.code_dim = 3;
+  s.first_omega = 3;
+  s.hidden_omega = 3;
+  s.steps = steps;
+  s.shapes_per_batch = 2;
+  s.points_per_shape = 64;
+  s.clamp = 1.0;  // most points unclamped: the check sees the network's derivatives
+  s.code_reg = 0.3;
+  s.code_init_std = 0.2;
+  return s;
+}
+
+// The loss's gradient in double against central differences, for the weights and the codes
+// (the clamp's corners are measure zero; points are kept away from them by the wide clamp).
+TEST(DeepSdfFit, GradientMatchesCentralDifferences) {
+  const std::vector<ShapeSamples> shapes = three_shapes();
+  const DeepSdfFitter fit(shapes, tiny(), "test");
+  Points x(30, 3);
+  std::vector<int> shape(30);
+  Eigen::VectorXd d(30);
+  for (int i = 0; i < 30; ++i) {
+    const ShapeSamples& s = shapes[static_cast<std::size_t>(i % 3)];
+    x.row(i) = s.points.row(7 * i);
+    d[i] = s.sdf[7 * i];
+    shape[static_cast<std::size_t>(i)] = i % 3;
+  }
+  const Eigen::VectorXd p0 = fit.flat_params();
+  const ad::GradcheckFunction f = [&](const Eigen::VectorXd& p) {
+    return Eigen::VectorXd::Constant(1, fit.loss_and_gradient(p, x, shape, d, nullptr));
+  };
+  const ad::GradcheckVjp vjp = [&](const Eigen::VectorXd& p, const Eigen::VectorXd& w) {
+    Eigen::VectorXd g;
+    fit.loss_and_gradient(p, x, shape, d, &g);
+    return Eigen::VectorXd(w[0] * g);
+  };
+  ad::GradcheckOptions options;
+  options.rel_step = 1e-6;
+  ad::test::expect_vjp_matches_fd(f, vjp, p0, options, 1e-6);
+}
+
+// decode(z) is the family at code z: the same values as the network with z in the first layer,
+// written out here.
+TEST(DeepSdfFamily, DecodeIsTheFamilyAtThatCode) {
+  const DeepSdfFitter fit(three_shapes(), tiny(), "test");
+  const DeepSdfFamily fam = fit.family();
+  const Eigen::VectorXd z = fam.codes.row(1).transpose();
+  NeuralSdf dbl(fam.decode(z));
+  dbl.set_float_kernels(false);
+  Points p(5, 3);
+  p << 0, 0, 0, 0.1, -0.2, 0.05, -0.2, 0.1, 0.2, 0.2, 0.2, -0.1, 0.05, 0.0, -0.25;  // inside the network's box
+  Eigen::VectorXd F;
+  dbl.values(p, F);
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    Eigen::VectorXd h = (p.row(i).transpose() - fam.net.centre) / fam.net.scale;
+    for (int l = 0; l < fam.net.depth(); ++l) {
+      Eigen::VectorXd a = fam.net.W[static_cast<std::size_t>(l)] * h + fam.net.b[static_cast<std::size_t>(l)];
+      if (l == 0) a += fam.Wz * z;
+      h = (a * (l == 0 ? fam.net.first_omega : fam.net.hidden_omega)).array().sin().matrix();
+    }
+    const double f = (fam.net.W.back() * h)(0) + fam.net.b.back()(0);
+    EXPECT_NEAR(F[i], fam.net.scale * f, 1e-12) << i;
+  }
+  EXPECT_THROW(fam.decode(Eigen::VectorXd::Zero(2)), Error);
+}
+
+// A small family learns three shapes apart (each code decodes to its own shape: inside at the
+// centre, the right size), and a held-out sphere is reconstructed by optimising a code alone.
+TEST(DeepSdfFit, LearnsShapesApartAndReconstructsOne) {
+  DeepSdfFitSettings s = tiny(600);
+  s.width = 32;
+  s.first_omega = 5;
+  s.hidden_omega = 5;
+  s.clamp = 0.1;
+  s.code_reg = 1e-4;
+  s.code_init_std = 0.01;
+  s.points_per_shape = 256;
+  s.shapes_per_batch = 3;
+  s.lr_initial = 3e-3;
+  s.lr_final = 3e-4;
+  DeepSdfFitter fit(three_shapes(), s, "test");
+  double first = 0, last = 0;
+  for (int k = 0; k < s.steps; ++k) {
+    const double l = fit.step();
+    if (k < 20) first += l / 20;
+    if (k >= s.steps - 20) last += l / 20;
+  }
+  EXPECT_LT(last, 0.25 * first) << "first " << first << " last " << last;
+  const DeepSdfFamily fam = fit.family();
+  const auto value = [&](const std::string& name, const Eigen::RowVector3d& q) {
+    NeuralSdf n(fam.decode(fam.code_of(name)));
+    Eigen::VectorXd F;
+    n.values(Points(q), F);
+    return F[0];
+  };
+  // At 0.16 m along x: inside the large sphere (r 0.2) and the box (0.25), outside the small sphere (0.12).
+  EXPECT_LT(value("sphere", Eigen::RowVector3d(0.16, 0, 0)), 0);
+  EXPECT_LT(value("box", Eigen::RowVector3d(0.16, 0, 0)), 0);
+  EXPECT_GT(value("small_sphere", Eigen::RowVector3d(0.16, 0, 0)), 0);
+  // Along z at 0.13: inside the sphere, outside the box (half-height 0.1).
+  EXPECT_LT(value("sphere", Eigen::RowVector3d(0, 0, 0.13)), 0);
+  EXPECT_GT(value("box", Eigen::RowVector3d(0, 0, 0.13)), 0);
+  EXPECT_THROW(fam.code_of("cone"), Error);
+  // A held-out sphere of radius 0.16: its reconstructed code fits it better than the zero code
+  // and than the training spheres' codes.
+  const ShapeSamples held = samples_of(Sphere(0.16), "held");
+  double fitted = 0;
+  const Eigen::VectorXd z = reconstruct_code(fam, held, 300, 1e-2, 256, s.clamp, s.code_reg, 3, &fitted);
+  ASSERT_EQ(z.size(), 3);
+  const auto loss_with = [&](const Eigen::VectorXd& code) {
+    NeuralSdf n(fam.decode(code));
+    Eigen::VectorXd F;
+    n.values(held.points, F);
+    double l = 0;
+    for (Eigen::Index i = 0; i < F.size(); ++i)
+      l += std::abs(std::clamp(F[i], -s.clamp, s.clamp) - std::clamp(held.sdf[i], -s.clamp, s.clamp));
+    return l / static_cast<double>(F.size());
+  };
+  const double l_fit = loss_with(z);
+  EXPECT_LT(l_fit, loss_with(Eigen::VectorXd::Zero(3)));
+  EXPECT_LT(l_fit, loss_with(fam.code_of("sphere")));
+  EXPECT_LT(l_fit, loss_with(fam.code_of("small_sphere")));
+}
+
+TEST(DeepSdfFit, ResumeRetracesAnUninterruptedFitBitwise) {
+  const fs::path dir = fs::temp_directory_path() / "surfsup_deep_sdf_test";
+  fs::create_directories(dir);
+  DeepSdfFitter a(three_shapes(), tiny(10), "test"), b(three_shapes(), tiny(10), "test");
+  for (int k = 0; k < 10; ++k) a.step();
+  for (int k = 0; k < 4; ++k) b.step();
+  b.save(dir / "state.h5");
+  DeepSdfFitter c(three_shapes(), tiny(10), "test");
+  c.resume(dir / "state.h5");
+  EXPECT_EQ(c.steps_done(), 4);
+  for (int k = 4; k < 10; ++k) c.step();
+  EXPECT_EQ(c.flat_params(), a.flat_params());
+  DeepSdfFitSettings other = tiny(10);
+  other.width = 13;
+  DeepSdfFitter d(three_shapes(), other, "test");
+  EXPECT_THROW(d.resume(dir / "state.h5"), Error);
+  // The state file is a family file too.
+  const DeepSdfFamily fam = DeepSdfFamily::load(dir / "state.h5");
+  EXPECT_EQ(fam.names, (std::vector<std::string>{"sphere", "box", "small_sphere"}));
+  EXPECT_EQ(fam.code_dim(), 3);
+  EXPECT_NEAR(fam.codes(1, 2), b.family().codes(1, 2), 0);
+  const auto near = fam.nearest(fam.codes.row(2).transpose(), 2);
+  ASSERT_EQ(near.size(), 2u);
+  EXPECT_EQ(near[0].first, 2);
+  EXPECT_EQ(near[0].second, 0.0);
+}
+
+TEST(DeepSdfFit, SettingsAndShapesAreChecked) {
+  DeepSdfFitSettings s = tiny();
+  s.code_dim = 0;
+  EXPECT_THROW(DeepSdfFitter(three_shapes(), s, "x"), Error);
+  s = tiny();
+  s.clamp = 0;
+  EXPECT_THROW(DeepSdfFitter(three_shapes(), s, "x"), Error);
+  EXPECT_THROW(DeepSdfFitter({}, tiny(), "x"), Error);
+}
+
+}  // namespace
+}  // namespace surfsup::sdf
