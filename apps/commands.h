@@ -19,5 +19,6 @@ void add_contact_command(CLI::App& app);
 void add_upgrade_h5_command(CLI::App& app);
 void add_free_fall_command(CLI::App& app);
 void add_sdf_samples_command(CLI::App& app);
+void add_train_sdf_command(CLI::App& app);
 
 }  // namespace surfsup::apps

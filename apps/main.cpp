@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
   surfsup::apps::add_upgrade_h5_command(app);
   surfsup::apps::add_free_fall_command(app);
   surfsup::apps::add_sdf_samples_command(app);
+  surfsup::apps::add_train_sdf_command(app);
   // Under MPI only the commands that divide their work over the ranks run; the others would run
   // once per rank and write the same files.
   if (surfsup::cluster::size() > 1 && argc > 1 && argv[1][0] != '-') {

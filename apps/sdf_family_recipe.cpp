@@ -19,7 +19,7 @@ std::string lower(std::string s) {
 SdfFamilyRecipe parse_sdf_family_recipe(const std::filesystem::path& path) {
   const toml::table t = read_toml_file(path);
   const TomlReader root(t, path.string(), "");
-  root.allow_only({"family", "source", "placement", "samples"});
+  root.allow_only({"family", "source", "placement", "samples", "network", "training", "output"});
   SdfFamilyRecipe r;
   r.file = path;
   const TomlReader family = root.sub("family");
@@ -66,6 +66,45 @@ SdfFamilyRecipe parse_sdf_family_recipe(const std::filesystem::path& path) {
     o.padding = s.number_in("padding", o.padding, 1e-6, 10);
     o.seed = static_cast<std::uint64_t>(s.integer_in("seed", static_cast<std::int64_t>(o.seed), 0, 9.0e15));
     if (o.near + o.volume == 0) s.fail_at("near", "near + volume must be positive");
+  }
+  sdf::DeepSdfFitSettings& f = r.fit;
+  if (root.has("network")) {
+    const TomlReader n = root.sub("network");
+    n.allow_only({"width", "depth", "code_dim", "omega"});
+    f.width = static_cast<int>(n.integer_in("width", f.width, 1, 4096));
+    f.depth = static_cast<int>(n.integer_in("depth", f.depth, 1, 32));
+    f.code_dim = static_cast<int>(n.integer_in("code_dim", f.code_dim, 1, 1024));
+    f.first_omega = f.hidden_omega = n.number_in("omega", f.first_omega, 1e-3, 1e3);
+  }
+  if (root.has("training")) {
+    const TomlReader t = root.sub("training");
+    t.allow_only({"steps", "shapes_per_batch", "points_per_shape", "clamp", "code_reg", "code_init_std", "learning_rate",
+                  "seed", "checkpoint_every", "reconstruction_steps", "reconstruction_lr"});
+    f.steps = static_cast<int>(t.integer_in("steps", f.steps, 0, 1e8));
+    f.shapes_per_batch = static_cast<int>(t.integer_in("shapes_per_batch", f.shapes_per_batch, 1, 1e5));
+    f.points_per_shape = static_cast<int>(t.integer_in("points_per_shape", f.points_per_shape, 1, 1e7));
+    f.clamp = t.number_in("clamp", f.clamp, 1e-6, 100);
+    f.code_reg = t.number_in("code_reg", f.code_reg, 0, 1e6);
+    f.code_init_std = t.number_in("code_init_std", f.code_init_std, 0, 10);
+    f.seed = static_cast<std::uint64_t>(t.integer_in("seed", static_cast<std::int64_t>(f.seed), 0, 9.0e15));
+    if (t.has("learning_rate")) {
+      const TomlReader lr = t.sub("learning_rate");
+      lr.allow_only({"initial", "final", "decay"});
+      f.lr_initial = lr.number_in("initial", f.lr_initial, 1e-12, 10);
+      f.lr_final = lr.number_in("final", f.lr_final, 1e-12, 10);
+      f.lr_decay = lr.number_in("decay", f.lr_decay, 1e-12, 1);
+    }
+    r.checkpoint_every = static_cast<int>(t.integer_in("checkpoint_every", r.checkpoint_every, 1, 1e8));
+    r.reconstruction_steps = static_cast<int>(t.integer_in("reconstruction_steps", r.reconstruction_steps, 0, 1e7));
+    r.reconstruction_lr = t.number_in("reconstruction_lr", r.reconstruction_lr, 1e-12, 10);
+  }
+  if (root.has("output")) {
+    const TomlReader o = root.sub("output");
+    o.allow_only({"family", "report"});
+    r.family_file = o.string("family");
+    r.report_dir = o.string("report");
+    if (r.family_file.empty()) o.fail_at("family", "must name the family file to write");
+    if (r.report_dir.empty()) o.fail_at("report", "must name the report folder");
   }
   return r;
 }

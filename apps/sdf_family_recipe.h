@@ -22,6 +22,26 @@
 //   far_sigma = 0.05                   # m
 //   padding = 0.05                     # m
 //   seed = 1
+//   [network]                          # the DeepSDF family (sdf/deep_sdf.h), `surfsup train-sdf`
+//   width = 128
+//   depth = 4
+//   code_dim = 32
+//   omega = 30.0                       # first and hidden layers
+//   [training]                         # sdf/deep_sdf_fit.h
+//   steps = 20000
+//   shapes_per_batch = 8
+//   points_per_shape = 1024
+//   clamp = 0.1                        # m
+//   code_reg = 1e-4
+//   code_init_std = 0.01
+//   learning_rate = { initial = 5e-4, final = 1e-5, decay = 0.1 }   # decay over `steps`
+//   seed = 1
+//   checkpoint_every = 250             # steps
+//   reconstruction_steps = 800         # held-out shapes: Adam steps on the code alone
+//   reconstruction_lr = 5e-3
+//   [output]
+//   family = "results/sdf/chairs/chairs.h5"   # the trained family (with its optimiser state)
+//   report = "results/sdf/chairs"             # README.md, report.json and pictures
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -29,6 +49,7 @@
 
 #include <Eigen/Core>
 
+#include "sdf/deep_sdf_fit.h"
 #include "sdf/shape_samples.h"
 
 namespace surfsup::apps {
@@ -42,6 +63,12 @@ struct SdfFamilyRecipe {
   Eigen::Vector3d max_size = Eigen::Vector3d::Constant(1.0);
   int held_out = 0;
   sdf::ShapeSampleSettings sampling;
+  // train-sdf (defaults as above when the sections are absent)
+  sdf::DeepSdfFitSettings fit;
+  int checkpoint_every = 250;
+  int reconstruction_steps = 800;
+  double reconstruction_lr = 5e-3;
+  std::filesystem::path family_file, report_dir;  // empty: [output] absent (train-sdf refuses)
 };
 
 // Throws Error naming file:line:column and the key for an unknown or missing key, or a value out

@@ -156,5 +156,11 @@ file(MAKE_DIRECTORY ${sdf_family})
 add_test(NAME cli.sdf_samples_tiny
          COMMAND bash -c "rm -rf sdf_tiny && python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_sh3f.py tiny-lib.sh3f && cp ${CMAKE_CURRENT_SOURCE_DIR}/tiny_chairs.toml . && $<TARGET_FILE:surfsup> sdf-samples tiny_chairs.toml --list && $<TARGET_FILE:surfsup> sdf-samples tiny_chairs.toml && $<TARGET_FILE:surfsup> sdf-samples tiny_chairs.toml && grep -c Test.Maker sdf_tiny/ATTRIBUTION.md && grep -o '\"split\": \"held_out\"' sdf_tiny/family.json && ls sdf_tiny/tiny-lib-001-chair.obj sdf_tiny/tiny-lib-002-stool.h5 && sed -i 's/tiny-lib.sh3f/gone.sh3f/' tiny_chairs.toml && ! $<TARGET_FILE:surfsup> sdf-samples tiny_chairs.toml"
          WORKING_DIRECTORY ${sdf_family})
-set_tests_properties(cli.sdf_samples_tiny PROPERTIES LABELS fast ENVIRONMENT "OMP_NUM_THREADS=1"
+set_tests_properties(cli.sdf_samples_tiny PROPERTIES LABELS fast ENVIRONMENT "OMP_NUM_THREADS=1" FIXTURES_SETUP tiny_sdf_samples
                      PASS_REGULAR_EXPRESSION "tiny-lib-001-chair +train +tiny-lib #1 \"Chair\" by Test Maker \\(40 x 40 x 90 cm\\).*tiny-lib-002-stool +held_out.*tiny_chairs: 2 pieces \\(1 for training, 1 held out\\).*tiny_chairs: 2 shapes \\(1 for training, 1 held out\\): 2 sampled, 0 already there.*: 0 sampled, 2 already there.*\"split\": \"held_out\".*error: tiny_chairs.toml: library gone.sh3f does not exist .*scripts/setup --furniture")
+# Training the tiny family: the report's files, then --resume to more steps.
+add_test(NAME cli.train_sdf_tiny
+         COMMAND bash -c "rm -rf tiny_family && sed 's/gone.sh3f/tiny-lib.sh3f/' tiny_chairs.toml > train.toml && $<TARGET_FILE:surfsup> train-sdf train.toml && ls tiny_family/README.md tiny_family/report.json tiny_family/training.png tiny_family/held_out.png tiny_family/curves.png && $<TARGET_FILE:surfsup> train-sdf train.toml --resume --steps 80 && ! $<TARGET_FILE:surfsup> train-sdf train.toml"
+         WORKING_DIRECTORY ${sdf_family})
+set_tests_properties(cli.train_sdf_tiny PROPERTIES LABELS fast ENVIRONMENT "OMP_NUM_THREADS=1" FIXTURES_REQUIRED tiny_sdf_samples
+                     PASS_REGULAR_EXPRESSION "tiny_chairs.h5: 60 steps; reconstruction \\(Chamfer / box diagonal\\): training shapes [0-9.]+ % \\(worst [0-9.]+ %\\), held out [0-9.]+ %.*tiny_family/README.md.*tiny_chairs.h5: 80 steps.*error: tiny_family/tiny_chairs.h5 exists; pass --resume")
