@@ -52,8 +52,13 @@ std::vector<std::pair<int, double>> DeepSdfFamily::nearest(const Eigen::VectorXd
 }
 
 void DeepSdfFamily::save(const std::filesystem::path& path) const {
-  check();
   io::H5File f = io::H5File::create(path, kSchema, kSchemaVersion);
+  write_to(f);
+  f.commit();
+}
+
+void DeepSdfFamily::write_to(io::H5File& f) const {
+  check();
   NeuralSdf(net).write_to(f);
   f.set_attr("family", family);
   f.set_attr("code_dim", code_dim());
@@ -63,29 +68,13 @@ void DeepSdfFamily::save(const std::filesystem::path& path) const {
   std::string joined;
   for (const std::string& n : names) joined += n + "\n";
   f.write_string("names", joined);
-  f.commit();
 }
 
 DeepSdfFamily DeepSdfFamily::load(const std::filesystem::path& path) {
   const io::H5File f = io::H5File::open(path, kSchema, kSchemaVersion);
   try {
     DeepSdfFamily d;
-    SirenNetwork& n = d.net;
-    const int width = f.get_attr<int>("width"), depth = f.get_attr<int>("depth");
-    if (width < 1 || depth < 1 || width > 4096 || depth > 64)
-      fail("width {} and depth {} must be in 1..4096 and 1..64", width, depth);
-    n.first_omega = f.get_attr<double>("first_omega");
-    n.hidden_omega = f.get_attr<double>("hidden_omega");
-    n.scale = f.get_attr<double>("scale");
-    const std::vector<double> c = f.get_attr<std::vector<double>>("centre");
-    if (c.size() != 3) fail("attribute centre has {} entries, expected 3", c.size());
-    n.centre = Eigen::Vector3d(c[0], c[1], c[2]);
-    n.source = f.has_attr("source") ? f.get_attr<std::string>("source") : std::string();
-    for (int l = 1; l <= depth + 1; ++l) {
-      const io::Group g = f.group(fmt::format("layer_{}", l));
-      n.W.push_back(g.read<Eigen::MatrixXd>("W"));
-      n.b.push_back(g.read<Eigen::VectorXd>("b"));
-    }
+    d.net = NeuralSdf::read_from(f);
     d.family = f.get_attr<std::string>("family");
     d.code_sigma = f.get_attr<double>("code_sigma");
     d.Wz = f.read<Eigen::MatrixXd>("Wz");

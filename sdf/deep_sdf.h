@@ -47,6 +47,9 @@ struct DeepSdfFamily {
   std::vector<std::pair<int, double>> nearest(const Eigen::VectorXd& z, int k) const;
 
   void save(const std::filesystem::path& path) const;
+  // Writes the family into a created file's root (save() and the fitter's state files share it);
+  // the caller commits.
+  void write_to(io::H5File& file) const;
   static DeepSdfFamily load(const std::filesystem::path& path);
 };
 

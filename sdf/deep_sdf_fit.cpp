@@ -269,17 +269,8 @@ DeepSdfFamily DeepSdfFitter::family() const {
 }
 
 void DeepSdfFitter::save(const std::filesystem::path& path) const {
-  const DeepSdfFamily d = family();
   io::H5File f = io::H5File::create(path, DeepSdfFamily::kSchema, DeepSdfFamily::kSchemaVersion);
-  NeuralSdf(d.net).write_to(f);
-  f.set_attr("family", d.family);
-  f.set_attr("code_dim", d.code_dim());
-  f.set_attr("code_sigma", d.code_sigma);
-  f.write("Wz", d.Wz);
-  f.write("codes", d.codes);
-  std::string joined;
-  for (const std::string& n : d.names) joined += n + "\n";
-  f.write_string("names", joined);
+  family().write_to(f);
   io::Group st = f.create_group("fit_state");
   st.set_attr("settings", settings_.to_string());
   st.set_attr("step", static_cast<std::int64_t>(adam_.steps()));
@@ -295,10 +286,7 @@ void DeepSdfFitter::resume(const std::filesystem::path& path) {
   if (st.get_attr<std::string>("settings") != settings_.to_string())
     fail("{}: written with other settings ({}); this run has {}", path.string(), st.get_attr<std::string>("settings"),
          settings_.to_string());
-  std::istringstream in(f.read_string("names"));
-  std::vector<std::string> names;
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) names.push_back(line);
+  const std::vector<std::string> names = DeepSdfFamily::load(path).names;
   std::vector<std::string> mine;
   for (const ShapeSamples& s : shapes_) mine.push_back(s.name);
   if (names != mine) fail("{}: trained on other shapes ({} of them); this run has {}", path.string(), names.size(), mine.size());

@@ -88,33 +88,37 @@ void NeuralSdf::save(const std::filesystem::path& path) {
   file_ = path.string();
 }
 
+SirenNetwork NeuralSdf::read_from(const io::H5File& f) {
+  SirenNetwork n;
+  const int width = f.get_attr<int>("width"), depth = f.get_attr<int>("depth");
+  if (width < 1 || depth < 1 || width > 4096 || depth > 64)
+    fail("width {} and depth {} must be in 1..4096 and 1..64", width, depth);
+  n.first_omega = f.get_attr<double>("first_omega");
+  n.hidden_omega = f.get_attr<double>("hidden_omega");
+  n.scale = f.get_attr<double>("scale");
+  const std::vector<double> c = f.get_attr<std::vector<double>>("centre");
+  if (c.size() != 3) fail("attribute centre has {} entries, expected 3", c.size());
+  n.centre = Eigen::Vector3d(c[0], c[1], c[2]);
+  n.source = f.has_attr("source") ? f.get_attr<std::string>("source") : std::string();
+  if (f.has_attr("solid_min") && f.has_attr("solid_max")) {
+    const std::vector<double> lo = f.get_attr<std::vector<double>>("solid_min"), hi = f.get_attr<std::vector<double>>("solid_max");
+    if (lo.size() != 3 || hi.size() != 3) fail("attributes solid_min and solid_max need 3 entries each");
+    n.solid = {Eigen::Vector3d(lo[0], lo[1], lo[2]), Eigen::Vector3d(hi[0], hi[1], hi[2])};
+    if (!n.solid.bounded() || !((n.solid.hi - n.solid.lo).array() >= 0).all()) fail("solid_min / solid_max is not a box");
+  }
+  for (int l = 1; l <= depth + 1; ++l) {
+    const io::Group g = f.group(fmt::format("layer_{}", l));
+    n.W.push_back(g.read<Eigen::MatrixXd>("W"));
+    n.b.push_back(g.read<Eigen::VectorXd>("b"));
+  }
+  if (n.width() != width) fail("attribute width {} but layer_1 has {} rows", width, n.width());
+  return n;
+}
+
 std::shared_ptr<NeuralSdf> NeuralSdf::load(const std::filesystem::path& path) {
   const io::H5File f = io::H5File::open(path, kSchema, kSchemaVersion);
   try {
-    SirenNetwork n;
-    const int width = f.get_attr<int>("width"), depth = f.get_attr<int>("depth");
-    if (width < 1 || depth < 1 || width > 4096 || depth > 64)
-      fail("width {} and depth {} must be in 1..4096 and 1..64", width, depth);
-    n.first_omega = f.get_attr<double>("first_omega");
-    n.hidden_omega = f.get_attr<double>("hidden_omega");
-    n.scale = f.get_attr<double>("scale");
-    const std::vector<double> c = f.get_attr<std::vector<double>>("centre");
-    if (c.size() != 3) fail("attribute centre has {} entries, expected 3", c.size());
-    n.centre = Eigen::Vector3d(c[0], c[1], c[2]);
-    n.source = f.has_attr("source") ? f.get_attr<std::string>("source") : std::string();
-    if (f.has_attr("solid_min") && f.has_attr("solid_max")) {
-      const std::vector<double> lo = f.get_attr<std::vector<double>>("solid_min"), hi = f.get_attr<std::vector<double>>("solid_max");
-      if (lo.size() != 3 || hi.size() != 3) fail("attributes solid_min and solid_max need 3 entries each");
-      n.solid = {Eigen::Vector3d(lo[0], lo[1], lo[2]), Eigen::Vector3d(hi[0], hi[1], hi[2])};
-      if (!n.solid.bounded() || !((n.solid.hi - n.solid.lo).array() >= 0).all()) fail("solid_min / solid_max is not a box");
-    }
-    for (int l = 1; l <= depth + 1; ++l) {
-      const io::Group g = f.group(fmt::format("layer_{}", l));
-      n.W.push_back(g.read<Eigen::MatrixXd>("W"));
-      n.b.push_back(g.read<Eigen::VectorXd>("b"));
-    }
-    if (n.width() != width) fail("attribute width {} but layer_1 has {} rows", width, n.width());
-    return std::make_shared<NeuralSdf>(std::move(n), path.string());
+    return std::make_shared<NeuralSdf>(read_from(f), path.string());
   } catch (const std::exception& e) {
     rethrow_with_context(f.where(), e);
   }

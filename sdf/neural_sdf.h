@@ -74,6 +74,9 @@ class NeuralSdf : public SdfNode<NeuralSdf> {
   void write_to(io::H5File& file) const;
   // Reads a network written by save(). Throws Error naming the file and what is wrong.
   static std::shared_ptr<NeuralSdf> load(const std::filesystem::path& path);
+  // The network's attributes and layer groups from an open file's root, as write_to wrote them
+  // (load() and the DeepSDF family's files share it). Throws Error saying what is wrong.
+  static SirenNetwork read_from(const io::H5File& file);
 
   template <class T>
   T f(const Vec3<T>& p, int seed) const;

@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "io/mesh_stats.h"
 #include "io/zip_archive.h"
+#include "tests/io/test_util.h"
 #include "tests/io/zip_fixture.h"
 
 namespace surfsup::io {
@@ -21,18 +22,11 @@ std::string box_obj(double a, double b, double c) {
   return s;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::expect_error;
 
-fs::path library(const std::string& name, const std::string& catalogue, const std::vector<test::ZipEntry>& more = {}) {
-  const fs::path dir = fs::temp_directory_path() / "surfsup_furniture_test";
-  fs::create_directories(dir);
+// A library in `dir` with this catalogue and these entries.
+fs::path library(const testing::TempDir& dir, const std::string& name, const std::string& catalogue,
+                 const std::vector<test::ZipEntry>& more = {}) {
   std::vector<test::ZipEntry> entries = {{"PluginFurnitureCatalog.properties", catalogue, true}};
   entries.insert(entries.end(), more.begin(), more.end());
   test::write_zip(dir / name, entries);
@@ -48,7 +42,8 @@ const char* kCatalogue =
     "name#3=Lamp\nmodel#3=/lib/lamp/lamp.3ds\nwidth#3=10\ndepth#3=10\nheight#3=10\n";
 
 TEST(FurnitureCatalog, ListsTheObjPiecesWithTheirKeys) {
-  const fs::path p = library("Test-Lib.sh3f", kCatalogue,
+  const testing::TempDir dir;
+  const fs::path p = library(dir, "Test-Lib.sh3f", kCatalogue,
                              {{"lib/chair/chair.obj", box_obj(2, 4, 1)}, {"lib/stool/stool.obj", box_obj(1, 3, 1)},
                               {"LICENSE.TXT", "LICENSE\n\nThis file is under the Creative Commons Attribution 3.0\nlicense:\n\n"
                                               "http://creativecommons.org/licenses/by/3.0/\n"}});
@@ -72,7 +67,8 @@ TEST(FurnitureCatalog, ListsTheObjPiecesWithTheirKeys) {
 // expects, and furniture_mesh brings it back z-up at the catalogue's size: x 0.5, y 0.6, z 1.2 m,
 // centred on x = y = 0, on the floor, not mirrored (the volume stays positive).
 TEST(FurnitureCatalog, PlacesAPieceAsSweetHome3dDoesInSurfsupsFrame) {
-  const fs::path p = library("Place.sh3f", kCatalogue,
+  const testing::TempDir dir;
+  const fs::path p = library(dir, "Place.sh3f", kCatalogue,
                              {{"lib/chair/chair.obj", box_obj(2, 4, 1)}, {"lib/stool/stool.obj", box_obj(1, 3, 1)}});
   const ZipArchive z(p);
   const std::vector<FurniturePiece> pieces = read_furniture_catalog(z);
@@ -99,39 +95,29 @@ TEST(FurnitureCatalog, PlacesAPieceAsSweetHome3dDoesInSurfsupsFrame) {
 }
 
 TEST(FurnitureCatalog, ErrorsNameTheArchiveTheKeyAndTheValue) {
-  const std::string bad_width = error_of([] {
-    const ZipArchive z(library("BadWidth.sh3f", "name#4=Chair\nmodel#4=/c.obj\nwidth#4=wide\ndepth#4=1\nheight#4=1\n",
-                               {{"c.obj", box_obj(1, 1, 1)}}));
-    read_furniture_catalog(z);
-  });
-  EXPECT_NE(bad_width.find("BadWidth.sh3f:PluginFurnitureCatalog.properties: width#4 = 'wide': expected one positive number"),
-            std::string::npos)
-      << bad_width;
-  const std::string missing = error_of([] {
-    const ZipArchive z(library("Missing.sh3f", "name#2=Chair\nmodel#2=/gone.obj\nwidth#2=1\ndepth#2=1\nheight#2=1\n"));
-    read_furniture_catalog(z);
-  });
-  EXPECT_NE(missing.find("model#2 = '/gone.obj': no such entry in the archive"), std::string::npos) << missing;
-  const std::string rotation = error_of([] {
-    const ZipArchive z(library("Rot.sh3f",
-                               "name#1=C\nmodel#1=/c.obj\nwidth#1=1\ndepth#1=1\nheight#1=1\nmodelRotation#1=2 0 0 0 1 0 0 0 1\n",
-                               {{"c.obj", box_obj(1, 1, 1)}}));
-    read_furniture_catalog(z);
-  });
-  EXPECT_NE(rotation.find("modelRotation#1 = '2 0 0 0 1 0 0 0 1': not a rotation"), std::string::npos) << rotation;
-  const std::string no_catalogue = error_of([] {
-    const fs::path dir = fs::temp_directory_path() / "surfsup_furniture_test";
-    fs::create_directories(dir);
-    test::write_zip(dir / "Plain.zip", {{"readme.txt", "hi"}});
-    read_furniture_catalog(ZipArchive(dir / "Plain.zip"));
-  });
-  EXPECT_NE(no_catalogue.find("not a Sweet Home 3D furniture library"), std::string::npos) << no_catalogue;
-  const std::string bad_obj = error_of([] {
-    const ZipArchive z(library("BadObj.sh3f", "name#1=C\nmodel#1=/c.obj\nwidth#1=1\ndepth#1=1\nheight#1=1\n",
-                               {{"c.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\n"}}));
-    furniture_mesh(z, read_furniture_catalog(z)[0]);
-  });
-  EXPECT_NE(bad_obj.find("BadObj.sh3f:c.obj:3: vertex index 3 is out of range"), std::string::npos) << bad_obj;
+  const testing::TempDir dir;
+  const auto catalogue_of = [&](const std::string& name, const std::string& text, const std::vector<test::ZipEntry>& more = {}) {
+    return read_furniture_catalog(ZipArchive(library(dir, name, text, more)));
+  };
+  expect_error([&] { catalogue_of("BadWidth.sh3f", "name#4=Chair\nmodel#4=/c.obj\nwidth#4=wide\ndepth#4=1\nheight#4=1\n", {{"c.obj", box_obj(1, 1, 1)}}); },
+               {"BadWidth.sh3f:PluginFurnitureCatalog.properties: width#4 = 'wide': expected one positive number"});
+  expect_error([&] { catalogue_of("Missing.sh3f", "name#2=Chair\nmodel#2=/gone.obj\nwidth#2=1\ndepth#2=1\nheight#2=1\n"); },
+               {"model#2 = '/gone.obj': no such entry in the archive"});
+  expect_error(
+      [&] {
+        catalogue_of("Rot.sh3f", "name#1=C\nmodel#1=/c.obj\nwidth#1=1\ndepth#1=1\nheight#1=1\nmodelRotation#1=2 0 0 0 1 0 0 0 1\n",
+                     {{"c.obj", box_obj(1, 1, 1)}});
+      },
+      {"modelRotation#1 = '2 0 0 0 1 0 0 0 1': not a rotation"});
+  test::write_zip(dir / "Plain.zip", {{"readme.txt", "hi"}});
+  expect_error([&] { read_furniture_catalog(ZipArchive(dir / "Plain.zip")); }, {"not a Sweet Home 3D furniture library"});
+  expect_error(
+      [&] {
+        const ZipArchive z(library(dir, "BadObj.sh3f", "name#1=C\nmodel#1=/c.obj\nwidth#1=1\ndepth#1=1\nheight#1=1\n",
+                                   {{"c.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\n"}}));
+        furniture_mesh(z, read_furniture_catalog(z)[0]);
+      },
+      {"BadObj.sh3f:c.obj:3: vertex index 3 is out of range"});
 }
 
 }  // namespace
