@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "io/mesh_io.h"
 #include "sdf/csg.h"
+#include "sdf/deep_sdf_shape.h"
 #include "sdf/grid_sdf.h"
 #include "sdf/neural_sdf.h"
 #include "sdf/primitives.h"
@@ -82,11 +83,11 @@ SdfPtr apply_transform(SdfPtr node, const TomlReader& r) {
 }
 
 // A file named in a surface node: relative paths are relative to the folder of the TOML file.
-std::filesystem::path resolve(const TomlReader& r, const std::string& file) {
+std::filesystem::path resolve(const TomlReader& r, const std::string& file, std::string_view key = "file") {
   std::filesystem::path p(file);
   if (p.is_relative()) p = std::filesystem::path(r.file()).parent_path() / p;
   p = p.lexically_normal();
-  if (!std::filesystem::exists(p)) r.fail_at("file", fmt::format("no such file: {}", p.string()));
+  if (!std::filesystem::exists(p)) r.fail_at(key, fmt::format("no such file: {}", p.string()));
   return p;
 }
 
@@ -121,7 +122,7 @@ std::vector<std::string> surface_types() {
   std::vector<std::string> out;
   for (const auto& e : primitives()) out.push_back(e.spec().type);
   for (const char* t : {"union", "intersection", "difference", "smooth_union", "smooth_intersection",
-                        "smooth_difference", "mesh", "grid", "neural"})
+                        "smooth_difference", "mesh", "grid", "neural", "deepsdf"})
     out.emplace_back(t);
   return out;
 }
@@ -154,6 +155,39 @@ SdfPtr parse_surface(const TomlReader& r) {
         node = NeuralSdf::load(file);
       } catch (const Error& e) {
         r.fail_at("file", e.what());
+      }
+    } else if (type == "deepsdf") {
+      // { type = "deepsdf", family = "x.h5", start = "<training shape>" | code = [...], bound = B }:
+      // a member of a DeepSDF family (surfsup train-sdf), its code the design parameters.
+      for (const char* k : {"family", "start", "code", "bound"}) allowed.emplace_back(k);
+      r.allow_only(allowed);
+      const std::filesystem::path file = resolve(r, r.string("family"), "family");
+      std::shared_ptr<DeepSdfFamily> family;
+      try {
+        family = std::make_shared<DeepSdfFamily>(DeepSdfFamily::load(file));
+      } catch (const Error& e) {
+        r.fail_at("family", e.what());
+      }
+      if (r.has("start") == r.has("code")) r.fail_at("start", "give exactly one of start (a training shape's name) and code");
+      Eigen::VectorXd z;
+      if (r.has("start")) {
+        try {
+          z = family->code_of(r.string("start"));
+        } catch (const Error& e) {
+          r.fail_at("start", e.what());
+        }
+      } else {
+        const std::vector<double> c = r.numbers("code");
+        if (static_cast<int>(c.size()) != family->code_dim())
+          r.fail_at("code", fmt::format("{} entries, the family's codes have {}", c.size(), family->code_dim()));
+        z = Eigen::Map<const Eigen::VectorXd>(c.data(), static_cast<Eigen::Index>(c.size()));
+      }
+      const double bound = r.number_or("bound", std::max(1e-3, 5 * family->code_sigma));
+      r.check_range("bound", bound, 1e-9, 1e6);
+      try {
+        node = std::make_shared<DeepSdfShape>(family, file.string(), z, bound);
+      } catch (const Error& e) {
+        r.fail_at(r.has("code") ? "code" : "start", e.what());
       }
     } else if (type == "mesh" || type == "grid") {
       for (const char* k : {"file", "resolution", "padding"})
