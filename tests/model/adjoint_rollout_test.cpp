@@ -13,6 +13,9 @@
 
 #include "core/error.h"
 #include "model/rollout.h"
+#include "sdf/deep_sdf_fit.h"
+#include "sdf/deep_sdf_shape.h"
+#include "sdf/marching_cubes.h"
 #include "sdf/primitives.h"
 #include "sdf/transform.h"
 
@@ -127,6 +130,7 @@ struct FdCase {
   sdf::SdfPtr surface;
   std::vector<std::string> params;
   double z_bottom = 0.45;  // of the particle block
+  double fd_step = kFdStep;
 };
 
 // dJ/dtheta of each named parameter against the central difference (J(theta + h) - J(theta - h)) / 2h.
@@ -143,14 +147,14 @@ void expect_theta_gradient_matches_fd(const FdCase& c, double tolerance) {
   const Eigen::VectorXd theta = c.surface->param_values();
   for (std::size_t j = 0; j < which.size(); ++j) {
     Eigen::VectorXd tp = theta, tm = theta;
-    tp[which[j]] += kFdStep;
-    tm[which[j]] -= kFdStep;
+    tp[which[j]] += c.fd_step;
+    tm[which[j]] -= c.fd_step;
     c.surface->set_params(tp);
     const double jp = objective_of_rollout(model, *c.surface, d.x0, d.v0, options.rollout);
     c.surface->set_params(tm);
     const double jm = objective_of_rollout(model, *c.surface, d.x0, d.v0, options.rollout);
     c.surface->set_params(theta);
-    const double fd = (jp - jm) / (2 * kFdStep);
+    const double fd = (jp - jm) / (2 * c.fd_step);
     const double adj = r.dJ_dtheta[static_cast<Eigen::Index>(j)];
     const double rel = std::abs(adj - fd) / std::max(std::abs(fd), 1e-300);
     ::testing::Test::RecordProperty(c.name + "." + c.params[j], fmt::format("{:.3e}", rel));
@@ -172,6 +176,45 @@ TEST(AdjointRollout, FunnelMatchesFiniteDifferences) {
   expect_theta_gradient_matches_fd({"funnel", funnel(), {"R", "H", "r1", "r2"}, 0.62}, 1e-5);
 }
 
+
+// A member of a small DeepSDF family (issue "DeepSDF latent-code design"): dJ/dz through 50 steps
+// against central differences, the code's VJP being the batched reverse pass of DeepSdfShape.
+// The family learns a sphere and a box where the other cases put their solids, for 150 steps:
+// enough for a solid under the falling block whose shape moves with the code.
+TEST(AdjointRollout, DeepSdfCodeMatchesFiniteDifferences) {
+  const Eigen::Vector3d at(0.5, 0.5, 0.28);
+  const auto placed = [&](const sdf::Sdf& s) {
+    io::TriangleMesh m = sdf::mesh_sdf(s, Eigen::Vector3d::Constant(-0.2), Eigen::Vector3d::Constant(0.2), 16);
+    m.vertices.rowwise() += at.transpose();
+    return m;
+  };
+  sdf::ShapeSampleSettings ss;
+  ss.near = 400;
+  ss.volume = 200;
+  ss.surface = 10;
+  std::vector<sdf::ShapeSamples> shapes = {sdf::sample_shape(placed(sdf::Sphere(0.12)), ss, "sphere", "test"),
+                                           sdf::sample_shape(placed(sdf::Box(Eigen::Vector3d(0.3, 0.2, 0.16))), ss, "box", "test")};
+  sdf::DeepSdfFitSettings fs;
+  fs.width = 16;
+  fs.depth = 2;
+  fs.code_dim = 3;
+  fs.first_omega = fs.hidden_omega = 4;
+  fs.steps = 150;
+  fs.shapes_per_batch = 2;
+  fs.points_per_shape = 256;
+  fs.code_init_std = 0.3;
+  fs.lr_initial = 3e-3;
+  fs.lr_final = 3e-4;
+  sdf::DeepSdfFitter fit(shapes, fs, "test");
+  for (int k = 0; k < fs.steps; ++k) fit.step();
+  const auto family = std::make_shared<sdf::DeepSdfFamily>(fit.family());
+  auto shape = std::make_shared<sdf::DeepSdfShape>(family, "", family->code_of("sphere"), 5.0);
+  shape->set_float_kernels(false);
+  // The code's entries move J less than a radius does: at +-1e-8 rounding shows (z0's differences
+  // scatter by 2e-5 between steps of 3e-9 and 1e-8), from 3e-8 to 1e-7 they agree with the adjoint
+  // to 2.5e-6.
+  expect_theta_gradient_matches_fd({"deepsdf", shape, {"z0", "z1", "z2"}, 0.45, 3e-8}, 1e-5);
+}
 
 // <dJ/dx0, d> and <dJ/dv0, d> for random unit-scale directions d against central differences.
 TEST(AdjointRollout, InitialPositionsAndVelocitiesMatchFiniteDifferences) {
