@@ -89,8 +89,41 @@ void Transform::hessian_times(const Points& p, const Points& u, Points& Hu) cons
 void Transform::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points& dL_dgrad, Points* dL_dp,
                     Eigen::VectorXd* dL_dtheta, const std::vector<int>& which) const {
   if (dL_dtheta) {
-    Sdf::vjp(p, dL_dF, dL_dgrad, dL_dp, dL_dtheta, which);
-    return;
+    // The transform's own parameters by the per-point path (Jets); the child's through its own
+    // batched vjp: F = s F_child(q) and grad F = R grad_child(q), with q independent of the
+    // child's parameters, so they see dL_dF_child = s dL_dF and dL_dgrad_child = R^T dL_dgrad
+    // (a neural or DeepSDF child then runs its batched reverse pass, not a Jet per point).
+    const int own = static_cast<int>(params_.size()), total = num_params();
+    std::vector<int> all;
+    if (which.empty())
+      for (int k = 0; k < total; ++k) all.push_back(k);
+    const std::vector<int>& w = which.empty() ? all : which;
+    if (dL_dtheta->size() != static_cast<Eigen::Index>(w.size()))
+      fail("Transform::vjp: dL_dtheta has {} entries, expected {}", dL_dtheta->size(), w.size());
+    std::vector<int> own_which, own_at, child_which, child_at;
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      if (w[k] < 0 || w[k] >= total) fail("Transform::vjp: parameter index {} out of range ({} parameters)", w[k], total);
+      if (w[k] < own) {
+        own_which.push_back(w[k]);
+        own_at.push_back(static_cast<int>(k));
+      } else {
+        child_which.push_back(w[k] - own);
+        child_at.push_back(static_cast<int>(k));
+      }
+    }
+    if (!own_which.empty()) {
+      Eigen::VectorXd d = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(own_which.size()));
+      Sdf::vjp(p, dL_dF, dL_dgrad, nullptr, &d, own_which);
+      for (std::size_t k = 0; k < own_at.size(); ++k) (*dL_dtheta)[own_at[k]] += d[static_cast<Eigen::Index>(k)];
+    }
+    if (!child_which.empty()) {
+      Eigen::Matrix3d R;
+      double scale = 1;
+      const Points q = to_child(p, R, scale);
+      Eigen::VectorXd d = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(child_which.size()));
+      children_[0]->vjp(q, Eigen::VectorXd(scale * dL_dF), Points(dL_dgrad * R), nullptr, &d, child_which);
+      for (std::size_t k = 0; k < child_at.size(); ++k) (*dL_dtheta)[child_at[k]] += d[static_cast<Eigen::Index>(k)];
+    }
   }
   if (!dL_dp) return;
   if (dL_dF.size() != p.rows() || dL_dgrad.rows() != p.rows() || dL_dp->rows() != p.rows())

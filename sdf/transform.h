@@ -26,7 +26,8 @@ class Transform final : public SdfNode<Transform> {
 
   // Batched overrides: the points are mapped into the child's frame and handed to the child's own
   // batched methods (a neural child then runs its GEMMs, not a Jet per point). The same values as
-  // the per-point path up to rounding. vjp takes this path when dL_dtheta is null.
+  // the per-point path up to rounding. vjp takes this path for dL_dp and the child's parameters
+  // (through the child's vjp); the transform's own parameters go by the per-point Jets.
   void values(const Points& p, Eigen::VectorXd& F) const override;
   void values_and_gradients(const Points& p, Eigen::VectorXd& F, Points& grad) const override;
   void hessian_times(const Points& p, const Points& u, Points& Hu) const override;

@@ -11,6 +11,7 @@
 #include "sdf/marching_cubes.h"
 #include "sdf/primitives.h"
 #include "sdf/surface_toml.h"
+#include "sdf/transform.h"
 #include "tests/ad/expect_vjp.h"
 
 namespace surfsup::sdf {
@@ -138,6 +139,29 @@ TEST(DeepSdfShape, CodeVjpMatchesJetsAndCentralDifferences) {
   s->vjp(p, dL_dF, dL_dgrad, nullptr, &two, {3, 1});
   EXPECT_NEAR(two[0], 1.0 + dz[3], 1e-12);
   EXPECT_NEAR(two[1], 1.0 + dz[1], 1e-12);
+}
+
+// Placed by a Transform (as a design problem places the chair), the code's VJP goes through the
+// shape's batched pass (Transform::vjp hands the child its own adjoints) and agrees with the Jets
+// of the whole tree, the transform's own parameters included.
+TEST(DeepSdfShape, CodeVjpThroughATransformMatchesTheJets) {
+  const auto placed = std::make_shared<Transform>(shape(), Eigen::Vector3d(0.5, 0.4, 0.3), Eigen::Vector3d(0.2, 0.1, 1.0), 0.7, 1.3);
+  const Points p = test_points(50, 5).array() + 0.4;
+  std::mt19937_64 rng(6);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  Eigen::VectorXd dL_dF(50);
+  Points dL_dgrad(50, 3);
+  for (Eigen::Index i = 0; i < 50; ++i) {
+    dL_dF[i] = nd(rng);
+    for (int k = 0; k < 3; ++k) dL_dgrad(i, k) = nd(rng);
+  }
+  const std::vector<int> which = {placed->param_index("z1"), placed->param_index("transform.angle"), placed->param_index("z3")};
+  Eigen::VectorXd fast = Eigen::VectorXd::Zero(3), jets = Eigen::VectorXd::Zero(3);
+  placed->vjp(p, dL_dF, dL_dgrad, nullptr, &fast, which);
+  placed->Sdf::vjp(p, dL_dF, dL_dgrad, nullptr, &jets, which);
+  EXPECT_LT((fast - jets).cwiseAbs().maxCoeff(), 1e-10 * (1 + jets.cwiseAbs().maxCoeff())) << fast.transpose() << "\n"
+                                                                                           << jets.transpose();
+  EXPECT_GT(jets.cwiseAbs().minCoeff(), 1e-6);
 }
 
 TEST(DeepSdfShape, ReadsFromTomlAndWritesItsCode) {
