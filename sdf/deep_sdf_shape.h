@@ -68,39 +68,14 @@ class DeepSdfShape final : public SdfNode<DeepSdfShape> {
 
 template <class T>
 T DeepSdfShape::f(const Vec3<T>& p, int seed) const {
-  using std::sin;
-  const SirenNetwork& net = family_->net;
-  const double inv_s = 1.0 / net.scale;
-  Vec3<T> x;
-  T out2 = cst<T>(0.0);
-  for (int k = 0; k < 3; ++k) {
-    const T q = clamp(p(k), net.centre(k) - net.scale, net.centre(k) + net.scale);
-    const T d = p(k) - q;
-    out2 += d * d;
-    x(k) = (q - cst<T>(net.centre(k))) * cst<T>(inv_s);
+  // W_z z in T (the seeded entry of z carries its derivative), added to the first layer.
+  const Eigen::MatrixXd& Wz = family_->Wz;
+  std::vector<T> extra(static_cast<std::size_t>(Wz.rows()), cst<T>(0.0));
+  for (Eigen::Index k = 0; k < Wz.cols(); ++k) {
+    const T zk = param<T>(static_cast<int>(k), seed);
+    for (Eigen::Index j = 0; j < Wz.rows(); ++j) extra[static_cast<std::size_t>(j)] += cst<T>(Wz(j, k)) * zk;
   }
-  const Eigen::Index D = family_->Wz.cols();
-  std::vector<T> z(static_cast<std::size_t>(D));
-  for (Eigen::Index k = 0; k < D; ++k) z[static_cast<std::size_t>(k)] = param<T>(static_cast<int>(k), seed);
-  std::vector<T> h(x.data(), x.data() + 3), next;
-  for (int l = 0; l < net.depth(); ++l) {
-    const Eigen::MatrixXd& W = net.W[static_cast<std::size_t>(l)];
-    const Eigen::VectorXd& b = net.b[static_cast<std::size_t>(l)];
-    const double omega = l == 0 ? net.first_omega : net.hidden_omega;
-    next.assign(static_cast<std::size_t>(W.rows()), cst<T>(0.0));
-    for (Eigen::Index j = 0; j < W.rows(); ++j) {
-      T a = cst<T>(b[j]);
-      for (Eigen::Index i = 0; i < W.cols(); ++i) a += cst<T>(W(j, i)) * h[static_cast<std::size_t>(i)];
-      if (l == 0)
-        for (Eigen::Index k = 0; k < D; ++k) a += cst<T>(family_->Wz(j, k)) * z[static_cast<std::size_t>(k)];
-      next[static_cast<std::size_t>(j)] = sin(cst<T>(omega) * a);
-    }
-    h.swap(next);
-  }
-  const Eigen::MatrixXd& Wo = net.W.back();
-  T out = cst<T>(net.b.back()[0]);
-  for (Eigen::Index i = 0; i < Wo.cols(); ++i) out += cst<T>(Wo(0, i)) * h[static_cast<std::size_t>(i)];
-  return cst<T>(net.scale) * out + safe_sqrt(out2);
+  return siren_value<T>(family_->net, p, &extra);
 }
 
 }  // namespace surfsup::sdf

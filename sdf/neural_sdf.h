@@ -117,35 +117,45 @@ class NeuralSdf : public SdfNode<NeuralSdf> {
   bool float_kernels_ = true;
 };
 
+// The network at p in the scalar type T: scale f(x) inside the box, F(q) + |p - q| outside (q = p
+// clamped to it). `first_extra` (width entries, may be null) is added to the first layer's
+// pre-activations: a DeepSDF code's W_z z (sdf/deep_sdf_shape.h), in T so that it may carry a
+// parameter's derivative.
 template <class T>
-T NeuralSdf::f(const Vec3<T>& p, int /*seed*/) const {
+T siren_value(const SirenNetwork& net, const Vec3<T>& p, const std::vector<T>* first_extra) {
   using std::sin;
-  const double inv_s = 1.0 / net_.scale;
+  const double inv_s = 1.0 / net.scale;
   Vec3<T> x;
   T out2 = cst<T>(0.0);
   for (int k = 0; k < 3; ++k) {
-    const T q = clamp(p(k), net_.centre(k) - net_.scale, net_.centre(k) + net_.scale);
+    const T q = clamp(p(k), net.centre(k) - net.scale, net.centre(k) + net.scale);
     const T d = p(k) - q;
     out2 += d * d;
-    x(k) = (q - cst<T>(net_.centre(k))) * cst<T>(inv_s);
+    x(k) = (q - cst<T>(net.centre(k))) * cst<T>(inv_s);
   }
   std::vector<T> h(x.data(), x.data() + 3), next;
-  for (int l = 0; l < net_.depth(); ++l) {
-    const Eigen::MatrixXd& W = net_.W[static_cast<std::size_t>(l)];
-    const Eigen::VectorXd& b = net_.b[static_cast<std::size_t>(l)];
-    const double omega = l == 0 ? net_.first_omega : net_.hidden_omega;
+  for (int l = 0; l < net.depth(); ++l) {
+    const Eigen::MatrixXd& W = net.W[static_cast<std::size_t>(l)];
+    const Eigen::VectorXd& b = net.b[static_cast<std::size_t>(l)];
+    const double omega = l == 0 ? net.first_omega : net.hidden_omega;
     next.assign(static_cast<std::size_t>(W.rows()), cst<T>(0.0));
     for (Eigen::Index j = 0; j < W.rows(); ++j) {
       T a = cst<T>(b[j]);
       for (Eigen::Index i = 0; i < W.cols(); ++i) a += cst<T>(W(j, i)) * h[static_cast<std::size_t>(i)];
+      if (l == 0 && first_extra) a += (*first_extra)[static_cast<std::size_t>(j)];
       next[static_cast<std::size_t>(j)] = sin(cst<T>(omega) * a);
     }
     h.swap(next);
   }
-  const Eigen::MatrixXd& Wo = net_.W.back();
-  T out = cst<T>(net_.b.back()[0]);
+  const Eigen::MatrixXd& Wo = net.W.back();
+  T out = cst<T>(net.b.back()[0]);
   for (Eigen::Index i = 0; i < Wo.cols(); ++i) out += cst<T>(Wo(0, i)) * h[static_cast<std::size_t>(i)];
-  return cst<T>(net_.scale) * out + safe_sqrt(out2);
+  return cst<T>(net.scale) * out + safe_sqrt(out2);
+}
+
+template <class T>
+T NeuralSdf::f(const Vec3<T>& p, int /*seed*/) const {
+  return siren_value<T>(net_, p, nullptr);
 }
 
 }  // namespace surfsup::sdf
