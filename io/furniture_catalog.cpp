@@ -57,7 +57,10 @@ std::vector<FurniturePiece> read_furniture_catalog(const ZipArchive& archive) {
   }
   const std::string library = archive.path().stem().string();
   std::vector<FurniturePiece> out;
-  for (auto& [index, keys] : by_index) {
+  for (auto& entry : by_index) {
+    // Not a structured binding: lambdas capture those only from clang 16 on.
+    const int index = entry.first;
+    std::map<std::string, std::string>& keys = entry.second;
     const auto get = [&](const char* k) -> std::string {
       const auto it = keys.find(k);
       return it == keys.end() ? std::string() : it->second;
