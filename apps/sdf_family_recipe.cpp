@@ -21,7 +21,6 @@ SdfFamilyRecipe parse_sdf_family_recipe(const std::filesystem::path& path) {
   const TomlReader root(t, path.string(), "");
   root.allow_only({"family", "source", "placement", "samples", "network", "training", "output"});
   SdfFamilyRecipe r;
-  r.file = path;
   const TomlReader family = root.sub("family");
   family.allow_only({"name", "samples"});
   r.name = family.string("name");

@@ -55,7 +55,6 @@
 namespace surfsup::apps {
 
 struct SdfFamilyRecipe {
-  std::filesystem::path file;
   std::string name;
   std::filesystem::path samples;
   std::vector<std::filesystem::path> libraries;
