@@ -117,7 +117,7 @@ class ModuleTest(unittest.TestCase):
         self.assertIn("r1", toml)
 
     def test_the_gil_is_released_during_a_rollout(self):
-        # 400 steps of the tiny model: long enough for another Python thread to run meanwhile.
+        # 400 steps of the tiny model per rollout.
         p = surfsup.Problem.from_string(TEXT.replace("steps = 4", "steps = 400"), "long", self.model)
         ticks = [0]
         done = threading.Event()
@@ -129,13 +129,18 @@ class ModuleTest(unittest.TestCase):
 
         t = threading.Thread(target=count)
         t.start()
+        # Repeat the rollout until 0.25 s have passed, however fast the machine: with the GIL held
+        # the counter could only tick between rollouts (a handful of ticks), released it ticks
+        # about once a millisecond throughout.
         start = time.perf_counter()
-        p.evaluate()
+        rollouts = 0
+        while time.perf_counter() - start < 0.25:
+            p.evaluate()
+            rollouts += 1
         seconds = time.perf_counter() - start
         done.set()
         t.join()
-        self.assertGreater(seconds, 0.05, "the rollout is too short to tell")
-        self.assertGreater(ticks[0], 0.3 * seconds / 0.001)
+        self.assertGreater(ticks[0], 0.3 * seconds / 0.001, f"{rollouts} rollouts")
 
 
 if __name__ == "__main__":
