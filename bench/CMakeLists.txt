@@ -18,3 +18,6 @@ target_link_libraries(volume_map_bench PRIVATE surfsup_options surfsup_bench_sup
 
 add_executable(neural_sdf_bench neural_sdf_bench.cpp)
 target_link_libraries(neural_sdf_bench PRIVATE surfsup_options surfsup_bench_support surfsup::sdf)
+
+add_executable(winding_number_bench winding_number_bench.cpp)
+target_link_libraries(winding_number_bench PRIVATE surfsup_options surfsup_bench_support surfsup::sdf)

@@ -33,7 +33,7 @@ Eigen::VectorXd signed_distances(const MeshDistance& md, const Points& p) {
   md.signed_distances(p, d);
   if (!md.closed()) {
     Eigen::VectorXd w;
-    winding_numbers(md.mesh(), p, w);
+    WindingNumberTree(md.mesh()).evaluate(p, w);
     for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = w[i] > 0.5 ? -std::abs(d[i]) : std::abs(d[i]);
   }
   return d;

@@ -6,7 +6,7 @@
 // Sign: from angle-weighted pseudo-normals for a closed, consistently oriented mesh
 // (sdf/mesh_distance.h); from the generalised winding number (sdf/winding_number.h, inside where
 // w > 1/2) for an open, multi-part or self-intersecting one (scans, furniture models). The winding
-// number is brute force, O(points x faces): about 2.5e8 point-triangle pairs per second on 2 cores.
+// number comes from the fast tree (WindingNumberTree), O(log faces) per point away from the mesh.
 #include <cstdint>
 
 #include <Eigen/Core>
