@@ -460,7 +460,9 @@ TriangleMesh parse_obj(std::string_view text, const std::string& where) {
       }
       vertices.push_back(p);
     } else if (t[0] == "f") {
-      if (t.size() < 4) fail("{}:{}: a face needs at least 3 vertices, found '{}'", where, line_number, line);
+      // A face of one or two vertices (a point or line some exporters write as 'f', e.g. the
+      // sweethome3d-furniture cafe chair) has no area: its indices are checked, no triangle made.
+      if (t.size() < 2) fail("{}:{}: a face needs vertices, found '{}'", where, line_number, line);
       std::vector<int> polygon;
       for (std::size_t i = 1; i < t.size(); ++i) {
         const std::string_view corner = t[i].substr(0, t[i].find('/'));

@@ -127,10 +127,17 @@ TEST(MeshIo, MalformedObjNamesFileAndLine) {
   expect_error([&] { read_obj(p); }, {p.string() + ":3:", "'x'"});
   write_file_atomic(p, "v 0 0 0\nv 1 0 0\nv 1 1 0\n\nf 1 2 4\n");
   expect_error([&] { read_obj(p); }, {p.string() + ":5:", "index 4", "out of range"});
-  write_file_atomic(p, "v 0 0 0\nf 1 1\n");
-  expect_error([&] { read_obj(p); }, {p.string() + ":2:", "at least 3"});
+  write_file_atomic(p, "v 0 0 0\nf\n");
+  expect_error([&] { read_obj(p); }, {p.string() + ":2:", "needs vertices"});
+  write_file_atomic(p, "v 0 0 0\nf 1 2\n");  // a line's indices are checked too
+  expect_error([&] { read_obj(p); }, {p.string() + ":2:", "index 2", "out of range"});
   write_file_atomic(p, "v 0 0 0\ncurv 0 1 1 2\n");
   expect_error([&] { read_obj(p); }, {p.string() + ":2:", "'curv'"});
+}
+
+TEST(MeshIo, ObjFacesOfTwoVerticesMakeNoTriangle) {
+  const TriangleMesh m = parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nf 1 2 3\nf 3\n", "lines.obj");
+  EXPECT_EQ(m.faces, (RowMatrixX3i(1, 3) << 0, 1, 2).finished());
 }
 
 TEST(MeshIo, BinaryPlyRoundTripIsExact) {
