@@ -464,7 +464,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
         }
         if (options.sph && !q.sph_done) {
           const auto ts = std::chrono::steady_clock::now();
-          const SphEvaluation e = sph_objective(problem, ev.surface_at(q.theta));
+          const SphEvaluation e = sph_objective(problem, q.theta);
           q.sph_status = e.status;
           q.sph_J = e.J;
           q.sph_metrics = e.metrics;

@@ -14,6 +14,7 @@
 #include "core/toml_reader.h"
 #include "design/objectives.h"
 #include "model/model.h"
+#include "sdf/deep_sdf_shape.h"
 #include "sdf/surface_toml.h"
 #include "sph/trajectory.h"
 
@@ -172,40 +173,52 @@ void parse_design(const TomlReader& root, Problem& p) {
   Eigen::VectorXd theta = surface->param_values();
   for (const TomlReader& t : d.subs("parameters")) {
     t.allow_only({"name", "value", "lower", "upper", "scale"});
-    ParameterSpec ps;
-    ps.name = t.string("name");
-    bool known = false;
+    const std::string name = t.string("name");
+    // "prefix*" stands for every parameter whose name starts with prefix, in the surface's order
+    // (e.g. "z*": the 32 entries of a DeepSDF code); each keeps its start value, and lower / upper
+    // default to the shape's own range (which must then be finite).
+    const bool pattern = !name.empty() && name.back() == '*';
+    const std::string prefix = pattern ? name.substr(0, name.size() - 1) : name;
+    std::vector<std::size_t> matched;
     for (std::size_t i = 0; i < info.size(); ++i)
-      if (info[i].name == ps.name) {
-        ps.sdf_index = static_cast<int>(i);
-        known = true;
-      }
-    if (!known) {
+      if (pattern ? info[i].name.starts_with(prefix) : info[i].name == name) matched.push_back(i);
+    if (matched.empty()) {
       std::string list;
       for (const auto& q : info) list += (list.empty() ? "" : ", ") + q.name;
-      t.fail_at("name", fmt::format("the surface has no parameter '{}' (it has: {})", ps.name, list));
+      t.fail_at("name", fmt::format("the surface has no parameter {}'{}' (it has: {})", pattern ? "matching " : "", name, list));
     }
-    for (const ParameterSpec& q : ds.parameters)
-      if (q.name == ps.name) t.fail_at("name", fmt::format("parameter '{}' is listed twice", ps.name));
-    const sdf::ParamInfo& pi = info[static_cast<std::size_t>(ps.sdf_index)];
-    ps.value = t.number_or("value", pi.value);
-    ps.lower = t.number("lower");
-    ps.upper = t.number("upper");
-    ps.scale = t.number_or("scale", 1.0);
-    if (!std::isfinite(ps.lower)) t.fail_at("lower", "must be finite");
-    if (!std::isfinite(ps.upper)) t.fail_at("upper", "must be finite");
-    if (!(ps.lower <= ps.upper))
-      t.fail_at("lower", fmt::format("lower bound {} is greater than upper bound {}", ps.lower, ps.upper));
-    if (ps.lower < pi.lower || ps.upper > pi.upper)
-      t.fail_at(ps.lower < pi.lower ? "lower" : "upper",
-                fmt::format("bounds [{}, {}] exceed the shape's allowed range [{}, {}] for '{}'", ps.lower, ps.upper,
-                            pi.lower, pi.upper, ps.name));
-    if (!(ps.scale > 0.0) || !std::isfinite(ps.scale)) t.fail_at("scale", fmt::format("must be positive, got {}", ps.scale));
-    if (!(ps.value >= ps.lower && ps.value <= ps.upper))
-      t.fail_at(t.has("value") ? "value" : "lower",
-                fmt::format("infeasible start: value {} is outside the bounds [{}, {}]", ps.value, ps.lower, ps.upper));
-    theta[ps.sdf_index] = ps.value;
-    ds.parameters.push_back(ps);
+    if (pattern && t.has("value"))
+      t.fail_at("value", fmt::format("'{}' names {} parameters: each keeps its start value", name, matched.size()));
+    for (const std::size_t i : matched) {
+      ParameterSpec ps;
+      ps.name = info[i].name;
+      ps.sdf_index = static_cast<int>(i);
+      for (const ParameterSpec& q : ds.parameters)
+        if (q.name == ps.name) t.fail_at("name", fmt::format("parameter '{}' is listed twice", ps.name));
+      const sdf::ParamInfo& pi = info[i];
+      ps.value = t.number_or("value", pi.value);
+      ps.lower = pattern ? t.number_or("lower", pi.lower) : t.number("lower");
+      ps.upper = pattern ? t.number_or("upper", pi.upper) : t.number("upper");
+      ps.scale = t.number_or("scale", 1.0);
+      if (!std::isfinite(ps.lower))
+        t.fail_at("lower", pattern && !t.has("lower") ? fmt::format("'{}' has no finite lower bound of its own: give one", ps.name)
+                                                      : std::string("must be finite"));
+      if (!std::isfinite(ps.upper))
+        t.fail_at("upper", pattern && !t.has("upper") ? fmt::format("'{}' has no finite upper bound of its own: give one", ps.name)
+                                                      : std::string("must be finite"));
+      if (!(ps.lower <= ps.upper))
+        t.fail_at("lower", fmt::format("lower bound {} is greater than upper bound {}", ps.lower, ps.upper));
+      if (ps.lower < pi.lower || ps.upper > pi.upper)
+        t.fail_at(ps.lower < pi.lower ? "lower" : "upper",
+                  fmt::format("bounds [{}, {}] exceed the shape's allowed range [{}, {}] for '{}'", ps.lower, ps.upper,
+                              pi.lower, pi.upper, ps.name));
+      if (!(ps.scale > 0.0) || !std::isfinite(ps.scale)) t.fail_at("scale", fmt::format("must be positive, got {}", ps.scale));
+      if (!(ps.value >= ps.lower && ps.value <= ps.upper))
+        t.fail_at(t.has("value") ? "value" : "lower",
+                  fmt::format("infeasible start: {} = {} is outside the bounds [{}, {}]", ps.name, ps.value, ps.lower, ps.upper));
+      theta[ps.sdf_index] = ps.value;
+      ds.parameters.push_back(ps);
+    }
   }
   // The start must be a valid shape (e.g. funnel r2 < r1).
   try {
@@ -242,9 +255,60 @@ void parse_design(const TomlReader& root, Problem& p) {
   }
 }
 
+// The code spread of the one DeepSDF family in the surface's tree (Error otherwise).
+double family_code_sigma(const sdf::Sdf& surface, const TomlReader& t) {
+  std::vector<const sdf::DeepSdfShape*> found;
+  std::vector<const sdf::Sdf*> todo = {&surface};
+  while (!todo.empty()) {
+    const sdf::Sdf* s = todo.back();
+    todo.pop_back();
+    if (const auto* d = dynamic_cast<const sdf::DeepSdfShape*>(s)) found.push_back(d);
+    for (const sdf::SdfPtr& c : s->children()) todo.push_back(c.get());
+  }
+  if (found.size() != 1)
+    t.fail_at("sigma", fmt::format("sigma = \"family\" needs exactly one deepsdf surface in [design.surface], found {}"
+                                   " (or give sigma as a number)", found.size()));
+  const double sigma = found.front()->family().code_sigma;
+  if (!(sigma > 0.0)) t.fail_at("sigma", fmt::format("the deepsdf family's code_sigma is {}: give sigma as a number", sigma));
+  return sigma;
+}
+
+PriorSpec parse_prior(const TomlReader& t, const Problem& p) {
+  t.allow_only({"sigma", "mean", "weight", "parameters"});
+  PriorSpec prior;
+  prior.where = loc_of(t, "");
+  const auto* sigma = t.table().get("sigma");
+  if (sigma == nullptr) t.fail_at("sigma", "missing key: sigma (a number > 0, or \"family\")");
+  if (const auto s = sigma->value<std::string>()) {
+    if (*s != "family") t.fail_at("sigma", fmt::format("unknown sigma '{}' (allowed: a number > 0, or \"family\")", *s));
+    prior.sigma = family_code_sigma(*p.design.make_surface(), t);
+  } else {
+    prior.sigma = t.number("sigma");
+    if (!(prior.sigma > 0.0) || !std::isfinite(prior.sigma)) t.fail_at("sigma", fmt::format("must be positive, got {}", prior.sigma));
+  }
+  prior.mean = t.number_or("mean", 0.0);
+  if (!std::isfinite(prior.mean)) t.fail_at("mean", "must be finite");
+  prior.weight = t.number_in("weight", 1.0, 0.0, std::numeric_limits<double>::max());
+  const std::string which = t.string_or("parameters", "*");
+  const bool pattern = !which.empty() && which.back() == '*';
+  const std::string prefix = pattern ? which.substr(0, which.size() - 1) : which;
+  for (std::size_t i = 0; i < p.design.parameters.size(); ++i) {
+    const std::string& n = p.design.parameters[i].name;
+    if (pattern ? n.starts_with(prefix) : n == which) prior.indices.push_back(static_cast<int>(i));
+  }
+  if (prior.indices.empty()) {
+    std::string list;
+    for (const auto& q : p.design.parameters) list += (list.empty() ? "" : ", ") + q.name;
+    t.fail_at("parameters", fmt::format("no design parameter {} '{}' (the design parameters: {})",
+                                        pattern ? "matches" : "is named", which, list));
+  }
+  return prior;
+}
+
 void parse_objective(const TomlReader& root, Problem& p) {
   const TomlReader o = root.sub("objective");
-  o.allow_only({"sense", "terms"});
+  o.allow_only({"sense", "terms", "prior"});
+  if (o.has("prior")) p.objective.prior = parse_prior(o.sub("prior"), p);
   const std::string sense = o.string_or("sense", "maximize");
   if (sense == "maximize" || sense == "maximise") p.objective.sense = Sense::kMaximize;
   else if (sense == "minimize" || sense == "minimise") p.objective.sense = Sense::kMinimize;
@@ -407,6 +471,26 @@ std::string OptionValue::to_string() const {
 sdf::SdfPtr DesignSpec::make_surface() const {
   const toml::table doc = parse_toml(surface_toml, "design surface");
   return sdf::parse_surface(TomlReader(*doc["surface"].as_table(), "design surface", "surface"));
+}
+
+double PriorSpec::log_density(const Eigen::VectorXd& theta, Eigen::VectorXd* grad) const {
+  double sum = 0.0;
+  const double inv_var = 1.0 / (sigma * sigma);
+  for (const int i : indices) {
+    const double d = theta[i] - mean;
+    sum += d * d;
+    if (grad != nullptr) (*grad)[i] -= weight * d * inv_var;
+  }
+  return -0.5 * weight * sum * inv_var;
+}
+
+double ObjectiveSpec::prior_term(const Eigen::VectorXd& theta, Eigen::VectorXd* grad) const {
+  if (!prior) return 0.0;
+  const double sign = sense == Sense::kMaximize ? 1.0 : -1.0;
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(theta.size());
+  const double v = sign * prior->log_density(theta, grad != nullptr ? &g : nullptr);
+  if (grad != nullptr) *grad += sign * g;
+  return v;
 }
 
 Eigen::VectorXd Problem::start() const {

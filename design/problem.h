@@ -160,9 +160,30 @@ struct TermSpec {
 enum class Sense { kMinimize, kMaximize };
 const char* to_string(Sense s);
 
+// [objective.prior]: a Gaussian log-prior on design parameters (DeepSDF: keep the latent code
+// where the family's training codes are, Park et al. 2019),
+//   log p(theta) = -weight sum_{i in indices} (theta_i - mean)^2 / (2 sigma^2),
+// added to J in the problem's sense (maximize: J + log p; minimize: J - log p), so every backend,
+// sweep and landscape optimises the same function. TOML: sigma = s (> 0) or "family" (the
+// code_sigma of the design surface's one DeepSDF family: the spread of its training codes),
+// mean = 0, weight = 1 (>= 0), parameters = "name" or "prefix*" (default: every design parameter).
+struct PriorSpec {
+  double sigma = 1.0, mean = 0.0, weight = 1.0;
+  std::vector<int> indices;  // into DesignSpec::parameters, ascending
+  std::string where;         // of [objective.prior]
+  // log p at theta (the design parameters, physical units); if grad is not null, d log p / dtheta
+  // is added to it (size: the number of design parameters).
+  double log_density(const Eigen::VectorXd& theta, Eigen::VectorXd* grad) const;
+};
+
 struct ObjectiveSpec {
   Sense sense = Sense::kMaximize;
   std::vector<TermSpec> terms;
+  std::optional<PriorSpec> prior;
+  // What the prior adds to J at theta: +log p when maximising, -log p when minimising, 0 without
+  // one; if grad is not null its gradient is added to it. The learned (design/rollout_evaluator.h)
+  // and the SPH (design/run.h, sph_objective) objectives both add it, so they stay comparable.
+  double prior_term(const Eigen::VectorXd& theta, Eigen::VectorXd* grad) const;
 };
 
 struct ConstraintSpec {

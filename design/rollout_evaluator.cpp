@@ -155,6 +155,7 @@ EvaluatorResult RolloutEvaluator<T>::evaluate(const Eigen::VectorXd& theta, bool
     }
     r.value /= copies;
     r.constraints /= copies;
+    r.value += problem_.objective.prior_term(theta, nullptr);
     return r;
   }
   model::AdjointOptions opts;
@@ -186,6 +187,7 @@ EvaluatorResult RolloutEvaluator<T>::evaluate(const Eigen::VectorXd& theta, bool
   r.grad /= copies;
   r.constraints /= copies;
   r.constraint_grad /= copies;
+  r.value += problem_.objective.prior_term(theta, &r.grad);
   return r;
 }
 

@@ -13,6 +13,8 @@
 // Ensemble ([scene] ensemble = K): J, g_j and their gradients are the means over K rollouts from
 // the K initial states of design::initial_state; the first failing copy's status fails the
 // evaluation. K = 1 is bitwise the single rollout.
+// Prior ([objective.prior], design/problem.h): its log-density is added to J after the rollouts
+// (subtracted when minimising), its gradient to dJ/dtheta.
 // Statuses: a shape that set_params rejects is kInvalidShape; a non-finite rollout kNonFinite.
 // Particles leaving the container are recorded by the model's rollout but do not fail an
 // evaluation (the projection keeps particles out of the solid).

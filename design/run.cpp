@@ -217,7 +217,9 @@ History read_history(const fs::path& h5) {
 
 // ---- SPH verification ---------------------------------------------------------------------
 
-SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface) {
+SphEvaluation sph_objective(const Problem& problem, const Eigen::VectorXd& theta) {
+  sdf::SdfPtr design_surface = problem.design.make_surface();
+  DesignSpace(problem.design).apply(theta, *design_surface);
   const SphSceneParts parts = sph_scene_parts(problem.scene, std::move(design_surface));
   const TrajectoryObjective J(problem.objective.terms, problem.scene.steps);
   const std::vector<TrajectoryObjective> metrics = metric_objectives(problem);
@@ -255,7 +257,7 @@ SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface) 
     for (std::size_t j = 0; j < metrics.size(); ++j) out.metrics[j] += metrics[j].eval(frames, nullptr);
     if (k == 0) out.frames = std::move(frames);
   }
-  out.J /= copies;
+  out.J = out.J / copies + problem.objective.prior_term(theta, nullptr);
   for (double& v : out.metrics) v /= copies;
   return out;
 }
@@ -546,8 +548,8 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
     if (problem.output.verify_sph) {
       const auto ts = std::chrono::steady_clock::now();
       if (options.verbose) fmt::print(stderr, "{}: verifying the initial and final designs with SPH ...\n", options.log_prefix);
-      const SphEvaluation a = sph_objective(problem, evaluator.surface_at(s.theta_initial));
-      const SphEvaluation b = sph_objective(problem, evaluator.surface_at(s.theta_final));
+      const SphEvaluation a = sph_objective(problem, s.theta_initial);
+      const SphEvaluation b = sph_objective(problem, s.theta_final);
       s.sph = {true, a.J, b.J, {}, a.status, b.status,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count()};
       for (std::size_t k = 0; k < problem.output.metrics.size(); ++k)

@@ -118,7 +118,8 @@ struct SphEvaluation {
   std::string status;
   std::vector<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> frames;
 };
-SphEvaluation sph_objective(const Problem& problem, sdf::SdfPtr design_surface);
+// The design surface is the problem's at theta (the design parameters); J includes the prior term.
+SphEvaluation sph_objective(const Problem& problem, const Eigen::VectorXd& theta);
 
 // The process-wide lock around libhdf5 calls of design runs.
 std::mutex& hdf5_mutex();

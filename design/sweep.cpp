@@ -285,9 +285,7 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
     write_file_atomic(s.dir / "final_design.toml", sdf::surface_to_toml(*fin_surface));
     io::write_mesh(s.dir / "final_design.stl", design_mesh(*fin_surface, problem, problem.output.mesh_resolution));
     if (problem.output.verify_sph) {
-      sdf::SdfPtr ini_surface = problem.design.make_surface();
-      space.apply(b.theta0, *ini_surface);
-      const SphEvaluation a = sph_objective(problem, ini_surface), c = sph_objective(problem, fin_surface);
+      const SphEvaluation a = sph_objective(problem, b.theta0), c = sph_objective(problem, b.run.theta_final);
       s.sph = {true, a.J, c.J, {}, a.status, c.status, 0.0};
       j["sph_verification_best_start"] = {{"J_initial", num(a.J)}, {"J_final", num(c.J)}, {"status_initial", a.status},
                                           {"status_final", c.status}};

@@ -109,6 +109,75 @@ TEST(Problem, UnknownDesignParameterListsTheSurfaces) {
   EXPECT_HAS(m, "r1");
 }
 
+TEST(Problem, ParameterPatternNamesEveryMatchingParameter) {
+  // "r*" stands for r1 and r2, in the surface's order, each at its start value with the bounds given.
+  std::string text = edit(base_problem(), "name = \"r1\"\nvalue = 0.12\nlower = 0.06\nupper = 0.28\nscale = 0.1\n",
+                          "name = \"r*\"\nlower = 0.02\nupper = 0.28\n");
+  text = edit(text, "[[design.parameters]]\nname = \"r2\"\nlower = 0.02\nupper = 0.2\n", "");
+  const Problem p = load_problem_text(text, "p.toml");
+  ASSERT_EQ(p.design.parameters.size(), 2u);
+  EXPECT_EQ(p.design.parameters[0].name, "r1");
+  EXPECT_EQ(p.design.parameters[1].name, "r2");
+  EXPECT_DOUBLE_EQ(p.design.parameters[0].value, 0.12);
+  EXPECT_DOUBLE_EQ(p.design.parameters[1].value, 0.05);
+  EXPECT_DOUBLE_EQ(p.design.parameters[1].upper, 0.28);
+  // A pattern takes no single value; one matching nothing lists the surface's parameters; without
+  // bounds it takes the shape's own range, which for r1 is open above.
+  EXPECT_HAS(error_of(edit(text, "name = \"r*\"\n", "name = \"r*\"\nvalue = 0.1\n")), "each keeps its start value");
+  const std::string none = error_of(edit(text, "name = \"r*\"", "name = \"q*\""));
+  EXPECT_HAS(none, "no parameter matching 'q*'");
+  EXPECT_HAS(none, "r1");
+  const Problem own = load_problem_text(edit(text, "lower = 0.02\nupper = 0.28\n", ""), "p.toml");
+  EXPECT_LT(own.design.parameters[0].lower, 0.02);
+  EXPECT_GT(own.design.parameters[0].upper, 0.28);
+  EXPECT_HAS(error_of(edit(text, "name = \"r*\"\nlower = 0.02\nupper = 0.28\n", "name = \"*\"\nlower = 0.02\n")),
+             "bound of its own: give one");
+  // A parameter named by a pattern and again by name is listed twice.
+  const std::string twice = error_of(edit(text, "[objective]", "[[design.parameters]]\nname = \"r2\"\nlower = 0.02\nupper = 0.2\n\n[objective]"));
+  EXPECT_HAS(twice, "listed twice");
+}
+
+TEST(Problem, PriorIsAGaussianLogDensityInTheProblemsSense) {
+  const std::string prior = "[objective]\nsense = \"maximize\"\n[objective.prior]\nsigma = 0.1\nmean = 0.02\nweight = 2.0\nparameters = \"r2\"\n";
+  const Problem p = load_problem_text(edit(base_problem(), "[objective]\nsense = \"maximize\"\n", prior), "p.toml");
+  ASSERT_TRUE(p.objective.prior.has_value());
+  ASSERT_EQ(p.objective.prior->indices, std::vector<int>{1});
+  const Eigen::Vector2d theta(0.12, 0.05);
+  // -2 (0.05 - 0.02)^2 / (2 0.01) = -0.09; r1 is not in it.
+  Eigen::VectorXd g = Eigen::VectorXd::Ones(2);
+  EXPECT_NEAR(p.objective.prior_term(theta, &g), -0.09, 1e-15);
+  for (int i = 0; i < 2; ++i) {  // the gradient is added, and matches central differences
+    Eigen::VectorXd a = theta, b = theta;
+    a[i] += 1e-6;
+    b[i] -= 1e-6;
+    const double fd = (p.objective.prior_term(a, nullptr) - p.objective.prior_term(b, nullptr)) / 2e-6;
+    EXPECT_NEAR(g[i] - 1.0, fd, 1e-8) << i;
+  }
+  // Minimising, the prior is a penalty: the same magnitude, the other sign.
+  const Problem q = load_problem_text(edit(base_problem(), "[objective]\nsense = \"maximize\"\n",
+                                           edit(prior, "maximize", "minimize")), "p.toml");
+  EXPECT_NEAR(q.objective.prior_term(theta, nullptr), 0.09, 1e-15);
+  // Without a prior the term is 0.
+  EXPECT_EQ(load_problem_text(base_problem(), "p.toml").objective.prior_term(theta, nullptr), 0.0);
+}
+
+TEST(Problem, PriorErrorsNameTheKey) {
+  const auto with = [](const std::string& keys) {
+    return error_of(edit(base_problem(), "[objective]\nsense = \"maximize\"\n",
+                         "[objective]\nsense = \"maximize\"\n[objective.prior]\n" + keys));
+  };
+  const std::string family = with("sigma = \"family\"\n");
+  EXPECT_HAS(family, "objective.prior.sigma");
+  EXPECT_HAS(family, "exactly one deepsdf surface");
+  EXPECT_HAS(with("sigma = \"wide\"\n"), "unknown sigma 'wide'");
+  EXPECT_HAS(with("sigma = -1.0\n"), "must be positive");
+  EXPECT_HAS(with("weight = 1.0\n"), "missing key: sigma");
+  const std::string none = with("sigma = 0.1\nparameters = \"z*\"\n");
+  EXPECT_HAS(none, "objective.prior.parameters");
+  EXPECT_HAS(none, "the design parameters: r1, r2");
+  EXPECT_HAS(with("sigma = 0.1\nscale = 2\n"), "unknown key 'scale'");
+}
+
 TEST(Problem, MalformedLinearConstraint) {
   const std::string m = error_of(edit(base_problem(), "r1 - r2 >= 0.02", "r1 - rr >= 0.02"));
   EXPECT_HAS(m, "design.linear[0]");

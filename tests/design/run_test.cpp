@@ -108,6 +108,23 @@ TEST(RolloutEvaluator, EnsembleOfOneIsBitwiseTheSingleRollout) {
   EXPECT_EQ(ev.evaluate(theta, false).value, ev.evaluate(theta, false).value);
 }
 
+TEST(RolloutEvaluator, AddsThePriorToTheRolloutsObjectiveAndGradient) {
+  const std::string plain = run_problem("unused");
+  const std::string with = test::edit(plain, "[objective]\nsense = \"maximize\"\n",
+                                      "[objective]\nsense = \"maximize\"\n[objective.prior]\nsigma = 0.05\n");
+  const Problem p = load_problem_text(plain, "run.toml"), q = load_problem_text(with, "run.toml");
+  const model::Model<double> m = test::tiny_model<double>();
+  RolloutEvaluator<double> a(p, m), b(q, m);
+  const Eigen::Vector2d theta(0.2, 0.08);
+  const EvaluatorResult ra = a.evaluate(theta, true), rb = b.evaluate(theta, true);
+  ASSERT_EQ(rb.status, EvalStatus::kOk) << rb.message;
+  // log p = -(0.2^2 + 0.08^2) / (2 0.05^2) = -9.28, d/dtheta = -theta / 0.05^2.
+  EXPECT_NEAR(rb.value - ra.value, -9.28, 1e-12);
+  EXPECT_NEAR(rb.grad[0] - ra.grad[0], -80.0, 1e-9);
+  EXPECT_NEAR(rb.grad[1] - ra.grad[1], -32.0, 1e-9);
+  EXPECT_NEAR(b.evaluate(theta, false).value, rb.value, 1e-12);
+}
+
 TEST(RolloutEvaluator, EnsembleAveragesItsCopiesAndItsGradientMatchesFiniteDifferences) {
   const std::string text = test::edit(run_problem("unused"), "particle_radius = 0.025\n",
                                       "particle_radius = 0.025\nensemble = 3\nensemble_jitter = 0.004\n");
