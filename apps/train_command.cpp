@@ -46,7 +46,8 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
          fa.container_lo == fb.container_lo && a.gnn.edge_in == b.gnn.edge_in &&
          fa.container_hi == fb.container_hi && a.gnn.latent == b.gnn.latent &&
          a.gnn.message_passing == b.gnn.message_passing && a.gnn.mlp_hidden_layers == b.gnn.mlp_hidden_layers &&
-         a.gnn.edge_envelope == b.gnn.edge_envelope &&
+         a.gnn.edge_envelope == b.gnn.edge_envelope && a.gnn.pairwise_decoder == b.gnn.pairwise_decoder &&
+         fa.nearness_feature == fb.nearness_feature && a.gravity == b.gravity &&
          a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&
          a.surface_particles == b.surface_particles;
 }
@@ -76,6 +77,7 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
   config.gnn = r.gnn;
   config.dt = index.dt;
   config.particle_radius = index.particle_radius;
+  config.gravity = dataset_gravity(index);
   config.surface_particles = r.mode == model::FeatureMode::kGnsBaseline ? r.surface_particles : 2000;
 
   std::optional<model::Checkpoint> previous;

@@ -36,6 +36,11 @@ Eigen::Vector3d vec3(const nlohmann::json& j, const std::string& what, const fs:
 
 }  // namespace
 
+Eigen::Vector3d dataset_gravity(const DatasetIndex& index) {
+  if (index.train.empty()) fail("{}: the data set has no train trajectories", index.dir.string());
+  return sph::read_trajectory(index.dir / index.train.front()).settings.gravity;
+}
+
 DatasetIndex read_dataset_index(const fs::path& dir) {
   const fs::path file = dir / "index.json";
   if (!fs::exists(file))

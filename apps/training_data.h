@@ -30,6 +30,9 @@ struct DatasetIndex {
 // Reads <dir>/index.json. Error naming the file if it is missing (with the generate command that
 // makes it) or malformed.
 DatasetIndex read_dataset_index(const std::filesystem::path& dir);
+// The gravity (m/s^2) the data set's trajectories were simulated with: its first train file's
+// (Error if it has none).
+Eigen::Vector3d dataset_gravity(const DatasetIndex& index);
 
 // Loads the first `limit` (all if < 0) trajectories of a split. For the GNS baseline
 // (surface_particles > 0) each scene's surface is meshed by marching cubes (resolution

@@ -22,7 +22,7 @@ Recipe parse_recipe(const fs::path& path) {
 
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
-                "sdf_gradient_taper", "smooth_clip", "history_accelerations", "relative_velocities", "edge_envelope",
+                "sdf_gradient_taper", "smooth_clip", "history_accelerations", "relative_velocities", "edge_envelope", "pairwise_forces",
                 "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
@@ -38,6 +38,8 @@ Recipe parse_recipe(const fs::path& path) {
   r.features.smooth_clip = m.boolean_or("smooth_clip", false);
   r.features.history_accelerations = m.boolean_or("history_accelerations", false);
   r.features.relative_velocities = m.boolean_or("relative_velocities", false);
+  const bool pairwise = m.boolean_or("pairwise_forces", false);
+  r.features.nearness_feature = pairwise;
   if (r.features.sdf_gradient_taper && r.mode != model::FeatureMode::kSurfsup)
     m.fail_at("sdf_gradient_taper", "only the surfsup kind has SDF features");
   const model::FeatureBuilder probe(r.features);
@@ -47,6 +49,7 @@ Recipe parse_recipe(const fs::path& path) {
   r.gnn.message_passing = static_cast<int>(m.integer_in("message_passing", r.gnn.message_passing, 0, 100));
   r.gnn.mlp_hidden_layers = static_cast<int>(m.integer_in("mlp_hidden_layers", r.gnn.mlp_hidden_layers, 0, 10));
   r.gnn.edge_envelope = m.boolean_or("edge_envelope", false);
+  r.gnn.pairwise_decoder = pairwise;
   r.surface_particles = static_cast<int>(m.integer_or("surface_particles", r.mode == model::FeatureMode::kGnsBaseline ? 2000 : 0));
   if (r.mode == model::FeatureMode::kGnsBaseline) m.check_range("surface_particles", r.surface_particles, 1, 1000000);
   else if (m.has("surface_particles")) m.fail_at("surface_particles", "only the gns_baseline kind has surface particles");

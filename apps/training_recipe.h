@@ -20,6 +20,8 @@
 //   relative_velocities = false        # Galilean-invariant velocity inputs: edges carry relative
 //                                      #   velocities, a node its own only near a solid (model/features.h)
 //   edge_envelope = false              # messages weighted by a smooth cutoff of |d| / R (model/envelope.h)
+//   pairwise_forces = false            # the pairwise decoder: antisymmetric pair forces plus gravity,
+//                                      #   the node's own term gated by its nearness (model/gnn.h)
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]
 //   steps = 60000                      # optimiser steps in all (a resumed run continues to it)

@@ -42,6 +42,11 @@ void write_config(io::Group& g, const ModelConfig& c) {
   g.set_attr("dt", c.dt);
   g.set_attr("particle_radius", c.particle_radius);
   g.set_attr("surface_particles", c.surface_particles);
+  // Written only when on, so files without the pairwise decoder stay as before.
+  if (c.gnn.pairwise_decoder) {
+    g.set_attr("pairwise_forces", 1);
+    g.set_attr("gravity", as_vec(c.gravity));
+  }
 }
 
 ModelConfig read_config(const io::Group& g, const std::string& file) {
@@ -75,6 +80,12 @@ ModelConfig read_config(const io::Group& g, const std::string& file) {
   c.dt = g.get_attr<double>("dt");
   c.particle_radius = g.get_attr<double>("particle_radius");
   c.surface_particles = g.get_attr<int>("surface_particles");
+  // absent: before session 18 (no pairwise decoder)
+  if (g.has_attr("pairwise_forces") && g.get_attr<int>("pairwise_forces") != 0) {
+    c.features.nearness_feature = true;
+    c.gnn.pairwise_decoder = true;
+    c.gravity = as_vector3(g, "gravity", file);
+  }
   return c;
 }
 

@@ -123,6 +123,7 @@ FeatureBuilder::FeatureBuilder(const FeatureConfig& config) : config_(config) {
     layout_.types = col;
     col += kNumParticleTypes;
   }
+  if (config_.nearness_feature) layout_.nearness = col++;
   layout_.dim = col;
   edge_dim_ = kEdgeFeatureDim + (config_.relative_velocities ? 3 * config_.num_velocities : 0);
 }
@@ -171,9 +172,10 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
 #pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
   for (Index i = 0; i < n; ++i) {
     auto row = node.row(i);
-    const double w = config_.relative_velocities
+    const double w = config_.relative_velocities || config_.nearness_feature
                          ? nearness(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr).w
                          : 1.0;
+    if (layout_.nearness >= 0) row(layout_.nearness) = static_cast<T>(w);
     for (int k = 0; k < config_.num_velocities; ++k) {
       const auto uk = static_cast<std::size_t>(k);
       const Eigen::Array3d v = (in.history[uk + 1].row(i) - in.history[uk].row(i)).transpose().array();
@@ -272,14 +274,16 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
     // relative_velocities: node_k = w v_k / vel_std, w = nearness(p, F).
     Nearness near;
     double dL_dw = 0;
+    const bool uses_nearness = config_.relative_velocities || config_.nearness_feature;
+    if (uses_nearness) near = nearness(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr);
     if (config_.relative_velocities) {
-      near = nearness(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr);
       for (int k = 0; k < config_.num_velocities; ++k) {
         const auto uk = static_cast<std::size_t>(k);
         const Eigen::RowVector3d v = in.history[uk + 1].row(i) - in.history[uk].row(i);
         dL_dw += g.template segment<3>(3 * k).cwiseProduct(inv_std).dot(v);
       }
     }
+    if (layout_.nearness >= 0) dL_dw += g(layout_.nearness);
     if (want_history) {
       // v_k = history[k + 1] - history[k]
       const double wv = config_.relative_velocities ? near.w : 1.0;
@@ -289,7 +293,7 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
         out.history[uk + 1].row(i) += gv;
         out.history[uk].row(i) -= gv;
       }
-      if (config_.relative_velocities) out.history[last].row(i) += dL_dw * near.dw_dp.transpose();
+      if (uses_nearness) out.history[last].row(i) += dL_dw * near.dw_dp.transpose();
       // a_k = history[k + 2] - 2 history[k + 1] + history[k]
       if (layout_.accelerations >= 0) {
         for (int k = 0; k + 1 < config_.num_velocities; ++k) {

@@ -18,6 +18,8 @@
 //                                 1 - 3x^2 + 2x^3 on [0, 1], 0 for x >= 1: the features then
 //                                 are the constant (1, 0, 0, 0) beyond R of the surface
 //   baseline:   types 2           one-hot particle type (fluid, surface)
+//   nearness    1 (nearness_feature) w below: 1 at a solid or wall, 0 from R on (the pairwise
+//                                 decoder's gate on the node decoder, model/gnn.h)
 // Edge features, one row per edge in Graph order, 4 columns: d = (p_sender - p_receiver) / R at the
 // current positions (3), then |d|; with relative_velocities 3 num_velocities more, the sender's
 // velocities relative to the receiver's, (v_k,sender - v_k,receiver) / vel_std, oldest first.
@@ -91,6 +93,10 @@ struct FeatureConfig {
   // (seventeenth session): their fall depended on the block's velocity by 0.15-0.2 g per m/s
   // (surfsup free-fall, results/models/README.md).
   bool relative_velocities = false;
+  // The nearness w (below) as the last node column, for the pairwise decoder's gate (model/gnn.h,
+  // GnnConfig::pairwise_decoder): what a node's own decoder adds is w times its output, so a node
+  // farther than R from every solid and wall takes its acceleration from pair forces alone.
+  bool nearness_feature = false;
 
   // Throws Error naming the offending field.
   void validate() const;
@@ -103,6 +109,7 @@ struct NodeFeatureLayout {
   Eigen::Index walls = -1;
   Eigen::Index sdf = -1;    // SURFSUP: clip(F / R) here, grad F in the 3 columns after it
   Eigen::Index types = -1;  // baseline
+  Eigen::Index nearness = -1;  // nearness_feature
   Eigen::Index dim = 0;     // total width
 };
 

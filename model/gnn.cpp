@@ -173,6 +173,10 @@ void GnnConfig::validate() const {
   if (out_dim <= 0) fail("GnnConfig: out_dim {} must be positive", out_dim);
   if (edge_envelope && edge_in <= kEdgeNormColumn)
     fail("GnnConfig: edge_envelope reads |d| from edge feature column {}, but edge_in is {}", kEdgeNormColumn, edge_in);
+  if (gate_column >= node_in) fail("GnnConfig: gate_column {} is not a node feature column (node_in {})", gate_column, node_in);
+  if (!pairwise_decoder && (gate_column >= 0 || out_offset != std::array<double, 3>{0.0, 0.0, 0.0}))
+    fail("GnnConfig: gate_column and out_offset belong to the pairwise decoder, which is off");
+  if (pairwise_decoder && out_dim != 3) fail("GnnConfig: the pairwise decoder's offset has 3 entries, out_dim is {}", out_dim);
 }
 
 template <class T>
@@ -186,7 +190,9 @@ std::size_t GnnWorkspace<T>::bytes() const {
                           &d_node_inputs, &d_from_receiver, &d_from_sender}) {
     b += mat_bytes(*m);
   }
-  for (const ad::MlpWorkspace<T>* w : {&node_encoder, &edge_encoder, &decoder, &edge_vjp_scratch, &node_vjp_scratch}) {
+  for (const ad::RowBuffer<T>* m : {&node_out, &pair_out, &d_node_out, &d_pair_out}) b += mat_bytes(*m);
+  for (const ad::MlpWorkspace<T>* w :
+       {&node_encoder, &edge_encoder, &decoder, &pair_decoder, &edge_vjp_scratch, &node_vjp_scratch}) {
     b += mlp_bytes(*w);
   }
   for (const ad::MlpWorkspace<T>& w : node_blocks) b += mlp_bytes(w);
@@ -230,7 +236,11 @@ Gnn<T>::Gnn(ad::ParamBuffer<T>& params, const GnnConfig& config)
                     ad::MlpConfig::make(config.edge_in, config.latent, config.latent, true, config.mlp_hidden_layers)),
       blocks_(make_blocks(params, config)),
       decoder_(params, "decoder",
-               ad::MlpConfig::make(config.latent, config.latent, config.out_dim, false, config.mlp_hidden_layers)) {}
+               ad::MlpConfig::make(config.latent, config.latent, config.out_dim, false, config.mlp_hidden_layers)) {
+  if (config_.pairwise_decoder)
+    pair_decoder_.emplace(params, "pair_decoder",
+                          ad::MlpConfig::make(config.latent, config.latent, config.out_dim, false, config.mlp_hidden_layers));
+}
 
 template <class T>
 void Gnn<T>::init(ad::ParamBuffer<T>& params, std::mt19937_64& rng) const {
@@ -241,6 +251,7 @@ void Gnn<T>::init(ad::ParamBuffer<T>& params, std::mt19937_64& rng) const {
     b.node.init(params, rng);
   }
   decoder_.init(params, rng);
+  if (pair_decoder_) pair_decoder_->init(params, rng);
 }
 
 template <class T>
@@ -525,7 +536,27 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
     blocks_[um].node.forward(params, x, ws.node_blocks[in], ws.node_update);
     add<T>(v, ws.node_update, v_next);
   }
-  decoder_.forward(params, ws.node_latents[training ? static_cast<std::size_t>(M) : 0], ws.decoder, out);
+  const std::size_t last = training ? static_cast<std::size_t>(M) : 0;
+  if (!config_.pairwise_decoder) {
+    decoder_.forward(params, ws.node_latents[last], ws.decoder, out);
+  } else {
+    ws.node_out.resize(n, config_.out_dim);
+    ws.pair_out.resize(num_edges, config_.out_dim);
+    decoder_.forward(params, ws.node_latents[last], ws.decoder, ws.node_out);
+    pair_decoder_->forward(params, ws.edge_latents[last], ws.pair_decoder, ws.pair_out);
+    const Eigen::Matrix<T, 1, Eigen::Dynamic> offset =
+        Eigen::Map<const Eigen::RowVector3d>(config_.out_offset.data()).cast<T>();
+    for (Index i = 0; i < n; ++i) {
+      const T g = config_.gate_column >= 0 ? node_feats(i, config_.gate_column) : T(1);
+      out.row(i) = offset + g * ws.node_out.row(i);
+    }
+    // One serial pass in edge order: the sums' order, and so their rounding, is fixed.
+    for (Index k = 0; k < num_edges; ++k) {
+      const T u = config_.edge_envelope ? ws.edge_weight[static_cast<std::size_t>(k)] : T(1);
+      out.row(graph.receivers[static_cast<std::size_t>(k)]) += u * ws.pair_out.row(k);
+      out.row(graph.senders[static_cast<std::size_t>(k)]) -= u * ws.pair_out.row(k);
+    }
+  }
   ws.num_nodes = n;
 }
 
@@ -550,11 +581,32 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   if (dL_dparams && !dL_dparams->same_layout(params)) fail("Gnn::backward: gradient buffer layout differs from the parameters'");
 
   zero(ws.d_node, n, L);
+  const bool pairwise = config_.pairwise_decoder;
+  if (pairwise) {  // dL/d(decoder output) = g_i dL/dout_i
+    ws.d_node_out.resize(n, config_.out_dim);
+    for (Index i = 0; i < n; ++i)
+      ws.d_node_out.row(i) = (config_.gate_column >= 0 ? node_feats(i, config_.gate_column) : T(1)) * dL_dout.row(i);
+  }
   with_scratch(ws.node_vjp_scratch, ws.decoder, [&] {
-    decoder_.vjp(params, ws.node_latents[static_cast<std::size_t>(M)], ws.decoder, dL_dout, ws.d_node, dL_dparams);
+    decoder_.vjp(params, ws.node_latents[static_cast<std::size_t>(M)], ws.decoder,
+                 pairwise ? ConstMatRef<T>(ws.d_node_out) : dL_dout, ws.d_node, dL_dparams);
   });
   zero(ws.d_edge, num_edges, L);
   if (config_.edge_envelope) ws.d_edge_weight.assign(static_cast<std::size_t>(num_edges), T(0));
+  if (pairwise) {  // dL/dphi_k = u_k (dL/dout_receiver - dL/dout_sender), dL/du_k = phi_k . (the same)
+    ws.d_pair_out.resize(num_edges, config_.out_dim);
+    for (Index k = 0; k < num_edges; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      const auto diff = (dL_dout.row(ws.receivers.indices()[uk]) - dL_dout.row(ws.senders.indices()[uk])).eval();
+      const T u = config_.edge_envelope ? ws.edge_weight[uk] : T(1);
+      ws.d_pair_out.row(k) = u * diff;
+      if (config_.edge_envelope) ws.d_edge_weight[uk] += ws.pair_out.row(k).dot(diff);
+    }
+    with_scratch(ws.edge_vjp_scratch, ws.pair_decoder, [&] {
+      pair_decoder_->vjp(params, ws.edge_latents[static_cast<std::size_t>(M)], ws.pair_decoder, ws.d_pair_out, ws.d_edge,
+                         dL_dparams);
+    });
+  }
   ws.d_first_layer.resize(num_edges, L);
   prepare_tile_scratch(ws.tile_scratch, ws.max_tile_rows, L, static_cast<std::size_t>(config_.mlp_hidden_layers));
   ws.d_from_receiver.resize(n, L);
@@ -585,6 +637,10 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   with_scratch(ws.edge_vjp_scratch, ws.edge_encoder, [&] {
     edge_encoder_.vjp(params, edge_feats, ws.edge_encoder, ws.d_edge, dL_dedge_feats, dL_dparams);
   });
+  if (pairwise && config_.gate_column >= 0 && dL_dnode_feats) {
+    for (Index i = 0; i < n; ++i)
+      (*dL_dnode_feats)(i, config_.gate_column) += dL_dout.row(i).dot(ws.node_out.row(i));
+  }
   if (config_.edge_envelope && dL_dedge_feats) {
     for (Index k = 0; k < num_edges; ++k)
       (*dL_dedge_feats)(k, kEdgeNormColumn) +=

@@ -11,6 +11,16 @@
 //               read from the edge features' column kEdgeNormColumn, |d| / R)
 //     v_{m+1} = v_m + node_mlp_m([agg_m, v_m])
 //   out = decoder(v_M)                                 N x out_dim (normalised acceleration)
+// or, with pairwise_decoder (momentum-conserving, after Prantl et al. 2022's antisymmetric
+// convolutions; issue "Learned simulator v2", item 3):
+//   phi  = pair_decoder(e_M)                           E x out_dim, one per directed edge
+//   out_i = offset + g_i decoder(v_M)_i + sum_{k: receiver i} u_k phi_k - sum_{k: sender i} u_k phi_k
+// g_i the node feature column gate_column (the nearness of model/features.h: 0 from R of every
+// solid and wall), u_k the envelope weight (1 without edge_envelope). On a graph whose edges come
+// in both directions each pair (i, j) exchanges phi_(j->i) - phi_(i->j) and its negative, so the
+// pair terms sum to zero over the nodes: a group of nodes with gate 0 (a block of water in free
+// flight) has the mean output `offset` whatever the weights, as SPH's pressure and viscosity
+// forces cancel between particle pairs and leave the centre of mass to gravity.
 // Every MLP has mlp_hidden_layers hidden layers of width L with ReLU; all but the decoder end in
 // LayerNorm. The edge MLP's first layer is evaluated split, W_0 = [W_e; W_r; W_s] (rows 0..L,
 // L..2L, 2L..3L of "processor/<m>/edge/linear_0/w"):
@@ -34,6 +44,8 @@
 // block's activations for backward(). Its buffers (ad::RowBuffer, std::vector) keep their
 // capacity: steps on graphs no larger than the largest seen allocate nothing, so a rollout whose
 // edge count changes every step does not fragment the heap. Float and double are instantiated.
+#include <array>
+#include <optional>
 #include <random>
 #include <string_view>
 #include <vector>
@@ -61,6 +73,11 @@ struct GnnConfig {
   // Weight each message in the aggregation by u(|d| / R) (model/envelope.h), so that a step is
   // smooth where edges enter or leave the graph. Off reproduces the models trained before it.
   bool edge_envelope = false;
+  // The pairwise decoder above. gate_column (-1: no gate) and out_offset are not stored in a
+  // checkpoint: the Model sets them (the nearness column, the normalised gravity).
+  bool pairwise_decoder = false;
+  ad::Index gate_column = -1;
+  std::array<double, 3> out_offset = {0.0, 0.0, 0.0};
 
   // The shipped configuration (L = 64, M = 5) and the paper's (L = 128, M = 10).
   static GnnConfig small(ad::Index node_in);
@@ -126,6 +143,9 @@ struct GnnWorkspace {
   ad::RowBuffer<T> from_receiver, from_sender;  // v_m W_r and v_m W_s, N x L
   ad::RowBuffer<T> node_update;                 // node_mlp_m output, N x L
   ad::MlpWorkspace<T> node_encoder, edge_encoder, decoder;
+  ad::MlpWorkspace<T> pair_decoder;             // pairwise_decoder
+  ad::RowBuffer<T> node_out, pair_out;          // decoder(v_M) before the gate (N), phi (E)
+  ad::RowBuffer<T> d_node_out, d_pair_out;      // backward: their adjoints
   std::vector<ad::MlpWorkspace<T>> node_blocks;         // per block (training) or one
   std::vector<detail::EdgeBlockSaved<T>> edge_blocks;   // per block (training only)
   std::vector<detail::EdgeTileScratch<T>> tile_scratch;  // per OpenMP thread
@@ -151,6 +171,7 @@ class Gnn {
   const ad::Mlp<T>& edge_mlp(int block) const { return blocks_.at(static_cast<std::size_t>(block)).edge; }
   const ad::Mlp<T>& node_mlp(int block) const { return blocks_.at(static_cast<std::size_t>(block)).node; }
   const ad::Mlp<T>& decoder() const { return decoder_; }
+  const ad::Mlp<T>* pair_decoder() const { return pair_decoder_ ? &*pair_decoder_ : nullptr; }
 
   // Every MLP's ad::Mlp::init, in the order above.
   void init(ad::ParamBuffer<T>& params, std::mt19937_64& rng) const;
@@ -162,6 +183,7 @@ class Gnn {
                const Graph& graph, GnnWorkspace<T>& ws, ad::MatRef<T> out,
                ForwardMode mode = ForwardMode::kInference) const;
 
+  // (pairwise_decoder: also adds into dL/d(node_feats) column gate_column.)
   // After a kTraining forward with these node_feats and edge_feats: given dL_dout (N x out_dim),
   // adds dL/dparams into dL_dparams (params' layout) and dL/d(node_feats), dL/d(edge_feats) into
   // the two matrices (with edge_envelope, dL/d(edge_feats) includes the envelope's dependence on
@@ -194,6 +216,7 @@ class Gnn {
   ad::Mlp<T> edge_encoder_;
   std::vector<Block> blocks_;
   ad::Mlp<T> decoder_;
+  std::optional<ad::Mlp<T>> pair_decoder_;  // pairwise_decoder: slices after the decoder's
 };
 
 extern template struct GnnWorkspace<float>;

@@ -26,6 +26,11 @@ void ModelConfig::validate() const {
   if (!(particle_radius > 0) || !std::isfinite(particle_radius)) {
     fail("model config: particle_radius = {} must be positive", particle_radius);
   }
+  if (gnn.pairwise_decoder && !features.nearness_feature)
+    fail("model config: the pairwise decoder gates the node decoder by the nearness feature, which is off");
+  if (gnn.gate_column >= 0 || gnn.out_offset != std::array<double, 3>{0.0, 0.0, 0.0})
+    fail("model config: gnn.gate_column and gnn.out_offset are derived (leave them unset)");
+  if (!gravity.allFinite()) fail("model config: gravity must be finite");
   if (features.mode == FeatureMode::kGnsBaseline && surface_particles < 1) {
     fail("model config: surface_particles = {} must be at least 1 for the GNS baseline", surface_particles);
   }
@@ -36,11 +41,21 @@ const ModelConfig& validated(const ModelConfig& c) {
   c.validate();
   return c;
 }
+
+// The network's config with the pairwise decoder's gate column and offset filled in.
+GnnConfig network_config(const ModelConfig& c) {
+  GnnConfig g = c.gnn;
+  if (!g.pairwise_decoder) return g;
+  g.gate_column = FeatureBuilder(c.features).layout().nearness;
+  const Eigen::Vector3d offset = (c.gravity * (c.dt * c.dt) - c.acc_mean).cwiseQuotient(c.acc_std);
+  g.out_offset = {offset[0], offset[1], offset[2]};
+  return g;
+}
 }  // namespace
 
 template <class T>
 Model<T>::Model(const ModelConfig& config)
-    : config_(validated(config)), features_(config_.features), gnn_(params_, config_.gnn) {}
+    : config_(validated(config)), features_(config_.features), gnn_(params_, network_config(config_)) {}
 
 template <class T>
 Model<T>::Model(const Model& other) : Model(other.config_) {

@@ -11,6 +11,11 @@
 //   dt, particle_radius the dataset's frame spacing (s) and SPH particle radius (m); a scene
 //              simulated with a model must match them (design-problem validation)
 //   surface_particles   GNS baseline only: kinematic particles sampled on the surface mesh
+//   gravity    m/s^2, the dataset's; with gnn.pairwise_decoder (which needs
+//              features.nearness_feature) the network's output offset is gravity dt^2 normalised,
+//              and its gate the nearness column, so a node far from every solid and wall
+//              accelerates at gravity plus pair forces that cancel over the fluid (model/gnn.h).
+//              The Gnn gets that derived config (gnn().config()); config().gnn is as stored.
 // Integration (DESIGN.md): v' = v + a, p' = p + v', in metres per frame.
 //
 // Model<T> owns the parameters (ad::ParamBuffer<T>, layout fixed by the Gnn) next to the network
@@ -34,6 +39,7 @@ struct ModelConfig {
   double dt = 0.005;               // s per frame
   double particle_radius = 0.025;  // m
   int surface_particles = 2000;    // GNS baseline
+  Eigen::Vector3d gravity = Eigen::Vector3d(0.0, 0.0, -9.81);  // m/s^2
 
   // Throws Error naming the offending field (including gnn.node_in that does not match the
   // features, or a mode/surface_particles mismatch).

@@ -3,10 +3,12 @@
 // expectations (relative error < 1e-6 by default), plus helpers to move between flat vectors and
 // row-major matrices. The operands and parameters of an op under test are packed as the slices of
 // a ParamBuffer<double>, and each slice is checked on its own.
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 #include <fmt/format.h>
@@ -39,11 +41,14 @@ using BufferVjp = std::function<void(const ParamBuffer<double>& at, const Eigen:
                                      ParamBuffer<double>& dL_dat)>;
 
 // Checks the VJP against finite differences for every slice of `at` in turn (the others held
-// fixed), so inputs and parameters are each held to the tolerance on their own scale.
+// fixed), so inputs and parameters are each held to the tolerance on their own scale. Slices named
+// in `skip` are left out (one whose true Jacobian is zero, where the relative error is undefined:
+// the caller checks it another way).
 inline void expect_vjp_matches_fd(const ParamBuffer<double>& at, const BufferFunction& f,
                                   const BufferVjp& vjp, GradcheckOptions options = {},
-                                  double tolerance = kVjpTolerance) {
+                                  double tolerance = kVjpTolerance, const std::vector<std::string>& skip = {}) {
   for (const ParamSlice& s : at.slices()) {
+    if (std::find(skip.begin(), skip.end(), s.name) != skip.end()) continue;
     SCOPED_TRACE("slice " + s.name);
     ParamBuffer<double> point = at;
     const auto set = [&](const Eigen::VectorXd& v) { point.values().segment(s.offset, s.size()) = v; };

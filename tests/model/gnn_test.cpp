@@ -102,9 +102,14 @@ Reference reference_forward(const Gnn<double>& gnn, const ParamBuffer<double>& p
   return r;
 }
 
-GnnConfig tiny_config(Index node_in, Index latent = 6, bool envelope = false) {
+GnnConfig tiny_config(Index node_in, Index latent = 6, bool envelope = false, bool pairwise = false) {
   GnnConfig c{latent, 2, 2, node_in, kEdgeFeatureDim, 3};
   c.edge_envelope = envelope;
+  if (pairwise) {  // gated by node feature column 0, a made-up offset
+    c.pairwise_decoder = true;
+    c.gate_column = 0;
+    c.out_offset = {0.1, -0.2, -0.35};
+  }
   return c;
 }
 
@@ -121,11 +126,11 @@ struct NetworkCase {
   Gnn<double> gnn;
 
   // n particles at one density (about 8 neighbours each).
-  explicit NetworkCase(std::uint64_t seed, Index n = 16, Index latent = 6, bool envelope = false)
+  explicit NetworkCase(std::uint64_t seed, Index n = 16, Index latent = 6, bool envelope = false, bool pairwise = false)
       : in(make_inputs(fb, test::random_history(n, 6, 0.1, 0.2 * std::cbrt(n / 16.0), 2e-3, seed))),
         node_slice(at.add("node_feats", in.node.rows(), in.node.cols())),
         edge_slice(at.add("edge_feats", in.edge.rows(), in.edge.cols())),
-        gnn(at, tiny_config(fb.node_dim(), latent, envelope)) {
+        gnn(at, tiny_config(fb.node_dim(), latent, envelope, pairwise)) {
     std::mt19937_64 rng(seed);
     ad::test::fill_random(at, rng);  // random biases and LayerNorm gains too
     at.view(node_slice) = in.node;
@@ -203,6 +208,53 @@ TEST(Gnn, EnvelopedAggregationEqualsTheUnfusedFormAndItsGradientsMatchFiniteDiff
       },
       [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); }, {},
       1e-5);
+}
+
+// The pairwise decoder: its gradients (parameters, node features including the gate column, edge
+// features including the envelope's |d|) match central differences, and the pair terms cancel:
+// with every gate 0 the outputs' mean is the offset whatever the weights.
+TEST(Gnn, PairwiseDecoderGradientsMatchFiniteDifferencesAndItsPairTermsCancel) {
+  for (const bool envelope : {false, true}) {
+    SCOPED_TRACE(envelope ? "envelope" : "plain sums");
+    std::uint64_t seed = 20;
+    while (seed < 200) {
+      const NetworkCase probe(seed, 16, 6, envelope, true);
+      if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
+      ++seed;
+    }
+    NetworkCase c(seed, 16, 6, envelope, true);
+    ASSERT_NE(c.gnn.pair_decoder(), nullptr);
+    // The pair decoder's biases: a shift of its output bias adds the same vector to phi on both
+    // edges of every pair, which cancels exactly, and where an edge's ReLUs are on or off as its
+    // reverse's the hidden biases cancel too; their gradients are zero or rounding-sized, so they
+    // are checked below, not by relative error.
+    std::vector<std::string> biases;
+    for (int k = 0; k < c.gnn.pair_decoder()->num_layers(); ++k) biases.push_back(fmt::format("pair_decoder/linear_{}/b", k));
+    const auto f = [&](const ParamBuffer<double>& p) {
+      GnnWorkspace<double> w;
+      return ad::test::flat(c.forward(p, w, ForwardMode::kInference));
+    };
+    const auto vjp = [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); };
+    ad::test::expect_vjp_matches_fd(c.at, f, vjp, {}, 1e-5, biases);
+    {
+      ParamBuffer<double> shifted = c.at;
+      shifted.view(biases.back()).array() += 1.0;
+      EXPECT_LT((f(shifted) - f(c.at)).cwiseAbs().maxCoeff(), 1e-12);
+      ParamBuffer<double> g = c.at.zeros_like();
+      vjp(c.at, Eigen::VectorXd::Ones(f(c.at).size()), g);
+      EXPECT_LT(g.view(biases.back()).cwiseAbs().maxCoeff(), 1e-12);
+    }
+    // Training and inference forwards agree (the edge latents are kept differently).
+    GnnWorkspace<double> wi, wt;
+    EXPECT_LT(ad::test::max_rel_diff(c.forward(c.at, wi, ForwardMode::kInference), c.forward(c.at, wt, ForwardMode::kTraining)),
+              1e-13);
+    c.at.view(c.node_slice).col(0).setZero();  // every gate shut
+    GnnWorkspace<double> ws;
+    const Mat<double> out = c.forward(c.at, ws, ForwardMode::kInference);
+    const Eigen::RowVector3d mean = out.colwise().mean();
+    EXPECT_LT((mean - Eigen::RowVector3d(0.1, -0.2, -0.35)).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_GT((out.rowwise() - mean).cwiseAbs().maxCoeff(), 1e-3);  // while each node's output is its own
+  }
 }
 
 TEST(Gnn, EnvelopeIsOneAtZeroAndVanishesSmoothlyAtTheRadius) {

@@ -178,15 +178,19 @@ TEST(Simulator, BaselineStepEqualsTheNetworkOverAllSurfaceParticles) {
 // container_hi_x < 1 moves the container's x = hi wall into the particle cloud (x in [0.4, 0.6]),
 // so that the projection clamps some particles to it.
 void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false,
-                                bool envelope = false, bool relative = false, double theta_step = 1e-5) {
-  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}, relative velocities {}",
-                           to_string(mode), project, container_hi_x, taper, envelope, relative));
+                                bool envelope = false, bool relative = false, double theta_step = 1e-5,
+                                bool pairwise = false) {
+  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}, relative velocities {}, pairwise {}",
+                           to_string(mode), project, container_hi_x, taper, envelope, relative, pairwise));
   ModelConfig config = small_config(mode);
   config.features.container_hi.x() = container_hi_x;
   config.features.sdf_gradient_taper = taper;
   config.features.relative_velocities = relative;
+  config.features.nearness_feature = pairwise;
+  config.gnn.node_in = FeatureBuilder(config.features).node_dim();
   config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
   config.gnn.edge_envelope = envelope;
+  config.gnn.pairwise_decoder = pairwise;
   Model<double> model(config);
   model.init(4);
   const sdf::SdfPtr surface = sphere();
@@ -418,6 +422,49 @@ TEST(Simulator, RelativeVelocityModelFallsTheSameAtEverySpeed) {
     ASSERT_GT(scale, 1e-6);
     if (relative) EXPECT_LT(largest, 1e-12 * 1e3 * scale);
     else EXPECT_GT(largest, 1e-3 * scale);
+  }
+}
+
+TEST(Simulator, StepVjpWithThePairwiseDecoderMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6, true);
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true);
+}
+
+// With the pairwise decoder a block farther than R from every solid and wall has the centre-of-mass
+// acceleration g dt^2 whatever the weights (its pair forces cancel, its nodes' own terms are gated
+// off); without it the centre falls as the weights say (the learned models: 0.34-0.81 g, and the
+// more neighbours a particle has the slower it falls, surfsup free-fall and results/models/README.md).
+TEST(Simulator, PairwiseModelsCentreOfMassFallsAtGravity) {
+  for (const bool pairwise : {true, false}) {
+    SCOPED_TRACE(pairwise ? "pairwise decoder" : "node decoder");
+    ModelConfig config = small_config();
+    config.features.sdf_gradient_taper = true;
+    config.features.relative_velocities = true;
+    config.features.nearness_feature = pairwise;
+    config.features.container_lo = Eigen::Vector3d::Zero();
+    config.features.container_hi = Eigen::Vector3d::Ones();
+    config.gnn.node_in = FeatureBuilder(config.features).node_dim();
+    config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
+    config.gnn.pairwise_decoder = pairwise;
+    config.gravity = Eigen::Vector3d(0.5, 0.0, -9.81);
+    Model<double> model(config);
+    model.init(9);
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> nd(0.0, 0.3);
+    for (Eigen::Index i = 0; i < model.params().size(); ++i) model.params().values()[i] += 0.05 * nd(rng);
+    auto h = random_history(30, config.features.num_velocities + 1, 12);
+    for (auto& p : h) p.col(2).array() += 0.3;  // F > R from the sphere, > R from every wall
+    const sdf::SdfPtr below = sphere();
+    Simulator<double> sim(model, below.get(), nullptr, {.project = false});
+    Positions next;
+    sim.step(h, next);
+    const Positions a = next - 2 * h.back() + h[h.size() - 2];
+    const Eigen::RowVector3d g = (config.gravity * config.dt * config.dt).transpose();
+    const double off = (a.colwise().mean() - g).cwiseAbs().maxCoeff();
+    const double spread = (a.rowwise() - a.colwise().mean()).cwiseAbs().maxCoeff();
+    ASSERT_GT(spread, 1e-3 * g.norm());  // the particles' own accelerations differ
+    if (pairwise) EXPECT_LT(off, 1e-12 * g.norm());
+    else EXPECT_GT(off, 1e-3 * g.norm());
   }
 }
 

@@ -525,6 +525,37 @@ TEST(Checkpoint, LaterFlagsRoundTripAndDefaultToOffInOlderFiles) {
   fs::remove(older);
 }
 
+// The pairwise decoder: the flag (features' nearness column and the decoder) and the gravity its
+// offset comes from round-trip, and the loaded model computes what the saved one did.
+TEST(Checkpoint, PairwiseForcesRoundTripWithTheirGravity) {
+  ModelConfig config = tiny_config();
+  config.features.nearness_feature = true;
+  config.gnn.node_in = FeatureBuilder(config.features).node_dim();
+  config.gnn.pairwise_decoder = true;
+  config.gravity = Eigen::Vector3d(0.0, 0.3, -9.7);
+  Model<float> m(config);
+  m.init(9);
+  const fs::path file = fs::temp_directory_path() / "surfsup_checkpoint_pairwise.h5";
+  save_checkpoint(file, m);
+  const Model<float> back = load_model(file);
+  EXPECT_TRUE(back.config().features.nearness_feature);
+  EXPECT_TRUE(back.config().gnn.pairwise_decoder);
+  EXPECT_EQ(back.config().gravity, config.gravity);
+  EXPECT_EQ(back.gnn().config().gate_column, FeatureBuilder(config.features).layout().nearness);
+  EXPECT_EQ(back.gnn().config().out_offset, m.gnn().config().out_offset);
+  EXPECT_NE(back.gnn().config().out_offset[2], 0.0);
+  EXPECT_EQ(back.params().values(), m.params().values());
+  // A config that sets the derived fields itself is refused.
+  ModelConfig bad = config;
+  bad.gnn.gate_column = 0;
+  EXPECT_THROW(bad.validate(), Error);
+  bad = config;
+  bad.features.nearness_feature = false;
+  bad.gnn.node_in = FeatureBuilder(bad.features).node_dim();
+  EXPECT_THROW(bad.validate(), Error);
+  fs::remove(file);
+}
+
 // history_accelerations widens the node features; the flag and its scale (the model's acc_std,
 // set by set_normalization) round-trip.
 TEST(Checkpoint, HistoryAccelerationsRoundTripWithTheirScale) {
