@@ -3,7 +3,8 @@
 // window of at least F frames: one step from the truth's history, the same with the training's
 // noise, the part c it takes from the configuration and k from the history, the fixed point
 // c / (1 - k) its rollout tends to, its rollout, and how much the step's fall changes per m/s of
-// velocity added to the whole block (0 for the truth); in g (the truth: 1). The measurement behind
+// velocity added to the whole block (0 for the truth); in g (the truth: 1); then the one step's
+// fall per particle by its number of neighbours within R. The measurement behind
 // results/models/README.md ("Why the rollout's fall swings").
 #include <cmath>
 
@@ -64,6 +65,10 @@ void run(const Args& a) {
                std::isnan(r.rollout) ? std::string("stopped") : fmt::format("{:.3f}", r.rollout), r.velocity_slope_down,
                r.velocity_slope_side);
     ++counted;
+    for (std::size_t b = 0; b < r.fall_by_neighbours.size(); ++b) {
+      sum.fall_by_neighbours[b] += r.fall_by_neighbours[b];
+      sum.count_by_neighbours[b] += r.count_by_neighbours[b];
+    }
     sum.truth += r.truth;
     sum.one_step += r.one_step;
     sum.noisy += r.noisy;
@@ -89,6 +94,13 @@ void run(const Args& a) {
   fmt::print("| mean of {} | | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.2f} | {:.3f}{} | {:+.3f} | {:+.3f} |\n", counted,
              mean.truth, mean.one_step, mean.noisy, mean.configuration, mean.history(), mean.fixed_point(), mean.rollout,
              stopped ? fmt::format(" ({} stopped)", stopped) : "", mean.velocity_slope_down, mean.velocity_slope_side);
+  fmt::print("\nOne step's fall per particle by its neighbours within R (fluid particles at the current frame; the "
+             "truth: 1 in every row), over the {} windows:\n\n| neighbours | particle-frames | one step (g) |\n|---:|---:|---:|\n",
+             counted);
+  for (std::size_t b = 0; b < sum.fall_by_neighbours.size(); ++b)
+    if (sum.count_by_neighbours[b] > 0)
+      fmt::print("| {}{} | {} | {:.3f} |\n", b, b + 1 == sum.fall_by_neighbours.size() ? "+" : "", sum.count_by_neighbours[b],
+                 sum.fall_by_neighbours[b] / sum.count_by_neighbours[b]);
 }
 
 }  // namespace

@@ -52,6 +52,18 @@ FreeFallResponse free_fall_response(const Model<float>& model, const std::vector
     const std::vector<Positions> history(frames.begin() + t, frames.begin() + t + K + 1);
     sim.step(history, next);
     r.one_step += step_accel(history, next, g);
+    {  // per particle, by neighbours within R (brute force: a free-fall block has a few hundred)
+      const Positions& x = history[K];
+      const Positions a = next - 2 * history[K] + history[K - 1];
+      const double R2 = model.config().features.radius * model.config().features.radius;
+      for (Eigen::Index i = 0; i < x.rows(); ++i) {
+        int n = 0;
+        for (Eigen::Index j = 0; j < x.rows(); ++j) n += j != i && (x.row(i) - x.row(j)).squaredNorm() < R2;
+        const auto bin = static_cast<std::size_t>(std::min(n, FreeFallResponse::kMaxNeighbours));
+        r.fall_by_neighbours[bin] += a.row(i).dot(g.transpose()) / g.squaredNorm();
+        ++r.count_by_neighbours[bin];
+      }
+    }
     // Random-walk noise as training draws it (model/training.h): the oldest frame exact.
     std::vector<Positions> noisy = history;
     Positions n = Positions::Zero(next.rows(), 3), dn = n;

@@ -16,6 +16,12 @@
 //                   invariance: nothing within reach moves relative to the block), so a step
 //                   that has learned free flight has 0; anything else makes the fall depend on
 //                   how fast the block happens to move.
+//   by_neighbours:  the one step's fall per particle (not the centre of mass), summed over the
+//                   window's frames and grouped by the particle's neighbours within R (its fluid
+//                   neighbours at the current frame): the truth's is 1 g in every group, since a
+//                   block in free flight is a lattice in translation. A step that falls slower
+//                   the more neighbours a particle has has learned "surrounded by water" as
+//                   "held up" (results/models/README.md, eighteenth session).
 // A step that answers a history acceleration a_h with c + k a_h falls at c + k in one step and
 // converges to c / (1 - k) in a rollout; with one velocity (num_velocities = 1) k = 0.
 #include <cstdint>
@@ -35,6 +41,11 @@ struct FreeFallResponse {
   double one_step = 0, noisy = 0, configuration = 0;
   double rollout = 0;         // NaN if the rollout stopped before the window's end
   double velocity_slope_down = 0, velocity_slope_side = 0;  // g per m/s
+  // Entry n: the sum over particle-frames with n neighbours of the one step's fall (g), and their
+  // count; the last entry holds kMaxNeighbours and more.
+  static constexpr int kMaxNeighbours = 40;
+  std::vector<double> fall_by_neighbours = std::vector<double>(kMaxNeighbours + 1, 0.0);
+  std::vector<int> count_by_neighbours = std::vector<int>(kMaxNeighbours + 1, 0);
   double history() const { return one_step - configuration; }  // k
   // c / (1 - k); NaN when k = 1.
   double fixed_point() const;

@@ -1,6 +1,7 @@
 // model/free_fall_response.h: a model whose step is exactly the ballistic acceleration (zero
 // weights, the decoder bias = g) falls at 1 g in one step, in its rollout and from the
-// configuration alone (k = 0), whatever its history; windows too short are left out.
+// configuration alone (k = 0), whatever its history, and every particle does whatever its
+// neighbours; windows too short are left out.
 #include "model/free_fall_response.h"
 
 #include <gtest/gtest.h>
@@ -56,6 +57,17 @@ TEST(FreeFallResponse, AModelThatReturnsGFallsAtOneGEverywhere) {
   EXPECT_NEAR(r.history(), 0.0, 1e-4);
   EXPECT_NEAR(r.fixed_point(), 1.0, 1e-3);
   EXPECT_NEAR(r.rollout, 1.0, 1e-3);
+  // Per particle by neighbours within R = 0.09 of the 0.04-spaced 3 x 3 x 3 lattice: a corner
+  // has the 16 lattice offsets (i, j, k) in {0, 1, 2}^3 with 0 < i^2 + j^2 + k^2 < 5.06, the centre
+  // all 26; every group falls at 1 g, and every particle-frame is counted once.
+  EXPECT_EQ(r.count_by_neighbours[16], 8 * r.window);
+  EXPECT_EQ(r.count_by_neighbours[26], r.window);
+  int total = 0;
+  for (std::size_t b = 0; b < r.count_by_neighbours.size(); ++b) {
+    total += r.count_by_neighbours[b];
+    if (r.count_by_neighbours[b] > 0) EXPECT_NEAR(r.fall_by_neighbours[b] / r.count_by_neighbours[b], 1.0, 1e-4) << b;
+  }
+  EXPECT_EQ(total, 27 * r.window);
   // A model that returns 0.6 g: c = 0.6, k = 0, and its rollout falls at 0.6 g too.
   const Eigen::Vector3d a6 = m.normalize_acceleration(Eigen::Vector3d(0, 0, 0.6 * g_frame));
   for (int d = 0; d < 3; ++d) m.params().view(bias)(0, d) = static_cast<float>(a6[d]);
