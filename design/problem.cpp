@@ -255,16 +255,22 @@ void parse_design(const TomlReader& root, Problem& p) {
   }
 }
 
-// The code spread of the one DeepSDF family in the surface's tree (Error otherwise).
-double family_code_sigma(const sdf::Sdf& surface, const TomlReader& t) {
-  std::vector<const sdf::DeepSdfShape*> found;
-  std::vector<const sdf::Sdf*> todo = {&surface};
+// The deepsdf nodes of a surface's tree.
+std::vector<sdf::DeepSdfShape*> deep_sdf_nodes(sdf::Sdf& surface) {
+  std::vector<sdf::DeepSdfShape*> found;
+  std::vector<sdf::Sdf*> todo = {&surface};
   while (!todo.empty()) {
-    const sdf::Sdf* s = todo.back();
+    sdf::Sdf* s = todo.back();
     todo.pop_back();
-    if (const auto* d = dynamic_cast<const sdf::DeepSdfShape*>(s)) found.push_back(d);
+    if (auto* d = dynamic_cast<sdf::DeepSdfShape*>(s)) found.push_back(d);
     for (const sdf::SdfPtr& c : s->children()) todo.push_back(c.get());
   }
+  return found;
+}
+
+// The code spread of the one DeepSDF family in the surface's tree (Error otherwise).
+double family_code_sigma(sdf::Sdf& surface, const TomlReader& t) {
+  const std::vector<sdf::DeepSdfShape*> found = deep_sdf_nodes(surface);
   if (found.size() != 1)
     t.fail_at("sigma", fmt::format("sigma = \"family\" needs exactly one deepsdf surface in [design.surface], found {}"
                                    " (or give sigma as a number)", found.size()));
@@ -387,9 +393,35 @@ void parse_sweep(const TomlReader& root, Problem& p) {
     const toml::array* a = s.has("designs") ? s.table().get("designs")->as_array() : nullptr;
     if (!a || a->empty()) s.fail_at("designs", "expected a non-empty array of designs (arrays of the free parameters)");
     for (std::size_t i = 0; i < a->size(); ++i) {
+      if (const auto name = (*a)[i].value<std::string>()) {
+        // A training shape of the design's DeepSDF family, by name: the free parameters at the
+        // surface with that shape's code (the others at their start values).
+        const sdf::SdfPtr surface = p.design.make_surface();
+        const std::vector<sdf::DeepSdfShape*> nodes = deep_sdf_nodes(*surface);
+        if (nodes.size() != 1)
+          s.fail_at("designs", fmt::format("design {} ('{}') names a shape, which needs exactly one deepsdf surface in "
+                                           "[design.surface] (found {})", i, *name, nodes.size()));
+        try {
+          nodes.front()->set_params(nodes.front()->family().code_of(*name));
+        } catch (const Error& e) {
+          s.fail_at("designs", fmt::format("design {}: {}", i, e.what()));
+        }
+        const Eigen::VectorXd full = surface->param_values();
+        Eigen::VectorXd x(static_cast<Eigen::Index>(dim));
+        for (std::size_t j = 0; j < dim; ++j) {
+          const ParameterSpec& ps = p.design.parameters[j];
+          x[static_cast<Eigen::Index>(j)] = full[ps.sdf_index];
+          if (!(x[static_cast<Eigen::Index>(j)] >= ps.lower && x[static_cast<Eigen::Index>(j)] <= ps.upper))
+            s.fail_at("designs", fmt::format("design {} ('{}'): {} = {} is outside the bounds [{}, {}]", i, *name, ps.name,
+                                             x[static_cast<Eigen::Index>(j)], ps.lower, ps.upper));
+        }
+        sw.designs.push_back(x);
+        continue;
+      }
       const toml::array* r = (*a)[i].as_array();
       if (!r || r->size() != dim)
-        s.fail_at("designs", fmt::format("design {} must be an array of {} numbers (the free parameters)", i, dim));
+        s.fail_at("designs", fmt::format("design {} must be an array of {} numbers (the free parameters), or the name of "
+                                         "a training shape of the design's deepsdf family", i, dim));
       Eigen::VectorXd x(static_cast<Eigen::Index>(dim));
       for (std::size_t j = 0; j < dim; ++j) {
         auto v = (*r)[j].value<double>();

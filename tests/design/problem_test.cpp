@@ -10,6 +10,7 @@
 #include "sph/trajectory.h"
 #include <unistd.h>
 #include "tests/design/problem_text.h"
+#include "tests/sdf/tiny_deep_sdf_family.h"
 
 namespace surfsup::design {
 namespace {
@@ -159,6 +160,42 @@ TEST(Problem, PriorIsAGaussianLogDensityInTheProblemsSense) {
   EXPECT_NEAR(q.objective.prior_term(theta, nullptr), 0.09, 1e-15);
   // Without a prior the term is 0.
   EXPECT_EQ(load_problem_text(base_problem(), "p.toml").objective.prior_term(theta, nullptr), 0.0);
+}
+
+// A DeepSDF design: the code's entries by pattern, a prior whose sigma is the family's code spread,
+// and a sweep whose starts are training shapes by name.
+TEST(Problem, DeepSdfDesignTakesItsPriorAndItsStartsFromTheFamily) {
+  const std::string family = sdf::test::tiny_deep_sdf_family("surfsup_design_problem_test").string();
+  std::string text = edit(base_problem(),
+                          "surface = { type = \"funnel\", R = 0.3, H = 0.2, r1 = 0.12, r2 = 0.05, transform = { translate = [0.5, 0.5, 0.3] } }\n"
+                          "linear = [\"r1 - r2 >= 0.02\"]",
+                          "surface = { type = \"deepsdf\", family = \"" + family +
+                              "\", start = \"box\", bound = 2.0, transform = { translate = [0.5, 0.5, 0.3] } }");
+  const auto params_at = text.find("[[design.parameters]]");
+  const auto objective_at = text.find("[objective]");
+  text = text.substr(0, params_at) + "[[design.parameters]]\nname = \"z*\"\n\n" + text.substr(objective_at);
+  text = edit(text, "[objective]\nsense = \"maximize\"\n", "[objective]\nsense = \"maximize\"\n[objective.prior]\nsigma = \"family\"\n");
+  const std::string sweep = "\n[sweep]\nmethod = \"list\"\ndesigns = [\"sphere\", \"box\"]\n";
+  const Problem p = load_problem_text(text + sweep, "p.toml");
+  ASSERT_EQ(p.design.parameters.size(), 4u);
+  EXPECT_EQ(p.design.parameters[0].name, "z0");
+  EXPECT_DOUBLE_EQ(p.design.parameters[3].upper, 2.0);
+  const sdf::DeepSdfFamily fam = sdf::DeepSdfFamily::load(family);
+  ASSERT_TRUE(p.objective.prior.has_value());
+  EXPECT_EQ(p.objective.prior->sigma, fam.code_sigma);
+  EXPECT_EQ(p.objective.prior->indices, (std::vector<int>{0, 1, 2, 3}));
+  ASSERT_TRUE(p.sweep.has_value());
+  ASSERT_EQ(p.sweep->designs.size(), 2u);
+  EXPECT_EQ(p.sweep->designs[0], fam.code_of("sphere"));
+  EXPECT_EQ(p.sweep->designs[1], fam.code_of("box"));
+  EXPECT_EQ(p.start(), fam.code_of("box"));
+  // An unknown shape is an error at the sweep's designs that names the family's shapes.
+  const std::string m = error_of(text + edit(sweep, "\"sphere\"", "\"stool\""));
+  EXPECT_HAS(m, "sweep.designs");
+  EXPECT_HAS(m, "stool");
+  EXPECT_HAS(m, "sphere");
+  // A shape name without a deepsdf surface.
+  EXPECT_HAS(error_of(base_problem() + sweep), "needs exactly one deepsdf surface");
 }
 
 TEST(Problem, PriorErrorsNameTheKey) {

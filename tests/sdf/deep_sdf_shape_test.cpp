@@ -13,40 +13,13 @@
 #include "sdf/surface_toml.h"
 #include "sdf/transform.h"
 #include "tests/ad/expect_vjp.h"
+#include "tests/sdf/tiny_deep_sdf_family.h"
 
 namespace surfsup::sdf {
 namespace {
 namespace fs = std::filesystem;
 
-// A small family (two shapes, a few steps: its values need not be good shapes, only a network).
-const fs::path& family_file() {
-  static const fs::path path = [] {
-    const fs::path dir = fs::temp_directory_path() / "surfsup_deep_sdf_shape_test";
-    fs::create_directories(dir);
-    ShapeSampleSettings ss;
-    ss.near = 300;
-    ss.volume = 100;
-    ss.surface = 10;
-    std::vector<ShapeSamples> shapes;
-    shapes.push_back(sample_shape(mesh_sdf(Sphere(0.2), Eigen::Vector3d::Constant(-0.3), Eigen::Vector3d::Constant(0.3), 16), ss,
-                                  "sphere", "test"));
-    shapes.push_back(sample_shape(mesh_sdf(Box(Eigen::Vector3d(0.4, 0.3, 0.2)), Eigen::Vector3d::Constant(-0.3),
-                                           Eigen::Vector3d::Constant(0.3), 16),
-                                  ss, "box", "test"));
-    DeepSdfFitSettings s;
-    s.width = 10;
-    s.depth = 3;
-    s.code_dim = 4;
-    s.first_omega = s.hidden_omega = 4;
-    s.steps = 30;
-    s.code_init_std = 0.3;
-    DeepSdfFitter fit(shapes, s, "test");
-    for (int k = 0; k < s.steps; ++k) fit.step();
-    fit.family().save(dir / "family.h5");
-    return dir / "family.h5";
-  }();
-  return path;
-}
+const fs::path& family_file() { return test::tiny_deep_sdf_family("surfsup_deep_sdf_shape_test"); }
 
 std::shared_ptr<DeepSdfShape> shape() {
   const auto fam = std::make_shared<DeepSdfFamily>(DeepSdfFamily::load(family_file()));
