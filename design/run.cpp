@@ -23,8 +23,10 @@
 #include "io/png.h"
 #include "io/vtk.h"
 #include "sdf/csg.h"
+#include "sdf/grid_sdf.h"
 #include "sdf/marching_cubes.h"
 #include "sdf/render.h"
+#include "sdf/scalar_grid.h"
 #include "sdf/surface_toml.h"
 #include "sph/dfsph.h"
 
@@ -284,6 +286,21 @@ std::vector<int> picture_frames(int steps, int count) {
   return out;
 }
 
+// What a picture sphere-traces: the solid, or, where the solid is costly per point (a neural or
+// DeepSDF surface: prefers_batches), its values sampled in one batched pass on a grid over its
+// bounds within the picture box, mesh_resolution cells along the longest side (as the STL's). A
+// 480 x 360 picture of a DeepSDF chair (4 x 128 sine layers) took 2.5 min on 2 cores tracing the
+// network ray step by ray step.
+sdf::SdfPtr picture_solid(const Problem& p, const sdf::SdfPtr& solid, const sdf::Aabb& box) {
+  if (!solid->prefers_batches()) return solid;
+  sdf::Aabb b = solid->bounds();
+  if (!b.bounded()) b = box;
+  b.lo = b.lo.cwiseMax(box.lo);
+  b.hi = b.hi.cwiseMin(box.hi);
+  if ((b.hi.array() <= b.lo.array()).any()) return solid;
+  return std::make_shared<sdf::GridSdf>(sdf::sample_grid(*solid, b.lo, b.hi, p.output.mesh_resolution));
+}
+
 // The region worth picturing: the surfaces and the fluid blocks down to the floor, padded.
 sdf::Aabb picture_box(const Problem& p, const sdf::Sdf& solid) {
   sdf::Aabb b = solid.bounds();
@@ -323,16 +340,18 @@ void write_rollout_files(const fs::path& dir, const std::string& tag, const std:
   }
   if (p.output.png) {
     fs::create_directories(dir / "png");
+    const sdf::Aabb box = picture_box(p, *solid);
+    const sdf::SdfPtr pictured = picture_solid(p, solid, box);
     for (int f : picture_frames(static_cast<int>(frames.size()) - 1, p.output.png_frames)) {
       sdf::RenderOptions ro;
       ro.width = 480;
       ro.height = 360;
-      ro.frame = picture_box(p, *solid);
+      ro.frame = box;
       ro.shadows = false;
       ro.particles = &frames[static_cast<std::size_t>(f)];
       ro.particle_radius = p.scene.particle_radius;
       const std::string name = fmt::format("png/{}_{:04d}.png", tag, f);
-      io::write_png(dir / name, sdf::render(*solid, ro));
+      io::write_png(dir / name, sdf::render(*pictured, ro));
       files.push_back(name);
     }
   }
