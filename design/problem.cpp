@@ -255,22 +255,9 @@ void parse_design(const TomlReader& root, Problem& p) {
   }
 }
 
-// The deepsdf nodes of a surface's tree.
-std::vector<sdf::DeepSdfShape*> deep_sdf_nodes(sdf::Sdf& surface) {
-  std::vector<sdf::DeepSdfShape*> found;
-  std::vector<sdf::Sdf*> todo = {&surface};
-  while (!todo.empty()) {
-    sdf::Sdf* s = todo.back();
-    todo.pop_back();
-    if (auto* d = dynamic_cast<sdf::DeepSdfShape*>(s)) found.push_back(d);
-    for (const sdf::SdfPtr& c : s->children()) todo.push_back(c.get());
-  }
-  return found;
-}
-
 // The code spread of the one DeepSDF family in the surface's tree (Error otherwise).
 double family_code_sigma(sdf::Sdf& surface, const TomlReader& t) {
-  const std::vector<sdf::DeepSdfShape*> found = deep_sdf_nodes(surface);
+  const std::vector<sdf::DeepSdfShape*> found = sdf::deep_sdf_nodes(surface);
   if (found.size() != 1)
     t.fail_at("sigma", fmt::format("sigma = \"family\" needs exactly one deepsdf surface in [design.surface], found {}"
                                    " (or give sigma as a number)", found.size()));
@@ -397,7 +384,7 @@ void parse_sweep(const TomlReader& root, Problem& p) {
         // A training shape of the design's DeepSDF family, by name: the free parameters at the
         // surface with that shape's code (the others at their start values).
         const sdf::SdfPtr surface = p.design.make_surface();
-        const std::vector<sdf::DeepSdfShape*> nodes = deep_sdf_nodes(*surface);
+        const std::vector<sdf::DeepSdfShape*> nodes = sdf::deep_sdf_nodes(*surface);
         if (nodes.size() != 1)
           s.fail_at("designs", fmt::format("design {} ('{}') names a shape, which needs exactly one deepsdf surface in "
                                            "[design.surface] (found {})", i, *name, nodes.size()));

@@ -15,6 +15,7 @@
 
 #include "core/atomic_path.h"
 #include "core/error.h"
+#include "design/code_neighbours.h"
 #include "design/optimizers.h"
 #include "design/rollout_evaluator.h"
 #include "io/hdf5.h"
@@ -23,6 +24,7 @@
 #include "io/png.h"
 #include "io/vtk.h"
 #include "sdf/csg.h"
+#include "sdf/deep_sdf_shape.h"
 #include "sdf/grid_sdf.h"
 #include "sdf/marching_cubes.h"
 #include "sdf/render.h"
@@ -580,6 +582,44 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   }
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
+  // A DeepSDF design: its codes' nearest training shapes beside the family's own spread.
+  std::string family_md;
+  json family_json;
+  {
+    const sdf::SdfPtr surface = problem.design.make_surface();
+    const std::vector<sdf::DeepSdfShape*> nodes = sdf::deep_sdf_nodes(*surface);
+    if (nodes.size() == 1) {
+      const DesignSpace space(problem.design);
+      const auto code_at = [&](const Eigen::VectorXd& theta) {
+        space.apply(theta, *surface);
+        return nodes.front()->code();
+      };
+      const sdf::DeepSdfFamily& fam = nodes.front()->family();
+      const FamilySpread spread = family_spread(fam);
+      family_json["shapes"] = spread.shapes;
+      family_json["training_nearest_median"] = spread.nearest_median;
+      family_json["training_nearest_max"] = spread.nearest_max;
+      family_json["training_rms_radius"] = spread.rms_radius;
+      family_json["code_sigma"] = spread.code_sigma;
+      family_md = fmt::format(
+          "\n## Still a member of the family\n\nThe codes' nearest training shapes (Euclidean distance in code space). "
+          "For scale, the family's {} training codes: each lies {:.3g} from its nearest other one (median; at most {:.3g}), "
+          "{:.3g} from their mean (rms), {:.3g} per entry (sigma).\n\n| design | nearest training shapes | norm |\n|---|---|---|\n",
+          spread.shapes, spread.nearest_median, spread.nearest_max, spread.rms_radius, spread.code_sigma);
+      for (const auto& [tag, theta] : {std::pair<std::string, Eigen::VectorXd>{"initial", s.theta_initial}, {"final", s.theta_final}}) {
+        const CodeNeighbours nb = code_neighbours(fam, code_at(theta), 3);
+        std::string cells;
+        json near = json::array();
+        for (const auto& [name, d] : nb.nearest) {
+          cells += fmt::format("{}{} ({:.3g})", cells.empty() ? "" : ", ", name, d);
+          near.push_back({{"shape", name}, {"distance", d}});
+        }
+        family_md += fmt::format("| {} | {} | {:.3g} |\n", tag, cells, nb.norm);
+        family_json[tag] = {{"nearest", near}, {"norm", nb.norm}};
+      }
+    }
+  }
+
   json j;
   j["problem"] = problem.name;
   j["problem_file"] = problem.file;
@@ -604,6 +644,7 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   for (const auto& [name, v] : s.model_metrics) j["metrics_model"][name] = {{"initial", num(v.first)}, {"final", num(v.second)}};
   for (const auto& [name, v] : s.sph.metrics) j["metrics_sph"][name] = {{"initial", num(v.first)}, {"final", num(v.second)}};
   j["seconds"] = s.seconds;
+  if (!family_json.is_null()) j["deep_sdf_family"] = family_json;
   s.files.push_back("summary.json");
   if (options.full_outputs) s.files.push_back("report.md");
   j["files"] = s.files;
@@ -650,6 +691,7 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       md += fmt::format("\nGradient check at the start: adjoint vs central differences, max relative error {:.3g} "
                         "(`gradient_check.json`).\n",
                         *s.gradient_check_max_rel_error);
+    md += family_md;
     md += "\n## Files\n\n- `final_design.toml` (surface tree), `final_design.stl` (open in CAD), the same for the "
           "initial design\n- `history.h5`, `history.csv`: every evaluation\n- `summary.json`\n";
     if (problem.output.vtk) md += "- `vtk/initial/rollout.pvd`, `vtk/final/rollout.pvd`: ParaView (particles + surface)\n";

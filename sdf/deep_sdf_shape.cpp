@@ -144,4 +144,16 @@ void DeepSdfShape::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Poin
 
 SURFSUP_SDF_INSTANTIATE(DeepSdfShape);
 
+std::vector<DeepSdfShape*> deep_sdf_nodes(Sdf& root) {
+  std::vector<DeepSdfShape*> found;
+  std::vector<Sdf*> todo = {&root};
+  while (!todo.empty()) {
+    Sdf* s = todo.back();
+    todo.pop_back();
+    if (auto* d = dynamic_cast<DeepSdfShape*>(s)) found.push_back(d);
+    for (auto c = s->children().rbegin(); c != s->children().rend(); ++c) todo.push_back(c->get());
+  }
+  return found;
+}
+
 }  // namespace surfsup::sdf

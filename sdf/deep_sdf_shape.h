@@ -16,6 +16,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -65,6 +66,9 @@ class DeepSdfShape final : public SdfNode<DeepSdfShape> {
   mutable std::shared_ptr<const NeuralSdf> cached_;
   bool float_kernels_ = true;
 };
+
+// The deepsdf nodes of a surface tree (root included), depth first.
+std::vector<DeepSdfShape*> deep_sdf_nodes(Sdf& root);
 
 template <class T>
 T DeepSdfShape::f(const Vec3<T>& p, int seed) const {
