@@ -18,6 +18,7 @@
 #include "design/code_neighbours.h"
 #include "design/optimizers.h"
 #include "design/rollout_evaluator.h"
+#include "io/draw.h"
 #include "io/hdf5.h"
 #include "io/mesh_io.h"
 #include "io/plot.h"
@@ -389,6 +390,44 @@ void write_convergence(const fs::path& path, const std::vector<EvaluationRecord>
 
 // ---- the run -------------------------------------------------------------------------------
 
+// designs.png (the paper's Fig. 10): the initial design, an intermediate one (the best evaluation
+// up to half way to the final's) and the final design, each with the learned rollout's water at
+// the last frame, side by side and captioned. False if there is nothing to draw.
+template <class Evaluator>
+bool write_design_sequence(const fs::path& path, const Problem& p, Evaluator& evaluator,
+                           const std::vector<EvaluationRecord>& history, const Eigen::VectorXd& initial,
+                           const Eigen::VectorXd& final_theta, int final_index) {
+  const bool maximize = p.objective.sense == Sense::kMaximize;
+  const EvaluationRecord* middle = nullptr;
+  for (const EvaluationRecord& r : history)
+    if (r.status == EvalStatus::kOk && r.index > 0 && r.index <= final_index / 2 &&
+        (!middle || (maximize ? r.J > middle->J : r.J < middle->J)))
+      middle = &r;
+  std::vector<std::pair<std::string, Eigen::VectorXd>> designs = {{"initial", initial}};
+  if (middle) designs.emplace_back(fmt::format("evaluation {}", middle->index), middle->theta);
+  designs.emplace_back(fmt::format("final (evaluation {})", final_index), final_theta);
+  const int w = 400, h = 300;
+  io::Image out(w * static_cast<int>(designs.size()), h, {255, 255, 255});
+  for (std::size_t k = 0; k < designs.size(); ++k) {
+    const model::RolloutResult ro = evaluator.rollout_at(designs[k].second);
+    if (ro.frames.empty()) return false;
+    const sdf::SdfPtr solid = solid_of(p, evaluator.surface_at(designs[k].second));
+    sdf::RenderOptions ro_opts;
+    ro_opts.width = w;
+    ro_opts.height = h;
+    ro_opts.frame = picture_box(p, *solid);
+    ro_opts.shadows = false;
+    ro_opts.particles = &ro.frames.back();
+    ro_opts.particle_radius = p.scene.particle_radius;
+    const io::Image img = sdf::render(*picture_solid(p, solid, ro_opts.frame), ro_opts);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) out.set(static_cast<int>(k) * w + x, y, img.at(x, y));
+    io::draw::text(out, static_cast<int>(k) * w + 8, 8, designs[k].first, {20, 20, 20}, 2);
+  }
+  io::write_png(path, out);
+  return true;
+}
+
 RunSummary run_design(const Problem& problem, const model::Model<float>& model, const RunOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   RunSummary s;
@@ -551,6 +590,9 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       write_convergence(s.dir / "convergence.png", objective.history(), problem.objective.sense);
       if (fs::exists(s.dir / "convergence.png")) s.files.push_back("convergence.png");
     }
+    if (problem.output.png && write_design_sequence(s.dir / "designs.png", problem, evaluator, objective.history(),
+                                                    s.theta_initial, s.theta_final, s.best_index))
+      s.files.push_back("designs.png");
     if (problem.output.vtk || problem.output.png) {
       for (const auto& [tag, theta, surf, mesh] :
            {std::tuple{std::string("initial"), s.theta_initial, initial_surface, initial_mesh},
@@ -696,6 +738,9 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
           "initial design\n- `history.h5`, `history.csv`: every evaluation\n- `summary.json`\n";
     if (problem.output.vtk) md += "- `vtk/initial/rollout.pvd`, `vtk/final/rollout.pvd`: ParaView (particles + surface)\n";
     if (fs::exists(s.dir / "convergence.png")) md += "\n## Convergence\n\n![convergence](convergence.png)\n";
+    if (fs::exists(s.dir / "designs.png"))
+      md += "\n## Designs\n\nInitial, intermediate and final designs with the learned rollout's water at the last frame.\n\n"
+            "![designs](designs.png)\n";
     if (problem.output.png) {
       md += "\n## Initial vs final (learned model rollouts)\n\n| frame | initial | final |\n|---|---|---|\n";
       for (int f : picture_frames(problem.scene.steps, problem.output.png_frames))

@@ -17,6 +17,7 @@
 #include "design/run.h"
 #include "design/sweep.h"
 #include "io/hdf5.h"
+#include "io/png.h"
 #include "model/adjoint_rollout.h"
 #include "tests/design/problem_text.h"
 #include "tests/design/tiny_model.h"
@@ -203,10 +204,12 @@ TEST(DesignRun, WritesEveryOutputFile) {
   EXPECT_EQ(s.evaluations, 3);
   for (const char* f : {"problem.toml", "summary.json", "gradient_check.json", "history.h5", "history.csv", "final_design.toml",
                         "final_design.stl", "initial_design.toml", "initial_design.stl", "convergence.png",
-                        "report.md", "vtk/initial/rollout.pvd", "vtk/final/rollout.pvd", "vtk/final/surface.vtp",
+                        "designs.png", "report.md", "vtk/initial/rollout.pvd", "vtk/final/rollout.pvd", "vtk/final/surface.vtp",
                         "vtk/final/frame_0004.vtp", "png/initial_0000.png", "png/final_0004.png"})
     EXPECT_TRUE(fs::exists(dir / f)) << f;
   for (const std::string& f : s.files) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  // Initial, intermediate (evaluation 1: the best up to half way to the final's) and final designs.
+  EXPECT_EQ(io::read_png(dir / "designs.png").width, (s.best_index >= 2 ? 3 : 2) * 400);
   std::ifstream in(dir / "summary.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j["evaluations"], 3);
