@@ -403,6 +403,7 @@ void parse_sweep(const TomlReader& root, Problem& p) {
                                              x[static_cast<Eigen::Index>(j)], ps.lower, ps.upper));
         }
         sw.designs.push_back(x);
+        sw.labels.push_back(*name);
         continue;
       }
       const toml::array* r = (*a)[i].as_array();
@@ -419,6 +420,7 @@ void parse_sweep(const TomlReader& root, Problem& p) {
         x[static_cast<Eigen::Index>(j)] = *v;
       }
       sw.designs.push_back(x);
+      sw.labels.emplace_back();
     }
   } else {
     s.fail_at("method", fmt::format("unknown sweep method '{}' (allowed: lhs, grid, list)", m));

@@ -222,6 +222,7 @@ struct SweepSpec {
   int starts = 0;                             // lhs
   int points = 0;                             // grid, per parameter
   std::vector<Eigen::VectorXd> designs;       // list (theta)
+  std::vector<std::string> labels;            // list: the training shape a design was named by, or ""
   int parallel = 2;
 };
 

@@ -204,30 +204,36 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
                                s.starts.size(), to_string(problem.sweep->method),
                                s.starts.empty() ? "" : s.starts[0].run.backend, workers,
                                cluster::size() > 1 ? fmt::format(" on each of {} MPI ranks", cluster::size()) : "");
+  // More than 8 free parameters (a DeepSDF code) make the table unreadable: they stay in sweep.csv.
+  const bool wide = names.size() > 8;
+  if (wide) md += fmt::format("The {} free parameters of each start are in `sweep.csv`.\n\n", names.size());
   std::string csv = "start";
   md += "| start |";
   for (const auto& n : names) {
-    md += fmt::format(" {} initial |", n);
+    if (!wide) md += fmt::format(" {} initial |", n);
     csv += "," + n + "_initial";
   }
   for (const auto& n : names) {
-    md += fmt::format(" {} final |", n);
+    if (!wide) md += fmt::format(" {} final |", n);
     csv += "," + n + "_final";
   }
   md += " J initial | J final | evaluations | status |\n|---|";
   csv += ",J_initial,J_final,evaluations,status\n";
-  for (std::size_t i = 0; i < 2 * names.size() + 4; ++i) md += "---|";
+  for (std::size_t i = 0; i < (wide ? 0 : 2 * names.size()) + 4; ++i) md += "---|";
   md += "\n";
   json rows = json::array();
+  const std::vector<std::string>& labels = problem.sweep->labels;
   for (const SweepStart& st : s.starts) {
-    md += fmt::format("| {}{} |", st.index, st.index == s.best_start ? " (best)" : "");
+    const auto k = static_cast<std::size_t>(st.index);
+    const std::string label = k < labels.size() && !labels[k].empty() ? " " + labels[k] : "";
+    md += fmt::format("| {}{}{} |", st.index, label, st.index == s.best_start ? " (best)" : "");
     csv += fmt::format("{}", st.index);
     for (Eigen::Index i = 0; i < st.theta0.size(); ++i) {
-      md += fmt::format(" {:.4g} |", st.theta0[i]);
+      if (!wide) md += fmt::format(" {:.4g} |", st.theta0[i]);
       csv += fmt::format(",{:.17g}", st.theta0[i]);
     }
     for (Eigen::Index i = 0; i < st.run.theta_final.size(); ++i) {
-      md += fmt::format(" {:.4g} |", st.run.theta_final[i]);
+      if (!wide) md += fmt::format(" {:.4g} |", st.run.theta_final[i]);
       csv += fmt::format(",{:.17g}", st.run.theta_final[i]);
     }
     md += fmt::format(" {:.6g} | {:.6g} | {} | {} |\n", st.run.J_initial, st.run.J_final, st.run.evaluations,

@@ -7,6 +7,7 @@
 #include <tuple>
 
 #include "core/error.h"
+#include "sdf/median_split.h"
 
 namespace surfsup::sdf {
 namespace {
@@ -177,7 +178,6 @@ int MeshDistance::build(std::vector<int>& order, std::vector<Eigen::Vector3d>& c
   const int id = static_cast<int>(nodes_.size());
   nodes_.emplace_back();
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  Eigen::Vector3d clo = lo, chi = hi;
   for (int i = first; i < first + count; ++i) {
     const int f = order[static_cast<std::size_t>(i)];
     for (int k = 0; k < 3; ++k) {
@@ -185,8 +185,6 @@ int MeshDistance::build(std::vector<int>& order, std::vector<Eigen::Vector3d>& c
       lo = lo.cwiseMin(v);
       hi = hi.cwiseMax(v);
     }
-    clo = clo.cwiseMin(centroids[static_cast<std::size_t>(f)]);
-    chi = chi.cwiseMax(centroids[static_cast<std::size_t>(f)]);
   }
   nodes_[static_cast<std::size_t>(id)].lo = lo;
   nodes_[static_cast<std::size_t>(id)].hi = hi;
@@ -195,14 +193,7 @@ int MeshDistance::build(std::vector<int>& order, std::vector<Eigen::Vector3d>& c
     nodes_[static_cast<std::size_t>(id)].count = count;
     return id;
   }
-  int axis = 0;
-  (chi - clo).maxCoeff(&axis);
-  const int half = count / 2;
-  auto begin = order.begin() + first;
-  std::nth_element(begin, begin + half, begin + count, [&](int a, int b) {
-    const double ca = centroids[static_cast<std::size_t>(a)](axis), cb = centroids[static_cast<std::size_t>(b)](axis);
-    return ca < cb || (ca == cb && a < b);
-  });
+  const int half = median_split(order, centroids, first, count);
   const int left = build(order, centroids, first, half);
   const int right = build(order, centroids, first + half, count - half);
   nodes_[static_cast<std::size_t>(id)].left = left;

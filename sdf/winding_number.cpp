@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 
 #include "core/error.h"
+#include "sdf/median_split.h"
 
 namespace surfsup::sdf {
 
@@ -76,7 +77,6 @@ int WindingNumberTree::build(std::vector<int>& order, const std::vector<Eigen::V
   Node node;
   double area = 0.0;
   Eigen::Vector3d weighted = Eigen::Vector3d::Zero(), mean = Eigen::Vector3d::Zero();
-  Eigen::Vector3d clo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), chi = -clo;
   node.dipole.setZero();
   for (int i = first; i < first + count; ++i) {
     const auto f = static_cast<std::size_t>(order[static_cast<std::size_t>(i)]);
@@ -87,8 +87,6 @@ int WindingNumberTree::build(std::vector<int>& order, const std::vector<Eigen::V
     weighted += a * centroids[f];
     mean += centroids[f];
     node.dipole += an;
-    clo = clo.cwiseMin(centroids[f]);
-    chi = chi.cwiseMax(centroids[f]);
   }
   node.center = area > 0.0 ? Eigen::Vector3d(weighted / area) : Eigen::Vector3d(mean / count);
   node.moment.setZero();
@@ -110,14 +108,7 @@ int WindingNumberTree::build(std::vector<int>& order, const std::vector<Eigen::V
     nodes_[static_cast<std::size_t>(id)] = node;
     return id;
   }
-  int axis = 0;
-  (chi - clo).maxCoeff(&axis);
-  const int half = count / 2;
-  auto begin = order.begin() + first;
-  std::nth_element(begin, begin + half, begin + count, [&](int a, int b) {
-    const double ca = centroids[static_cast<std::size_t>(a)](axis), cb = centroids[static_cast<std::size_t>(b)](axis);
-    return ca < cb || (ca == cb && a < b);
-  });
+  const int half = median_split(order, centroids, first, count);
   node.left = build(order, centroids, first, half);
   node.right = build(order, centroids, first + half, count - half);
   nodes_[static_cast<std::size_t>(id)] = node;

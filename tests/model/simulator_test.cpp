@@ -3,6 +3,8 @@
 // projection, SURFSUP and GNS baseline).
 #include "model/simulator.h"
 
+#include <optional>
+
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -378,6 +380,30 @@ TEST(Simulator, StepVjpWithRelativeVelocitiesMatchesFiniteDifferences) {
   expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true);
 }
 
+// A model in the unit container with the gradient taper, its weights from Model::init(9) with
+// random perturbations (biases too: with init's zero biases the first ReLUs sit at their kink),
+// and a 30-particle history at z in [0.53, 0.73]: farther than R from the sphere below and every wall.
+struct FarBlock {
+  explicit FarBlock(ModelConfig config) : config(std::move(config)) {
+    this->config.features.sdf_gradient_taper = true;
+    this->config.features.container_lo = Eigen::Vector3d::Zero();
+    this->config.features.container_hi = Eigen::Vector3d::Ones();
+    this->config.gnn.node_in = FeatureBuilder(this->config.features).node_dim();
+    this->config.gnn.edge_in = FeatureBuilder(this->config.features).edge_dim();
+    model.emplace(this->config);
+    model->init(9);
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> nd(0.0, 0.3);
+    for (Eigen::Index i = 0; i < model->params().size(); ++i) model->params().values()[i] += 0.05 * nd(rng);
+    history = random_history(30, this->config.features.num_velocities + 1, 12);
+    for (auto& p : history) p.col(2).array() += 0.3;
+  }
+  ModelConfig config;
+  std::optional<Model<double>> model;
+  std::vector<Positions> history;
+  sdf::SdfPtr below = sphere();
+};
+
 // With relative_velocities a block farther than R from every solid and wall falls the same at any
 // speed: adding a uniform velocity to its history changes its predicted acceleration by rounding
 // only. Without it the velocity is a node feature and the fall depends on it (the cause measured
@@ -385,26 +411,16 @@ TEST(Simulator, StepVjpWithRelativeVelocitiesMatchesFiniteDifferences) {
 TEST(Simulator, RelativeVelocityModelFallsTheSameAtEverySpeed) {
   for (const bool relative : {true, false}) {
     SCOPED_TRACE(relative ? "relative velocities" : "absolute velocities");
-    ModelConfig config = small_config();
-    config.features.sdf_gradient_taper = true;
-    config.features.relative_velocities = relative;
-    config.features.container_lo = Eigen::Vector3d::Zero();
-    config.features.container_hi = Eigen::Vector3d::Ones();
-    config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
-    Model<double> model(config);
-    model.init(9);
-    // Randomise the biases too: with Model::init's zero biases the first ReLUs sit at their kink.
-    std::mt19937_64 rng(3);
-    std::normal_distribution<double> nd(0.0, 0.3);
-    for (Eigen::Index i = 0; i < model.params().size(); ++i) model.params().values()[i] += 0.05 * nd(rng);
-    auto h = random_history(30, config.features.num_velocities + 1, 12);
-    for (auto& p : h) p.col(2).array() += 0.3;  // z in [0.53, 0.73]: F > R from the sphere, > R from every wall
-    const sdf::SdfPtr below = sphere();
+    ModelConfig c = small_config();
+    c.features.relative_velocities = relative;
+    const FarBlock b(c);
+    const ModelConfig& config = b.config;
+    const auto& h = b.history;
     Eigen::VectorXd F;
     Positions grad;
-    below->values_and_gradients(h.back(), F, grad);
+    b.below->values_and_gradients(h.back(), F, grad);
     ASSERT_GT(F.minCoeff(), config.features.radius);
-    Simulator<double> sim(model, below.get(), nullptr, {.project = false});
+    Simulator<double> sim(*b.model, b.below.get(), nullptr, {.project = false});
     const auto accel = [&](const std::vector<Positions>& hist) {
       Positions next;
       sim.step(hist, next);
@@ -437,25 +453,15 @@ TEST(Simulator, StepVjpWithThePairwiseDecoderMatchesFiniteDifferences) {
 TEST(Simulator, PairwiseModelsCentreOfMassFallsAtGravity) {
   for (const bool pairwise : {true, false}) {
     SCOPED_TRACE(pairwise ? "pairwise decoder" : "node decoder");
-    ModelConfig config = small_config();
-    config.features.sdf_gradient_taper = true;
-    config.features.relative_velocities = true;
-    config.features.nearness_feature = pairwise;
-    config.features.container_lo = Eigen::Vector3d::Zero();
-    config.features.container_hi = Eigen::Vector3d::Ones();
-    config.gnn.node_in = FeatureBuilder(config.features).node_dim();
-    config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
-    config.gnn.pairwise_decoder = pairwise;
-    config.gravity = Eigen::Vector3d(0.5, 0.0, -9.81);
-    Model<double> model(config);
-    model.init(9);
-    std::mt19937_64 rng(3);
-    std::normal_distribution<double> nd(0.0, 0.3);
-    for (Eigen::Index i = 0; i < model.params().size(); ++i) model.params().values()[i] += 0.05 * nd(rng);
-    auto h = random_history(30, config.features.num_velocities + 1, 12);
-    for (auto& p : h) p.col(2).array() += 0.3;  // F > R from the sphere, > R from every wall
-    const sdf::SdfPtr below = sphere();
-    Simulator<double> sim(model, below.get(), nullptr, {.project = false});
+    ModelConfig c = small_config();
+    c.features.relative_velocities = true;
+    c.features.nearness_feature = pairwise;
+    c.gnn.pairwise_decoder = pairwise;
+    c.gravity = Eigen::Vector3d(0.5, 0.0, -9.81);
+    const FarBlock b(c);
+    const ModelConfig& config = b.config;
+    const auto& h = b.history;
+    Simulator<double> sim(*b.model, b.below.get(), nullptr, {.project = false});
     Positions next;
     sim.step(h, next);
     const Positions a = next - 2 * h.back() + h[h.size() - 2];
