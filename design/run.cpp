@@ -56,9 +56,14 @@ std::vector<double> to_std(const Eigen::VectorXd& v) { return {v.data(), v.data(
 
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+// "r1 = 0.12, r2 = 0.05" for a progress line; past 8 parameters (a DeepSDF code) the first 3 and
+// the vector's norm, which is what a reader can follow (history.csv has every entry).
 std::string theta_text(const std::vector<std::string>& names, const Eigen::VectorXd& t) {
+  constexpr Eigen::Index kShown = 3, kAll = 8;
+  const Eigen::Index shown = t.size() > kAll ? kShown : t.size();
   std::string s;
-  for (Eigen::Index i = 0; i < t.size(); ++i) s += fmt::format("{}{} = {:.5g}", i ? ", " : "", names[static_cast<std::size_t>(i)], t[i]);
+  for (Eigen::Index i = 0; i < shown; ++i) s += fmt::format("{}{} = {:.5g}", i ? ", " : "", names[static_cast<std::size_t>(i)], t[i]);
+  if (shown < t.size()) s += fmt::format(", ... ({} parameters, |theta| = {:.5g})", t.size(), t.norm());
   return s;
 }
 
