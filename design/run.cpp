@@ -398,8 +398,7 @@ void write_convergence(const fs::path& path, const std::vector<EvaluationRecord>
 // designs.png (the paper's Fig. 10): the initial design, an intermediate one (the best evaluation
 // up to half way to the final's) and the final design, each with the learned rollout's water at
 // the last frame, side by side and captioned. False if there is nothing to draw.
-template <class Evaluator>
-bool write_design_sequence(const fs::path& path, const Problem& p, Evaluator& evaluator,
+bool write_design_sequence(const fs::path& path, const Problem& p, RolloutEvaluator<float>& evaluator,
                            const std::vector<EvaluationRecord>& history, const Eigen::VectorXd& initial,
                            const Eigen::VectorXd& final_theta, int final_index) {
   const bool maximize = p.objective.sense == Sense::kMaximize;
@@ -633,13 +632,10 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   std::string family_md;
   json family_json;
   {
-    const sdf::SdfPtr surface = problem.design.make_surface();
-    const std::vector<sdf::DeepSdfShape*> nodes = sdf::deep_sdf_nodes(*surface);
+    const std::vector<sdf::DeepSdfShape*> nodes = sdf::deep_sdf_nodes(*initial_surface);
     if (nodes.size() == 1) {
-      const DesignSpace space(problem.design);
       const auto code_at = [&](const Eigen::VectorXd& theta) {
-        space.apply(theta, *surface);
-        return nodes.front()->code();
+        return sdf::deep_sdf_nodes(*evaluator.surface_at(theta)).front()->code();
       };
       const sdf::DeepSdfFamily& fam = nodes.front()->family();
       const FamilySpread spread = family_spread(fam);

@@ -144,15 +144,16 @@ void DeepSdfShape::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Poin
 
 SURFSUP_SDF_INSTANTIATE(DeepSdfShape);
 
+namespace {
+void collect_deep_sdf_nodes(Sdf& s, std::vector<DeepSdfShape*>& found) {
+  if (auto* d = dynamic_cast<DeepSdfShape*>(&s)) found.push_back(d);
+  for (const SdfPtr& c : s.children()) collect_deep_sdf_nodes(*c, found);
+}
+}  // namespace
+
 std::vector<DeepSdfShape*> deep_sdf_nodes(Sdf& root) {
   std::vector<DeepSdfShape*> found;
-  std::vector<Sdf*> todo = {&root};
-  while (!todo.empty()) {
-    Sdf* s = todo.back();
-    todo.pop_back();
-    if (auto* d = dynamic_cast<DeepSdfShape*>(s)) found.push_back(d);
-    for (auto c = s->children().rbegin(); c != s->children().rend(); ++c) todo.push_back(c->get());
-  }
+  collect_deep_sdf_nodes(root, found);
   return found;
 }
 
