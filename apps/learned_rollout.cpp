@@ -110,8 +110,11 @@ LearnedRollout rollout_from_trajectory(const model::Model<float>& m, const sph::
       truth.container_min, truth.container_max, truth.settings.gravity);
   std::vector<model::Positions> true_frames;
   for (int t = 0; t <= max_steps; ++t) true_frames.push_back(frame_of(truth.positions, K + t));
-  const int last = model::free_fall_window_end(true_frames, r.surface.get(), truth.container_min, truth.container_max,
-                                               m.config().features.radius);
+  int last = model::free_fall_window_end(true_frames, r.surface.get(), truth.container_min, truth.container_max,
+                                         m.config().features.radius);
+  // A rollout asked for fewer steps than the window holds is measured over the steps it ran; one that
+  // stopped early (diverged) is not measured at all.
+  if (r.result.status.ok()) last = std::min(last, r.result.steps_run());
   if (last >= kMinFreeFallFrames && last <= r.result.steps_run())
     r.free_fall = model::free_fall_stats(r.result.frames, true_frames, last, truth.settings.gravity * (m.config().dt * m.config().dt));
   summarize(r);

@@ -120,6 +120,10 @@ void run(const Args& a) {
                mt.frames, mt.mean_chamfer, mt.chamfer_surface, mt.surface_missed, mt.surface_extra, mt.inside,
                mt.mean_f_inside);
   }
+  if (r.free_fall)
+    fmt::print("free-fall window (frames 0-{}, nothing within R of the truth's water): centre of mass at {:.3f} g "
+               "(truth {:.3f} g), mean Chamfer {:.4e} m\n",
+               r.free_fall->last, r.free_fall->predicted_accel, r.free_fall->truth_accel, r.free_fall->mean_chamfer);
   if (r.free_flight.samples > 0)
     fmt::print("free flight ({} particle-frames touching nothing): acceleration along g {:.3f} g, rms error {:.3f} g\n",
                r.free_flight.samples, r.free_flight.along_g, r.free_flight.rms_error);

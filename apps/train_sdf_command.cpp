@@ -50,7 +50,10 @@ io::Image picture(const sdf::NeuralSdf& shape, const sdf::Aabb& box, int tile, c
   ro.frame = box;
   ro.shadows = false;
   io::Image img = sdf::render(grid, ro);
-  io::draw::text(img, 4, 4, label.substr(0, static_cast<std::size_t>(tile / 12)), {20, 20, 20}, 1);
+  // Names share long library prefixes ("blendswap-cc-0-031-chair"): keep the end, which tells them apart.
+  std::string shown = label;
+  while (shown.size() > 3 && io::draw::text_width(shown, 1) > tile - 8) shown = ".." + shown.substr(3);
+  io::draw::text(img, 4, 4, shown, {20, 20, 20}, 1);
   return img;
 }
 

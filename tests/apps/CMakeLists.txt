@@ -83,6 +83,13 @@ add_test(NAME cli.rollout_in_the_scene_container
 set_tests_properties(cli.rollout_in_the_scene_container PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
                      ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "big_room.h5: 10 steps, status ok")
+# A rollout asked for fewer steps than its truth's free-fall window is measured over the steps it ran.
+add_test(NAME cli.rollout_free_fall_window
+         COMMAND bash -c "$<TARGET_FILE:surfsup> simulate ${CMAKE_CURRENT_SOURCE_DIR}/free_fall_scene.toml -o free_fall.h5 && $<TARGET_FILE:surfsup> rollout --model build/tmp/tiny-model.h5 --data free_fall.h5 --steps 12 -o free_fall_rollout.h5"
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.rollout_free_fall_window PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
+                     ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "free-fall window \\(frames 0-12, nothing within R of the truth's water\\): centre of mass at [-0-9.]+ g \\(truth (0\\.99[0-9]|1\\.00[0-9]) g\\), mean Chamfer [0-9.e+-]+ m")
 add_test(NAME cli.tiny_free_fall COMMAND surfsup free-fall --model build/tmp/tiny-model.h5 --set data/tiny:test --min-window 3
          WORKING_DIRECTORY ${pipeline})
 set_tests_properties(cli.tiny_free_fall PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
