@@ -1,5 +1,5 @@
 // surfsup evaluate --models A.h5,B.h5 --sets DIR:split,... [--scenes N] [--steps N] [--projection]
-// [-o results/eval/table1]: learned rollouts of every test scene with every model, compared with
+// [--surface-particles 500,2000,fluid] [-o results/eval/table1]: learned rollouts of every test scene with every model, compared with
 // the SPH ground truth (model/metrics.h), tabulated as Table 1 of SURFSUP: one row per test set,
 // one column group per model (and, with --projection, a column for each SURFSUP model with the
 // zero-penetration projection). Writes <output>.md and <output>.json.
@@ -12,7 +12,12 @@
 // free-fall window (model/free_fall_window.h: the centre of mass's acceleration and the mean
 // Chamfer while the truth touches nothing, over the scenes that have such a window),
 // diverged (rollouts that ended early: a non-finite coordinate or a particle out of the
-// container), the mean wall time per step and graph size. The JSON also holds every rollout's
+// container), the mean wall time per step and graph size (and its largest step's edges).
+// --surface-particles replaces each GNS baseline's column by one per count of surface particles
+// sampled on the scene's surface ("fluid": as many as the scene has fluid particles, the paper's
+// ratio), for the paper's surface-particle study (its Fig. 7); it also writes
+// <output>.surface_particles.png (inside, Chamfer surface per counted frame and largest graph
+// against the count, SURFSUP's columns as flat lines). The JSON also holds every rollout's
 // own metrics and status ("per_scene", in scene order). Rollouts run two at a time, one per
 // core (each single-threaded), so the step times are comparable between models of one run.
 // By horizon (frames 1-50, 51-100, 101-200, 201-end of each rollout): mean Chamfer and Chamfer
@@ -36,6 +41,9 @@
 #include "core/atomic_path.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "io/draw.h"
+#include "io/plot.h"
+#include "io/png.h"
 #include "model/checkpoint.h"
 
 namespace surfsup::apps {
@@ -44,6 +52,7 @@ namespace {
 
 struct Args {
   std::string models, sets, output = "results/eval/table1";
+  std::string surface_particles;  // comma-separated counts or "fluid"; empty: each baseline's own
   int scenes = -1, steps = -1;
   bool projection = false;
 };
@@ -52,7 +61,24 @@ struct Column {
   std::string name;
   const model::Model<float>* model;
   bool project;
+  int surface_particles = 0;  // > 0: the baseline samples this many surface particles instead of its own count
+  bool per_fluid = false;     // the baseline samples as many surface particles as the scene has fluid particles
 };
+
+// A --surface-particles entry: a count (> 0) or "fluid" (-1).
+int parse_surface_particles(const std::string& item) {
+  if (item == "fluid") return -1;
+  std::size_t used = 0;
+  long v = 0;
+  try {
+    v = std::stol(item, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != item.size() || v < 1 || v > 100000000)
+    fail("--surface-particles: '{}' is neither a count from 1 to 1e8 nor 'fluid'", item);
+  return static_cast<int>(v);
+}
 
 // Horizon windows of a rollout's frames, 1-based and inclusive; the last runs to the end.
 constexpr std::array<std::pair<int, int>, 4> kHorizons{{{1, 50}, {51, 100}, {101, 200}, {201, 1 << 30}}};
@@ -83,6 +109,7 @@ struct Cell {
   model::FreeFlightStats free_flight;  // pooled over the set's rollouts
   FreeFall free_fall;                  // over the scenes with a free-fall window
   double step_seconds = 0, nodes = 0, edges = 0;
+  std::int64_t max_edges = 0;  // of any step of any rollout
   std::vector<std::string> failures;
   std::map<int, nlohmann::json> per_scene;  // scene index -> that rollout's metrics
   // Rollouts that ran to the trajectory's end: scene index -> (Chamfer surface, inside).
@@ -129,6 +156,76 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
+// The surface-particle study (--surface-particles): per set a row of three panels (particles
+// inside per rollout, Chamfer surface per counted frame, the largest step's edges) against the
+// baseline's surface-particle count; a "fluid" column sits at the set's mean fluid particle count;
+// every other column is a flat line across the counts.
+io::Image surface_particle_study(const std::vector<Column>& cols, const std::vector<std::vector<Cell>>& table,
+                                 const std::vector<double>& mean_fluid,
+                                 const std::function<std::string(std::size_t)>& set_label) {
+  struct Panel {
+    std::string title, y_label;
+    std::function<double(const Cell&)> value;
+  };
+  const std::vector<Panel> panels{
+      {"particles inside", "particle-frames per rollout",
+       [](const Cell& c) { return c.inside / std::max(1, c.scenes); }},
+      {"Chamfer surface per frame", "cm",
+       [](const Cell& c) { return c.surface_frames > 0 ? 100 * c.chamfer_surface / c.surface_frames : 0.0; }},
+      {"largest graph", "edges", [](const Cell& c) { return static_cast<double>(c.max_edges); }}};
+  const std::array<io::Rgb, 6> colours{{{31, 119, 180}, {214, 39, 40}, {44, 160, 44}, {148, 103, 189}, {255, 127, 14},
+                                        {23, 190, 207}}};
+  std::vector<io::Image> tiles;
+  for (std::size_t si = 0; si < table.size(); ++si) {
+    for (const Panel& panel : panels) {
+      // x of a column: its count; the baselines' points joined per model, the others flat lines.
+      const auto x_of = [&](const Column& c) { return c.per_fluid ? mean_fluid[si] : static_cast<double>(c.surface_particles); };
+      double lo = 1e300, hi = -1e300;
+      for (const Column& c : cols)
+        if (c.surface_particles > 0 || c.per_fluid) {
+          lo = std::min(lo, x_of(c));
+          hi = std::max(hi, x_of(c));
+        }
+      std::map<const model::Model<float>*, io::PlotSeries> baselines;
+      std::vector<io::PlotSeries> series;
+      for (std::size_t c = 0; c < cols.size(); ++c) {
+        const double v = panel.value(table[si][c]);
+        if (cols[c].surface_particles > 0 || cols[c].per_fluid) {
+          io::PlotSeries& b = baselines[cols[c].model];
+          if (b.label.empty()) {
+            b.label = cols[c].name.substr(0, cols[c].name.find(" ("));
+            b.markers = true;
+          }
+          b.x.push_back(x_of(cols[c]));
+          b.y.push_back(v);
+        } else {
+          series.push_back({cols[c].name, {lo, hi}, {v, v}});
+        }
+      }
+      for (auto& [model, b] : baselines) {  // in count order, so the line joins neighbours
+        std::vector<std::size_t> order(b.x.size());
+        for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+        std::sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) { return b.x[i] < b.x[j]; });
+        io::PlotSeries sorted = b;
+        for (std::size_t k = 0; k < order.size(); ++k) {
+          sorted.x[k] = b.x[order[k]];
+          sorted.y[k] = b.y[order[k]];
+        }
+        series.push_back(std::move(sorted));
+      }
+      for (std::size_t k = 0; k < series.size(); ++k) series[k].color = colours[k % colours.size()];
+      io::PlotOptions po;
+      po.width = 520;
+      po.height = 360;
+      po.title = fmt::format("{}: {}", set_label(si), panel.title);
+      po.x_label = "baseline's surface particles";
+      po.y_label = panel.y_label;
+      tiles.push_back(io::line_plot(series, po));
+    }
+  }
+  return io::draw::tile(tiles, static_cast<int>(panels.size()));
+}
+
 void run(const Args& a) {
   const auto model_files = split_list(a.models);
   const auto set_specs = split_list(a.sets);
@@ -136,15 +233,27 @@ void run(const Args& a) {
   if (set_specs.empty()) fail("--sets: no test set given");
   std::vector<std::unique_ptr<model::Model<float>>> models;
   std::vector<Column> cols;
+  std::vector<int> counts;
+  for (const auto& item : split_list(a.surface_particles)) counts.push_back(parse_surface_particles(item));
   for (const auto& f : model_files) {
     models.push_back(std::make_unique<model::Model<float>>(model::load_model(f)));
     const std::string stem = fs::path(f).stem().string();
-    cols.push_back({stem, models.back().get(), false});
+    if (counts.empty() || models.back()->config().features.mode != model::FeatureMode::kGnsBaseline) {
+      cols.push_back({stem, models.back().get(), false});
+      continue;
+    }
+    for (const int k : counts)
+      cols.push_back({k < 0 ? stem + " (as many surface particles as fluid)" : fmt::format("{} ({} surface particles)", stem, k),
+                      models.back().get(), false, std::max(k, 0), k < 0});
   }
+  if (!counts.empty() && std::none_of(models.begin(), models.end(), [](const auto& m) {
+        return m->config().features.mode == model::FeatureMode::kGnsBaseline;
+      }))
+    fail("--surface-particles: none of --models is a GNS baseline (the counts are the baseline's surface particles)");
   if (a.projection)
     for (std::size_t i = 0; i < model_files.size(); ++i)
       if (models[i]->config().features.mode == model::FeatureMode::kSurfsup)
-        cols.push_back({cols[i].name + " + projection", models[i].get(), true});
+        cols.push_back({fs::path(model_files[i]).stem().string() + " + projection", models[i].get(), true});
 
   struct Set {
     std::string label;
@@ -164,6 +273,7 @@ void run(const Args& a) {
   std::vector<std::vector<Cell>> table(sets.size(), std::vector<Cell>(cols.size()));
   // The ground truth's free flight over the frames compared, per set (from the first column's rollouts).
   std::vector<model::FreeFlightStats> truth_free(sets.size());
+  std::vector<double> fluid_particles(sets.size(), 0.0);  // summed over the set's scenes (first column's jobs)
   const int saved_levels = omp_get_max_active_levels();
   omp_set_max_active_levels(1);
   for (std::size_t si = 0; si < sets.size(); ++si) {
@@ -186,9 +296,15 @@ void run(const Args& a) {
         const Column& col = cols[c];
         check_model_matches(col.model->config(), truth.settings.frame_dt, truth.settings.particle_radius,
                             truth.container_min, truth.container_max, file.string());
+        std::optional<model::Model<float>> resampled;  // the baseline with another surface sample size
+        if (col.surface_particles > 0 || col.per_fluid) {
+          const auto& fc = col.model->config().features;
+          resampled = hosted_in_container(*col.model, fc.container_lo, fc.container_hi,
+                                          col.per_fluid ? static_cast<int>(truth.positions.dims[1]) : col.surface_particles);
+        }
         model::RolloutOptions opt;
         opt.simulator.project = col.project;
-        const LearnedRollout r = rollout_from_trajectory(*col.model, truth, a.steps, opt);
+        const LearnedRollout r = rollout_from_trajectory(resampled ? *resampled : *col.model, truth, a.steps, opt);
         std::lock_guard lock(mutex);
         Cell& cell = table[si][c];
         ++cell.scenes;
@@ -221,6 +337,7 @@ void run(const Args& a) {
             cell.complete[scene] = {r.metrics->chamfer_surface, static_cast<double>(r.metrics->inside)};
         }
         if (c == 0 && r.truth_free_flight) truth_free[si] = model::pool(truth_free[si], *r.truth_free_flight);
+        if (c == 0) fluid_particles[si] += static_cast<double>(truth.positions.dims[1]);
         const auto& ff = r.free_flight;
         cell.free_flight = model::pool(cell.free_flight, ff);
         if (r.free_fall) {
@@ -235,6 +352,7 @@ void run(const Args& a) {
         cell.step_seconds += r.mean_step_seconds;
         cell.nodes += r.mean_nodes;
         cell.edges += r.mean_edges;
+        cell.max_edges = std::max(cell.max_edges, r.max_edges);
         nlohmann::json& one = cell.per_scene[scene];
         one = {{"file", files[static_cast<std::size_t>(scene)]},
                {"status", r.result.status.describe()},
@@ -242,6 +360,7 @@ void run(const Args& a) {
                {"ms_per_step", 1e3 * r.mean_step_seconds},
                {"nodes", r.mean_nodes},
                {"edges", r.mean_edges},
+               {"max_edges", r.max_edges},
                {"free_flight", free_flight_json(ff)}};
         if (r.free_fall)
           one["free_fall_window"] = {{"last_frame", r.free_fall->last},
@@ -280,9 +399,11 @@ void run(const Args& a) {
   json["steps"] = a.steps;
   json["scenes_per_set"] = a.scenes;
   std::string md = "# Table 1: learned rollouts against the SPH ground truth\n\n";
-  md += fmt::format("Command: `surfsup evaluate --models {} --sets {}{}{}{}`\n\n", a.models, a.sets,
+  md += fmt::format("Command: `surfsup evaluate --models {} --sets {}{}{}{}{}`\n\n", a.models, a.sets,
                     a.scenes >= 0 ? fmt::format(" --scenes {}", a.scenes) : "",
-                    a.steps >= 0 ? fmt::format(" --steps {}", a.steps) : "", a.projection ? " --projection" : "");
+                    a.steps >= 0 ? fmt::format(" --steps {}", a.steps) : "",
+                    a.projection ? " --projection" : "",
+                    a.surface_particles.empty() ? "" : " --surface-particles " + a.surface_particles);
   md += "Every metric is per rollout, averaged over the scenes of a set (model/metrics.h): Chamfer surface "
         "restricts both clouds to particles with F < R; inside counts predicted particles with F < 0 over all "
         "frames. Rollouts start from each trajectory's first 6 frames and run to its end; two run at a time, one "
@@ -384,6 +505,7 @@ void run(const Args& a) {
       {"Wall time per step (ms)", [&](const Cell& c) { return fmt::format("{:.2f}", 1e3 * per_scene(c, c.step_seconds)); }},
       {"Graph nodes per step", [&](const Cell& c) { return fmt::format("{:.0f}", per_scene(c, c.nodes)); }},
       {"Graph edges per step", [&](const Cell& c) { return fmt::format("{:.0f}", per_scene(c, c.edges)); }},
+      {"Graph edges of the largest step (of any rollout)", [&](const Cell& c) { return fmt::format("{}", c.max_edges); }},
   };
   for (const Metric& metric : metrics) {
     md += fmt::format("## {}\n\n| set | scenes |", metric.title);
@@ -440,6 +562,7 @@ void run(const Args& a) {
                                       {"ms_per_step", 1e3 * cell.step_seconds / k},
                                       {"nodes", cell.nodes / k},
                                       {"edges", cell.edges / k},
+                                      {"max_edges", cell.max_edges},
                                       {"free_flight", free_flight_json(cell.free_flight)},
                                       {"free_fall_window",
                                        {{"scenes", cell.free_fall.scenes},
@@ -457,7 +580,18 @@ void run(const Args& a) {
   write_file_atomic(fs::path(a.output + ".md"), md);
   write_file_atomic(fs::path(a.output + ".json"), json.dump(2) + "\n");
   fmt::print("{}", md);
-  fmt::print("written: {}.md, {}.json\n", a.output, a.output);
+  std::string pictures;
+  if (!counts.empty()) {
+    std::vector<double> mean_fluid(sets.size());
+    for (std::size_t si = 0; si < sets.size(); ++si)
+      mean_fluid[si] = fluid_particles[si] / std::max(1, table[si].empty() ? 0 : table[si][0].scenes);
+    const fs::path png(a.output + ".surface_particles.png");
+    io::write_png(png, surface_particle_study(cols, table, mean_fluid, [&](std::size_t si) {
+                    return sets[si].label;
+                  }));
+    pictures = ", " + png.string();
+  }
+  fmt::print("written: {}.md, {}.json{}\n", a.output, a.output, pictures);
 }
 
 }  // namespace
@@ -470,6 +604,9 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_option("--scenes", a->scenes, "only the first N scenes of each set")->check(CLI::Range(1, 1000000));
   cmd->add_option("--steps", a->steps, "steps per rollout (default: to each trajectory's end)")->check(CLI::Range(1, 1000000));
   cmd->add_flag("--projection", a->projection, "add a column per SURFSUP model with the zero-penetration projection");
+  cmd->add_option("--surface-particles", a->surface_particles,
+                  "comma-separated surface-particle counts for each GNS baseline, 'fluid' for as many as the scene's "
+                  "fluid particles (one column each; writes <output>.surface_particles.png)");
   cmd->add_option("-o,--output", a->output, "output path without extension (default results/eval/table1)");
   cmd->callback([a] { run(*a); });
 }

@@ -1,5 +1,6 @@
 #include "apps/learned_rollout.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "apps/training_data.h"
@@ -28,6 +29,7 @@ void summarize(LearnedRollout& r) {
     r.mean_step_seconds += st.seconds;
     r.mean_nodes += static_cast<double>(st.nodes);
     r.mean_edges += static_cast<double>(st.edges);
+    r.max_edges = std::max<std::int64_t>(r.max_edges, st.edges);
   }
   const double n = static_cast<double>(s.size());
   r.mean_step_seconds /= n;

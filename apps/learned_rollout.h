@@ -30,6 +30,7 @@ struct LearnedRollout {
   std::optional<model::FreeFallStats> free_fall;
   double mean_step_seconds = 0.0;
   double mean_nodes = 0.0, mean_edges = 0.0;
+  std::int64_t max_edges = 0;  // the largest graph of any step
 };
 
 // Frame f of a [frames, N, 3] position tensor (a trajectory's positions) as an N x 3 matrix.

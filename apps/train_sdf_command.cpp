@@ -57,19 +57,6 @@ io::Image picture(const sdf::NeuralSdf& shape, const sdf::Aabb& box, int tile, c
   return img;
 }
 
-io::Image sheet(const std::vector<io::Image>& tiles, int columns) {
-  if (tiles.empty()) return io::Image(1, 1, {255, 255, 255});
-  const int w = tiles[0].width, h = tiles[0].height;
-  const int cols = std::min<int>(columns, static_cast<int>(tiles.size()));
-  const int rows = (static_cast<int>(tiles.size()) + cols - 1) / cols;
-  io::Image out(cols * w, rows * h, {255, 255, 255});
-  for (std::size_t k = 0; k < tiles.size(); ++k) {
-    const int x0 = static_cast<int>(k) % cols * w, y0 = static_cast<int>(k) / cols * h;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) out.set(x0 + x, y0 + y, tiles[k].at(x, y));
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -190,8 +177,8 @@ void add_train_sdf_command(CLI::App& app) {
       report_progress.update(static_cast<std::int64_t>(k + 1), e.name);
     }
     report_progress.finish();
-    io::write_png(dir / "training.png", sheet(train_tiles, 4));
-    io::write_png(dir / "held_out.png", sheet(held_tiles, 4));
+    io::write_png(dir / "training.png", io::draw::tile(train_tiles, 4));
+    io::write_png(dir / "held_out.png", io::draw::tile(held_tiles, 4));
     if (family.codes.rows() >= 2) {
       std::vector<io::Image> tiles;
       for (int k = 0; k <= 4; ++k) {
@@ -199,7 +186,7 @@ void add_train_sdf_command(CLI::App& app) {
         const Eigen::VectorXd z = (1 - t) * family.codes.row(0).transpose() + t * family.codes.row(1).transpose();
         tiles.push_back(picture(sdf::NeuralSdf(family.decode(z)), box, 200, fmt::format("t = {:.2f}", t)));
       }
-      io::write_png(dir / "interpolation.png", sheet(tiles, 5));
+      io::write_png(dir / "interpolation.png", io::draw::tile(tiles, 5));
     }
     io::PlotOptions po;
     po.title = fmt::format("{}: batch loss (clamped L1 + code regulariser)", r.name);

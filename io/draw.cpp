@@ -57,4 +57,18 @@ std::vector<double> ticks(double lo, double hi) {
   return t;
 }
 
+Image tile(const std::vector<Image>& tiles, int columns) {
+  if (tiles.empty() || columns < 1) return Image(1, 1, kWhite);
+  const int w = tiles[0].width, h = tiles[0].height;
+  const int cols = std::min<int>(columns, static_cast<int>(tiles.size()));
+  const int rows = (static_cast<int>(tiles.size()) + cols - 1) / cols;
+  Image out(cols * w, rows * h, kWhite);
+  for (std::size_t k = 0; k < tiles.size(); ++k) {
+    const int x0 = static_cast<int>(k) % cols * w, y0 = static_cast<int>(k) / cols * h;
+    for (int y = 0; y < std::min(h, tiles[k].height); ++y)
+      for (int x = 0; x < std::min(w, tiles[k].width); ++x) out.set(x0 + x, y0 + y, tiles[k].at(x, y));
+  }
+  return out;
+}
+
 }  // namespace surfsup::io::draw

@@ -19,6 +19,9 @@ void line(Image& img, double x0, double y0, double x1, double y1, Rgb c, int thi
 // Text with its top-left corner at (x, y), scaled by `s` (one stb_easy_font pixel = s pixels).
 void text(Image& img, int x, int y, const std::string& t, Rgb c, int s = 2);
 int text_width(const std::string& t, int s = 2);
+// The images side by side, `columns` to a row and as many rows as needed, each in a cell the size
+// of tiles[0] (larger tiles are clipped, smaller ones padded white). A 1 x 1 white image if empty.
+Image tile(const std::vector<Image>& tiles, int columns);
 // About five round values (1, 2, 2.5 or 5 times a power of ten apart) covering [lo, hi].
 std::vector<double> ticks(double lo, double hi);
 

@@ -83,6 +83,23 @@ add_test(NAME cli.rollout_in_the_scene_container
 set_tests_properties(cli.rollout_in_the_scene_container PROPERTIES LABELS fast FIXTURES_REQUIRED tiny_model
                      ENVIRONMENT "OMP_NUM_THREADS=1"
                      PASS_REGULAR_EXPRESSION "big_room.h5: 10 steps, status ok")
+# The surface-particle study: one column per count for a GNS baseline, and the study's picture.
+add_test(NAME cli.evaluate_surface_particles
+         COMMAND bash -c "sed -e 's#^checkpoint = .*#checkpoint = \"build/tmp/tiny-gns.h5\"#' -e 's#^kind = .*#kind = \"gns_baseline\"#' ${PROJECT_SOURCE_DIR}/problems/training/tiny.toml > tiny_gns.toml && rm -f build/tmp/tiny-gns.h5 ev/sp.surface_particles.png && $<TARGET_FILE:surfsup> train tiny_gns.toml --steps 5 > /dev/null && $<TARGET_FILE:surfsup> evaluate --models build/tmp/tiny-model.h5,build/tmp/tiny-gns.h5 --sets data/tiny:test --steps 8 --surface-particles 40,fluid -o ev/sp && test -s ev/sp.surface_particles.png"
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.evaluate_surface_particles PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
+                     ENVIRONMENT "OMP_NUM_THREADS=1"
+                     PASS_REGULAR_EXPRESSION "--surface-particles 40,fluid`.*\\| set \\| scenes \\| tiny-model \\| tiny-gns \\(40 surface particles\\) \\| tiny-gns \\(as many surface particles as fluid\\) \\|.*Graph edges of the largest step.*\\| tiny \\(test\\) \\| 1 \\| [0-9]+ \\| [0-9]+ \\| [0-9]+ \\|.*written: ev/sp.md, ev/sp.json, ev/sp.surface_particles.png")
+add_test(NAME cli.evaluate_surface_particles_need_a_baseline
+         COMMAND surfsup evaluate --models build/tmp/tiny-model.h5 --sets data/tiny:test --surface-particles 500 -o ev/none
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.evaluate_surface_particles_need_a_baseline PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
+                     PASS_REGULAR_EXPRESSION "error: --surface-particles: none of --models is a GNS baseline")
+add_test(NAME cli.evaluate_surface_particles_bad_count
+         COMMAND surfsup evaluate --models build/tmp/tiny-model.h5 --sets data/tiny:test --surface-particles 500,many -o ev/none
+         WORKING_DIRECTORY ${pipeline})
+set_tests_properties(cli.evaluate_surface_particles_bad_count PROPERTIES LABELS fast FIXTURES_REQUIRED "tiny_data;tiny_model"
+                     PASS_REGULAR_EXPRESSION "error: --surface-particles: 'many' is neither a count from 1 to 1e8 nor 'fluid'")
 # A rollout asked for fewer steps than its truth's free-fall window is measured over the steps it ran.
 add_test(NAME cli.rollout_free_fall_window
          COMMAND bash -c "$<TARGET_FILE:surfsup> simulate ${CMAKE_CURRENT_SOURCE_DIR}/free_fall_scene.toml -o free_fall.h5 && $<TARGET_FILE:surfsup> rollout --model build/tmp/tiny-model.h5 --data free_fall.h5 --steps 12 -o free_fall_rollout.h5"
