@@ -29,13 +29,10 @@ Points jitter(const Points& p, double sigma_a, double sigma_b, std::uint64_t see
 }
 
 Eigen::VectorXd signed_distances(const MeshDistance& md, const Points& p) {
-  Eigen::VectorXd d;
+  Eigen::VectorXd d, w;
   md.signed_distances(p, d);
-  if (!md.closed()) {
-    Eigen::VectorXd w;
-    WindingNumberTree(md.mesh()).evaluate(p, w);
-    for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = w[i] > 0.5 ? -std::abs(d[i]) : std::abs(d[i]);
-  }
+  WindingNumberTree(md.mesh()).evaluate(p, w);
+  for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = std::abs(w[i]) > 0.5 ? -std::abs(d[i]) : std::abs(d[i]);
   return d;
 }
 

@@ -3,9 +3,13 @@
 // DeepSDF shape families of sdf/sdf_family.h): points near the surface and in a box, each with its
 // signed distance (negative inside).
 //
-// Sign: from angle-weighted pseudo-normals for a closed, consistently oriented mesh
-// (sdf/mesh_distance.h); from the generalised winding number (sdf/winding_number.h, inside where
-// w > 1/2) for an open, multi-part or self-intersecting one (scans, furniture models). The winding
+// Sign: from the generalised winding number (sdf/winding_number.h), inside where |w| > 1/2, for
+// every mesh. For a closed, consistently oriented mesh with no intersecting parts this is the
+// sign of its pseudo-normals (sdf/mesh_distance.h); but a watertight mesh may be several closed
+// parts that intersect, or have parts turned inside out (furniture models do: 15 of the 63 chairs
+// are watertight, and on two of them the pseudo-normals, whose sign is that of the nearest face,
+// put 10-12 % of the samples on the wrong side, inside one part where another part's face is
+// nearer). w counts every part, and |w| takes an inside-out part (w = -1) as solid. The winding
 // number comes from the fast tree (WindingNumberTree), O(log faces) per point away from the mesh.
 #include <cstdint>
 

@@ -1,6 +1,7 @@
 #include "sdf/shape_samples.h"
 
 #include <filesystem>
+#include <functional>
 
 #include <gtest/gtest.h>
 
@@ -92,6 +93,44 @@ TEST(ShapeSamples, OpenMultiPartMeshTakesItsSignFromWindingNumbers) {
     }
   }
   EXPECT_GT(checked, 1000);
+}
+
+// Checks the sign of every sample whose side of `sdf` is clear (|sdf| > 0.02); returns how many.
+int expect_signs_of(const ShapeSamples& s, const std::function<double(const Eigen::RowVector3d&)>& sdf) {
+  int checked = 0;
+  for (Eigen::Index i = 0; i < s.points.rows(); ++i) {
+    const double truth = sdf(s.points.row(i));
+    if (std::abs(truth) < 0.02) continue;
+    EXPECT_EQ(s.sdf[i] < 0, truth < 0) << "sample " << i << " at " << s.points.row(i) << ": " << s.sdf[i];
+    ++checked;
+  }
+  return checked;
+}
+
+// Two closed boxes that overlap, each consistently oriented (a watertight mesh with intersecting
+// parts, as furniture models have): a point inside one box whose nearest face belongs to the
+// other is still inside. Pseudo-normals alone read it as outside (their sign comes from the
+// nearest face), which put 10-12 % of two chairs' samples on the wrong side.
+TEST(ShapeSamples, ClosedPartsThatIntersectAreSolidWhereverEitherIs) {
+  const io::TriangleMesh a = box_mesh();
+  io::TriangleMesh two;
+  two.vertices.resize(16, 3);
+  two.vertices << a.vertices, (a.vertices.rowwise() + Eigen::RowVector3d(0.1, 0.05, 0.05));
+  two.faces.resize(24, 3);
+  two.faces << a.faces, (a.faces.array() + 8).matrix();
+  const ShapeSamples s = sample_shape(two, small(), "two", "test");
+  const int checked = expect_signs_of(s, [](const Eigen::RowVector3d& p) {
+    return std::min(box_sdf(p), box_sdf(p - Eigen::RowVector3d(0.1, 0.05, 0.05)));
+  });
+  EXPECT_GT(checked, 1000);
+}
+
+// A closed box whose faces all turn the wrong way (normals inward; w = -1 inside): still a solid.
+TEST(ShapeSamples, InsideOutPartsAreSolid) {
+  io::TriangleMesh m = box_mesh();
+  m.faces.col(1).swap(m.faces.col(2));
+  const ShapeSamples s = sample_shape(m, small(), "inverted", "test");
+  EXPECT_GT(expect_signs_of(s, box_sdf), 1000);
 }
 
 TEST(ShapeSamples, SaveLoadRoundTripsAndChecksTheSchema) {
