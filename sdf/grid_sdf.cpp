@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "io/hdf5.h"
 #include "sdf/mesh_distance.h"
+#include "sdf/signed_samples.h"
 
 namespace surfsup::sdf {
 
@@ -43,7 +44,8 @@ std::shared_ptr<GridSdf> GridSdf::from_mesh(const io::TriangleMesh& mesh, double
   const Eigen::Vector3d hi = mesh.vertices.colwise().maxCoeff().transpose();
   const Eigen::Vector3d pad = Eigen::Vector3d::Constant(padding);
   ScalarGrid g = grid_layout(lo - pad, hi + pad, spacing);
-  sample_values([&md](const Points& p, Eigen::VectorXd& d) { md.signed_distances(p, d); }, g);
+  // The winding number's sign (sdf/signed_samples.h): a closed mesh of intersecting parts is solid wherever one is.
+  sample_values([&md](const Points& p, Eigen::VectorXd& d) { d = signed_distances(md, p); }, g);
   return std::make_shared<GridSdf>(std::move(g));
 }
 

@@ -36,7 +36,8 @@ class GridSdf : public SdfNode<GridSdf> {
   // Throws Error if the grid is malformed (ScalarGrid::check) or holds a non-finite value.
   explicit GridSdf(ScalarGrid grid, std::string file = "");
 
-  // Signed distances to a closed, consistently oriented mesh (MeshDistance) at the nodes of
+  // Signed distances to a closed mesh (MeshDistance; the sign from the winding number, so closed
+  // parts that intersect are solid wherever one is, sdf/signed_samples.h) at the nodes of
   // grid_layout(bbox - padding, bbox + padding, spacing), bbox = the vertices' bounding box.
   // Throws Error for a bad mesh (see MeshDistance), spacing <= 0 or padding < 0.
   static std::shared_ptr<GridSdf> from_mesh(const io::TriangleMesh& mesh, double spacing, double padding);

@@ -39,6 +39,31 @@ std::filesystem::path temp_path(const std::string& name) {
   return std::filesystem::temp_directory_path() / ("surfsup_grid_sdf_test_" + std::to_string(getpid()) + "_" + name);
 }
 
+// Two closed spheres that overlap, as one watertight mesh of intersecting parts: the grid is
+// negative wherever either sphere is, including where the other sphere's surface is nearer.
+TEST(GridSdf, FromAMeshOfIntersectingClosedPartsIsSolidWhereEitherIs) {
+  const io::TriangleMesh& a = sphere_mesh();
+  io::TriangleMesh two;
+  const Eigen::RowVector3d shift(0.35, 0, 0);
+  two.vertices.resize(2 * a.vertices.rows(), 3);
+  two.vertices << a.vertices, (a.vertices.rowwise() + shift);
+  two.faces.resize(2 * a.faces.rows(), 3);
+  two.faces << a.faces, (a.faces.array() + static_cast<int>(a.vertices.rows())).matrix();
+  const auto g = GridSdf::from_mesh(two, 0.04, 0.1);
+  const Points p = testing::random_points(4000, Eigen::Vector3d(-0.4, -0.4, -0.4), Eigen::Vector3d(0.75, 0.4, 0.4), 5);
+  Eigen::VectorXd F;
+  g->values(p, F);
+  int checked = 0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    const Eigen::RowVector3d q = p.row(i);
+    const double truth = std::min(q.norm(), (q - shift).norm()) - kRadius;
+    if (std::abs(truth) < 0.03) continue;
+    EXPECT_EQ(F[i] < 0, truth < 0) << q << ": " << F[i];
+    ++checked;
+  }
+  EXPECT_GT(checked, 3000);
+}
+
 TEST(GridSdf, FromMeshMatchesAnalyticSphereWithinACell) {
   for (double h : {0.04, 0.02}) {
     const auto g = GridSdf::from_mesh(sphere_mesh(), h, 0.1);
