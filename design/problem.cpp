@@ -255,13 +255,20 @@ void parse_design(const TomlReader& root, Problem& p) {
   }
 }
 
-// The code spread of the one DeepSDF family in the surface's tree (Error otherwise).
-double family_code_sigma(sdf::Sdf& surface, const TomlReader& t) {
+// The one DeepSDF node in the surface's tree; otherwise an error at t's `key`: "<what> needs
+// exactly one deepsdf surface in [design.surface], found N<hint>".
+sdf::DeepSdfShape& sole_deep_sdf_node(sdf::Sdf& surface, const TomlReader& t, const std::string& key,
+                                      const std::string& what, const std::string& hint = "") {
   const std::vector<sdf::DeepSdfShape*> found = sdf::deep_sdf_nodes(surface);
   if (found.size() != 1)
-    t.fail_at("sigma", fmt::format("sigma = \"family\" needs exactly one deepsdf surface in [design.surface], found {}"
-                                   " (or give sigma as a number)", found.size()));
-  const double sigma = found.front()->family().code_sigma;
+    t.fail_at(key, fmt::format("{} needs exactly one deepsdf surface in [design.surface], found {}{}", what, found.size(), hint));
+  return *found.front();
+}
+
+// The code spread of the one DeepSDF family in the surface's tree (Error otherwise).
+double family_code_sigma(sdf::Sdf& surface, const TomlReader& t) {
+  const double sigma =
+      sole_deep_sdf_node(surface, t, "sigma", "sigma = \"family\"", " (or give sigma as a number)").family().code_sigma;
   if (!(sigma > 0.0)) t.fail_at("sigma", fmt::format("the deepsdf family's code_sigma is {}: give sigma as a number", sigma));
   return sigma;
 }
@@ -384,12 +391,10 @@ void parse_sweep(const TomlReader& root, Problem& p) {
         // A training shape of the design's DeepSDF family, by name: the free parameters at the
         // surface with that shape's code (the others at their start values).
         const sdf::SdfPtr surface = p.design.make_surface();
-        const std::vector<sdf::DeepSdfShape*> nodes = sdf::deep_sdf_nodes(*surface);
-        if (nodes.size() != 1)
-          s.fail_at("designs", fmt::format("design {} ('{}') names a shape, which needs exactly one deepsdf surface in "
-                                           "[design.surface] (found {})", i, *name, nodes.size()));
+        sdf::DeepSdfShape& node =
+            sole_deep_sdf_node(*surface, s, "designs", fmt::format("design {} ('{}') names a shape, which", i, *name));
         try {
-          nodes.front()->set_params(nodes.front()->family().code_of(*name));
+          node.set_params(node.family().code_of(*name));
         } catch (const Error& e) {
           s.fail_at("designs", fmt::format("design {}: {}", i, e.what()));
         }
