@@ -65,6 +65,8 @@ void run(const Args& a) {
                std::isnan(r.rollout) ? std::string("stopped") : fmt::format("{:.3f}", r.rollout), r.velocity_slope_down,
                r.velocity_slope_side);
     ++counted;
+    sum.separation += r.separation;
+    sum.relative_rms += r.relative_rms;
     for (std::size_t b = 0; b < r.fall_by_neighbours.size(); ++b) {
       sum.fall_by_neighbours[b] += r.fall_by_neighbours[b];
       sum.count_by_neighbours[b] += r.count_by_neighbours[b];
@@ -101,6 +103,10 @@ void run(const Args& a) {
     if (sum.count_by_neighbours[b] > 0)
       fmt::print("| {}{} | {} | {:.3f} |\n", b, b + 1 == sum.fall_by_neighbours.size() ? "+" : "", sum.count_by_neighbours[b],
                  sum.fall_by_neighbours[b] / sum.count_by_neighbours[b]);
+  fmt::print("\nThe one step's relative acceleration of neighbours (pairs within R), the mean of the {} windows' means: "
+             "along their separation {:+.3f} g (positive: apart), rms {:.3f} g; the truth: 0 and 0 (a lattice in "
+             "translation).\n",
+             counted, sum.separation / c, sum.relative_rms / c);
 }
 
 }  // namespace

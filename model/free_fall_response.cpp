@@ -21,6 +21,26 @@ double step_accel(const std::vector<Positions>& history, const Positions& next, 
 
 }  // namespace
 
+NeighbourMotion neighbour_motion(const Positions& x, const Positions& a, double radius) {
+  NeighbourMotion m;
+  const double r2 = radius * radius;
+  for (Eigen::Index i = 0; i < x.rows(); ++i)
+    for (Eigen::Index j = i + 1; j < x.rows(); ++j) {
+      const Eigen::RowVector3d d = x.row(i) - x.row(j);
+      const double d2 = d.squaredNorm();
+      if (d2 >= r2 || d2 == 0.0) continue;
+      const Eigen::RowVector3d da = a.row(i) - a.row(j);
+      m.separation += da.dot(d) / std::sqrt(d2);
+      m.relative_rms += da.squaredNorm();
+      ++m.pairs;
+    }
+  if (m.pairs > 0) {
+    m.separation /= static_cast<double>(m.pairs);
+    m.relative_rms = std::sqrt(m.relative_rms / static_cast<double>(m.pairs));
+  }
+  return m;
+}
+
 double FreeFallResponse::fixed_point() const {
   const double k = history();
   return k == 1.0 ? std::numeric_limits<double>::quiet_NaN() : configuration / (1.0 - k);
@@ -63,6 +83,9 @@ FreeFallResponse free_fall_response(const Model<float>& model, const std::vector
         r.fall_by_neighbours[bin] += a.row(i).dot(g.transpose()) / g.squaredNorm();
         ++r.count_by_neighbours[bin];
       }
+      const NeighbourMotion nm = neighbour_motion(x, a, model.config().features.radius);
+      r.separation += nm.separation / g.norm();
+      r.relative_rms += nm.relative_rms / g.norm();
     }
     // Random-walk noise as training draws it (model/training.h): the oldest frame exact.
     std::vector<Positions> noisy = history;
@@ -97,6 +120,8 @@ FreeFallResponse free_fall_response(const Model<float>& model, const std::vector
   r.velocity_slope_down /= last;
   r.velocity_slope_side /= last;
   r.one_step /= last;
+  r.separation /= last;
+  r.relative_rms /= last;
   r.noisy /= last;
   r.configuration /= last;
   const std::vector<Positions> start(frames.begin(), frames.begin() + K + 1);

@@ -22,6 +22,12 @@
 //                   block in free flight is a lattice in translation. A step that falls slower
 //                   the more neighbours a particle has has learned "surrounded by water" as
 //                   "held up" (results/models/README.md, eighteenth session).
+//   separation, relative_rms:  how the one step moves neighbours (pairs within R) relative to
+//                   each other, in g, averaged over the window's frames: the mean of
+//                   (a_i - a_j) . (x_i - x_j) / |x_i - x_j| (positive: they accelerate apart, the
+//                   block expands) and the rms of |a_i - a_j|. The truth's are 0 (a lattice in
+//                   translation); a step that puts resting water's pressure into a block in the
+//                   air pushes its neighbours apart.
 // A step that answers a history acceleration a_h with c + k a_h falls at c + k in one step and
 // converges to c / (1 - k) in a rollout; with one velocity (num_velocities = 1) k = 0.
 #include <cstdint>
@@ -46,10 +52,20 @@ struct FreeFallResponse {
   static constexpr int kMaxNeighbours = 40;
   std::vector<double> fall_by_neighbours = std::vector<double>(kMaxNeighbours + 1, 0.0);
   std::vector<int> count_by_neighbours = std::vector<int>(kMaxNeighbours + 1, 0);
+  double separation = 0, relative_rms = 0;  // g, see above
   double history() const { return one_step - configuration; }  // k
   // c / (1 - k); NaN when k = 1.
   double fixed_point() const;
 };
+
+// Over the pairs i < j with |x_i - x_j| < radius (x, a: N x 3; a in any unit): the mean of
+// (a_i - a_j) . (x_i - x_j) / |x_i - x_j| and the rms of |a_i - a_j|, in a's unit; pairs = 0 (and
+// both 0) when no two particles are that close. Brute force, O(N^2).
+struct NeighbourMotion {
+  std::int64_t pairs = 0;
+  double separation = 0, relative_rms = 0;
+};
+NeighbourMotion neighbour_motion(const Positions& x, const Positions& a, double radius);
 
 // `frames`: the whole trajectory (frame 0 first, N x 3 each); the window starts at frame
 // num_velocities. surface may be null (SURFSUP only: no solid); surface_particles for the GNS

@@ -68,6 +68,8 @@ TEST(FreeFallResponse, AModelThatReturnsGFallsAtOneGEverywhere) {
     if (r.count_by_neighbours[b] > 0) EXPECT_NEAR(r.fall_by_neighbours[b] / r.count_by_neighbours[b], 1.0, 1e-4) << b;
   }
   EXPECT_EQ(total, 27 * r.window);
+  EXPECT_NEAR(r.separation, 0.0, 1e-4);  // every particle falls alike
+  EXPECT_NEAR(r.relative_rms, 0.0, 1e-4);
   // A model that returns 0.6 g: c = 0.6, k = 0, and its rollout falls at 0.6 g too.
   const Eigen::Vector3d a6 = m.normalize_acceleration(Eigen::Vector3d(0, 0, 0.6 * g_frame));
   for (int d = 0; d < 3; ++d) m.params().view(bias)(0, d) = static_cast<float>(a6[d]);
@@ -76,6 +78,25 @@ TEST(FreeFallResponse, AModelThatReturnsGFallsAtOneGEverywhere) {
   EXPECT_NEAR(r6.one_step, 0.6, 1e-4);
   EXPECT_NEAR(r6.history(), 0.0, 1e-4);
   EXPECT_NEAR(r6.rollout, 0.6, 1e-3);
+}
+
+// In a uniform expansion a = c (x - x0) every pair separates at c |x_i - x_j|; a rotation's
+// relative accelerations are perpendicular to the pairs.
+TEST(FreeFallResponse, NeighbourMotionMeasuresHowPairsSeparate) {
+  const auto frames = ballistic(1, 0.0);
+  const Positions& x = frames[0];
+  const double c = 0.3, radius = 0.05;  // the lattice's 6 axis neighbours of 0.04
+  const Positions a = c * (x.rowwise() - Eigen::RowVector3d(1, 2, 3));
+  const NeighbourMotion m = neighbour_motion(x, a, radius);
+  EXPECT_EQ(m.pairs, 54);  // 3 axes x 9 rows x 2 pairs in a 3 x 3 x 3 lattice
+  EXPECT_NEAR(m.separation, c * 0.04, 1e-12);
+  EXPECT_NEAR(m.relative_rms, c * 0.04, 1e-12);
+  Positions spin(x.rows(), 3);  // a = omega x (x - x0) about z
+  for (Eigen::Index i = 0; i < x.rows(); ++i) spin.row(i) << -(x(i, 1) - 0.44), x(i, 0) - 0.44, 0.0;
+  const NeighbourMotion r = neighbour_motion(x, spin, radius);
+  EXPECT_NEAR(r.separation, 0.0, 1e-12);
+  EXPECT_GT(r.relative_rms, 0.01);
+  EXPECT_EQ(neighbour_motion(x, a, 0.01).pairs, 0);
 }
 
 TEST(FreeFallResponse, ShortWindowsAreLeftOutAndShortTrajectoriesRefused) {
