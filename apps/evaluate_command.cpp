@@ -215,7 +215,7 @@ io::Image surface_particle_study(const std::vector<Column>& cols, const std::vec
       }
       for (std::size_t k = 0; k < series.size(); ++k) series[k].color = colours[k % colours.size()];
       io::PlotOptions po;
-      po.width = 520;
+      po.width = 600;
       po.height = 360;
       po.title = fmt::format("{}: {}", set_label(si), panel.title);
       po.x_label = "baseline's surface particles";
