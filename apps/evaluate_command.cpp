@@ -63,6 +63,7 @@ struct Column {
   bool project;
   int surface_particles = 0;  // > 0: the baseline samples this many surface particles instead of its own count
   bool per_fluid = false;     // the baseline samples as many surface particles as the scene has fluid particles
+  bool resampled() const { return surface_particles > 0 || per_fluid; }  // a --surface-particles column
 };
 
 // A --surface-particles entry: a count (> 0) or "fluid" (-1).
@@ -182,36 +183,33 @@ io::Image surface_particle_study(const std::vector<Column>& cols, const std::vec
       const auto x_of = [&](const Column& c) { return c.per_fluid ? mean_fluid[si] : static_cast<double>(c.surface_particles); };
       double lo = 1e300, hi = -1e300;
       for (const Column& c : cols)
-        if (c.surface_particles > 0 || c.per_fluid) {
+        if (c.resampled()) {
           lo = std::min(lo, x_of(c));
           hi = std::max(hi, x_of(c));
         }
-      std::map<const model::Model<float>*, io::PlotSeries> baselines;
+      // Per baseline model: its label and (count, value) points.
+      std::map<const model::Model<float>*, std::pair<std::string, std::vector<std::pair<double, double>>>> baselines;
       std::vector<io::PlotSeries> series;
       for (std::size_t c = 0; c < cols.size(); ++c) {
         const double v = panel.value(table[si][c]);
-        if (cols[c].surface_particles > 0 || cols[c].per_fluid) {
-          io::PlotSeries& b = baselines[cols[c].model];
-          if (b.label.empty()) {
-            b.label = cols[c].name.substr(0, cols[c].name.find(" ("));
-            b.markers = true;
-          }
-          b.x.push_back(x_of(cols[c]));
-          b.y.push_back(v);
+        if (cols[c].resampled()) {
+          auto& [label, points] = baselines[cols[c].model];
+          label = cols[c].name.substr(0, cols[c].name.find(" ("));
+          points.emplace_back(x_of(cols[c]), v);
         } else {
           series.push_back({cols[c].name, {lo, hi}, {v, v}});
         }
       }
-      for (auto& [model, b] : baselines) {  // in count order, so the line joins neighbours
-        std::vector<std::size_t> order(b.x.size());
-        for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-        std::sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) { return b.x[i] < b.x[j]; });
-        io::PlotSeries sorted = b;
-        for (std::size_t k = 0; k < order.size(); ++k) {
-          sorted.x[k] = b.x[order[k]];
-          sorted.y[k] = b.y[order[k]];
+      for (auto& [model, entry] : baselines) {
+        auto& [label, points] = entry;
+        std::sort(points.begin(), points.end());  // in count order, so the line joins neighbours
+        io::PlotSeries b{label, {}, {}};
+        b.markers = true;
+        for (const auto& [x, y] : points) {
+          b.x.push_back(x);
+          b.y.push_back(y);
         }
-        series.push_back(std::move(sorted));
+        series.push_back(std::move(b));
       }
       for (std::size_t k = 0; k < series.size(); ++k) series[k].color = colours[k % colours.size()];
       io::PlotOptions po;
@@ -297,7 +295,7 @@ void run(const Args& a) {
         check_model_matches(col.model->config(), truth.settings.frame_dt, truth.settings.particle_radius,
                             truth.container_min, truth.container_max, file.string());
         std::optional<model::Model<float>> resampled;  // the baseline with another surface sample size
-        if (col.surface_particles > 0 || col.per_fluid) {
+        if (col.resampled()) {
           const auto& fc = col.model->config().features;
           resampled = hosted_in_container(*col.model, fc.container_lo, fc.container_hi,
                                           col.per_fluid ? static_cast<int>(truth.positions.dims[1]) : col.surface_particles);

@@ -23,12 +23,16 @@ double step_accel(const std::vector<Positions>& history, const Positions& next, 
 
 NeighbourMotion neighbour_motion(const Positions& x, const Positions& a, double radius) {
   NeighbourMotion m;
+  m.neighbours.assign(static_cast<std::size_t>(x.rows()), 0);
   const double r2 = radius * radius;
   for (Eigen::Index i = 0; i < x.rows(); ++i)
     for (Eigen::Index j = i + 1; j < x.rows(); ++j) {
       const Eigen::RowVector3d d = x.row(i) - x.row(j);
       const double d2 = d.squaredNorm();
-      if (d2 >= r2 || d2 == 0.0) continue;
+      if (d2 >= r2) continue;
+      ++m.neighbours[static_cast<std::size_t>(i)];
+      ++m.neighbours[static_cast<std::size_t>(j)];
+      if (d2 == 0.0) continue;
       const Eigen::RowVector3d da = a.row(i) - a.row(j);
       m.separation += da.dot(d) / std::sqrt(d2);
       m.relative_rms += da.squaredNorm();
@@ -75,15 +79,13 @@ FreeFallResponse free_fall_response(const Model<float>& model, const std::vector
     {  // per particle, by neighbours within R (brute force: a free-fall block has a few hundred)
       const Positions& x = history[K];
       const Positions a = next - 2 * history[K] + history[K - 1];
-      const double R2 = model.config().features.radius * model.config().features.radius;
+      const NeighbourMotion nm = neighbour_motion(x, a, model.config().features.radius);
       for (Eigen::Index i = 0; i < x.rows(); ++i) {
-        int n = 0;
-        for (Eigen::Index j = 0; j < x.rows(); ++j) n += j != i && (x.row(i) - x.row(j)).squaredNorm() < R2;
+        const int n = nm.neighbours[static_cast<std::size_t>(i)];
         const auto bin = static_cast<std::size_t>(std::min(n, FreeFallResponse::kMaxNeighbours));
         r.fall_by_neighbours[bin] += a.row(i).dot(g.transpose()) / g.squaredNorm();
         ++r.count_by_neighbours[bin];
       }
-      const NeighbourMotion nm = neighbour_motion(x, a, model.config().features.radius);
       r.separation += nm.separation / g.norm();
       r.relative_rms += nm.relative_rms / g.norm();
     }

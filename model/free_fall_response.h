@@ -58,12 +58,14 @@ struct FreeFallResponse {
   double fixed_point() const;
 };
 
-// Over the pairs i < j with |x_i - x_j| < radius (x, a: N x 3; a in any unit): the mean of
+// Over the pairs i < j with 0 < |x_i - x_j| < radius (x, a: N x 3; a in any unit): the mean of
 // (a_i - a_j) . (x_i - x_j) / |x_i - x_j| and the rms of |a_i - a_j|, in a's unit; pairs = 0 (and
-// both 0) when no two particles are that close. Brute force, O(N^2).
+// both 0) when no two particles are that close. neighbours[i]: the other particles within radius
+// of particle i (coincident ones included). Brute force, O(N^2).
 struct NeighbourMotion {
   std::int64_t pairs = 0;
   double separation = 0, relative_rms = 0;
+  std::vector<int> neighbours;
 };
 NeighbourMotion neighbour_motion(const Positions& x, const Positions& a, double radius);
 

@@ -65,7 +65,9 @@ TEST(FreeFallResponse, AModelThatReturnsGFallsAtOneGEverywhere) {
   int total = 0;
   for (std::size_t b = 0; b < r.count_by_neighbours.size(); ++b) {
     total += r.count_by_neighbours[b];
-    if (r.count_by_neighbours[b] > 0) EXPECT_NEAR(r.fall_by_neighbours[b] / r.count_by_neighbours[b], 1.0, 1e-4) << b;
+    if (r.count_by_neighbours[b] > 0) {
+      EXPECT_NEAR(r.fall_by_neighbours[b] / r.count_by_neighbours[b], 1.0, 1e-4) << b;
+    }
   }
   EXPECT_EQ(total, 27 * r.window);
   EXPECT_NEAR(r.separation, 0.0, 1e-4);  // every particle falls alike
