@@ -51,6 +51,11 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
          a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&
          a.surface_particles == b.surface_particles;
 }
+// A resumed run must also keep its nearness onset; a fine-tune may change it (the weights' shapes
+// do not depend on it).
+bool same_run(const model::ModelConfig& a, const model::ModelConfig& b) {
+  return same_structure(a, b) && a.features.nearness_onset == b.features.nearness_onset;
+}
 
 void write_curves(const fs::path& path, const model::TrainingState& st, const std::string& title) {
   io::PlotSeries train{"training loss", st.train_step, st.train_loss, {31, 119, 180}};
@@ -112,7 +117,7 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
   model::Model<float> net(config);
   model::TrainingState state;
   if (previous) {
-    if (!same_structure(previous->model.config(), net.config()))
+    if (!same_run(previous->model.config(), net.config()))
       fail("{}: its model differs from what {} and dataset {} give; resume with the recipe it was started with",
            r.checkpoint.string(), recipe_path.string(), index.dir.string());
     if (previous->model.config().features.vel_std != net.config().features.vel_std ||
@@ -126,7 +131,16 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     if (!same_structure(init.model.config(), net.config()))
       fail("{}: initial_weights {} hold a model that differs from what the recipe and dataset {} give",
            recipe_path.string(), r.initial_weights.string(), index.dir.string());
-    net = init.model;
+    if (init.model.config().features.nearness_onset == config.features.nearness_onset) {
+      net = init.model;
+    } else {
+      model::ModelConfig tuned = init.model.config();
+      tuned.features.nearness_onset = config.features.nearness_onset;
+      fmt::print("fine-tuning with nearness_onset {} (initial_weights were trained with {})\n",
+                 tuned.features.nearness_onset, init.model.config().features.nearness_onset);
+      net = model::Model<float>(tuned);
+      net.params() = init.model.params();
+    }
     state.recipe = r.text;
   } else {
     net.init(r.settings.seed);

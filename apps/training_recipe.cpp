@@ -23,7 +23,7 @@ Recipe parse_recipe(const fs::path& path) {
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
                 "sdf_gradient_taper", "smooth_clip", "history_accelerations", "relative_velocities", "edge_envelope", "pairwise_forces",
-                "surface_particles"});
+                "nearness_onset", "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
   } catch (const Error& e) {
@@ -40,6 +40,12 @@ Recipe parse_recipe(const fs::path& path) {
   r.features.relative_velocities = m.boolean_or("relative_velocities", false);
   const bool pairwise = m.boolean_or("pairwise_forces", false);
   r.features.nearness_feature = pairwise;
+  if (m.has("nearness_onset")) {
+    if (!r.features.relative_velocities && !pairwise)
+      m.fail_at("nearness_onset", "the nearness is used only with relative_velocities or pairwise_forces");
+    r.features.nearness_onset = m.number("nearness_onset");
+    m.check_range("nearness_onset", r.features.nearness_onset, 0.0, 0.95);
+  }
   if (r.features.sdf_gradient_taper && r.mode != model::FeatureMode::kSurfsup)
     m.fail_at("sdf_gradient_taper", "only the surfsup kind has SDF features");
   const model::FeatureBuilder probe(r.features);

@@ -47,6 +47,7 @@ void write_config(io::Group& g, const ModelConfig& c) {
     g.set_attr("pairwise_forces", 1);
     g.set_attr("gravity", as_vec(c.gravity));
   }
+  if (c.features.nearness_onset != 0) g.set_attr("nearness_onset", c.features.nearness_onset);  // written when set
 }
 
 ModelConfig read_config(const io::Group& g, const std::string& file) {
@@ -86,6 +87,8 @@ ModelConfig read_config(const io::Group& g, const std::string& file) {
     c.gnn.pairwise_decoder = true;
     c.gravity = as_vector3(g, "gravity", file);
   }
+  // absent: before session 20 (the taper itself)
+  if (g.has_attr("nearness_onset")) c.features.nearness_onset = g.get_attr<double>("nearness_onset");
   return c;
 }
 

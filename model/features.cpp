@@ -31,28 +31,34 @@ double taper(double x) {
 double taper_slope(double x) { return x > 0 && x < 1 ? -6.0 * x * (1.0 - x) : 0.0; }
 
 // FeatureConfig::relative_velocities: a node's nearness to a solid, w = 1 - (1 - e_s) P with
-// e_s = t(F / R) (SURFSUP) and P = prod over the six walls of (1 - t(x_j)), x_j the wall distances
-// / R, and its derivatives dw/dF and dw/dp (the current position, through the walls).
+// e_s = t_a(F / R) (SURFSUP) and P = prod over the six walls of (1 - t_a(x_j)), x_j the wall
+// distances / R, t_a the ramp below (a = nearness_onset), and its derivatives dw/dF and dw/dp (the
+// current position, through the walls).
 struct Nearness {
   double w = 0, dw_dF = 0;
   Eigen::Vector3d dw_dp = Eigen::Vector3d::Zero();
 };
 
+// The nearness ramp of one solid or wall at x = distance / R: 1 up to the onset a, then the taper
+// stretched over [a, 1] (C1 at a and at 1), and d/dx.
+double ramp(double x, double a) { return x <= a ? 1.0 : taper((x - a) / (1 - a)); }
+double ramp_slope(double x, double a) { return x <= a ? 0.0 : taper_slope((x - a) / (1 - a)) / (1 - a); }
+
 Nearness nearness(const FeatureConfig& c, const Eigen::RowVector3d& p, const double* F) {
-  const double inv_r = 1 / c.radius;
+  const double inv_r = 1 / c.radius, a = c.nearness_onset;
   double es = 0, des_dF = 0;
   if (F) {
-    es = taper(*F * inv_r);
-    des_dF = taper_slope(*F * inv_r) * inv_r;
+    es = ramp(*F * inv_r, a);
+    des_dF = ramp_slope(*F * inv_r, a) * inv_r;
   }
   double q[6] = {1, 1, 1, 1, 1, 1}, dq_dp[6] = {0, 0, 0, 0, 0, 0};  // walls: lower x, y, z, upper x, y, z
   if (c.wall_features) {
     for (int d = 0; d < 3; ++d) {
       const double lower = (p[d] - c.container_lo[d]) * inv_r, upper = (c.container_hi[d] - p[d]) * inv_r;
-      q[d] = 1 - taper(lower);
-      dq_dp[d] = -taper_slope(lower) * inv_r;
-      q[3 + d] = 1 - taper(upper);
-      dq_dp[3 + d] = taper_slope(upper) * inv_r;
+      q[d] = 1 - ramp(lower, a);
+      dq_dp[d] = -ramp_slope(lower, a) * inv_r;
+      q[3 + d] = 1 - ramp(upper, a);
+      dq_dp[3 + d] = ramp_slope(upper, a) * inv_r;
     }
   }
   double P = 1;
@@ -89,6 +95,8 @@ FeatureMode parse_feature_mode(std::string_view text) {
 
 void FeatureConfig::validate() const {
   if (!(radius > 0) || !std::isfinite(radius)) fail("FeatureConfig: radius {} must be positive and finite", radius);
+  if (!(nearness_onset >= 0 && nearness_onset < 1))
+    fail("FeatureConfig: nearness_onset {} must lie in [0, 1)", nearness_onset);
   if (num_velocities < 1) fail("FeatureConfig: num_velocities {} must be at least 1", num_velocities);
   if (history_accelerations && num_velocities < 2)
     fail("FeatureConfig: history_accelerations needs num_velocities >= 2 (got {})", num_velocities);

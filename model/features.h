@@ -27,7 +27,8 @@
 // relative_velocities (Galilean-invariant inputs): the velocity block of a node is then
 // w v_k / vel_std (no mean subtracted), where w in [0, 1] is how near the node is to a solid:
 // w = 1 - (1 - t(F / R)) prod_walls (1 - t(wall distance / R)), t the taper of sdf_gradient_taper
-// (1 at and inside a solid, 0 from R on, C1); F only in SURFSUP mode, the walls only with
+// (1 at and inside a solid, 0 from R on, C1), or with nearness_onset a > 0 that taper stretched
+// over [a, 1] and 1 below a; F only in SURFSUP mode, the walls only with
 // wall_features. A node farther than R from every solid and wall therefore sees no absolute
 // velocity: its inputs are the same in every frame moving uniformly, as the truth's forces are
 // (SPH's pressure and viscosity depend on relative positions and velocities; only the solids are
@@ -97,6 +98,14 @@ struct FeatureConfig {
   // GnnConfig::pairwise_decoder): what a node's own decoder adds is w times its output, so a node
   // farther than R from every solid and wall takes its acceleration from pair forces alone.
   bool nearness_feature = false;
+  // Where the nearness starts to fall, as a fraction a of R: w's ramp for one solid or wall is 1
+  // up to a R and the taper t stretched over [a R, R] beyond (still 0 from R on, C1 everywhere).
+  // 0 (the taper itself) reproduces the models trained before it (twentieth session). With a = 0
+  // the gate is 0.24 at the resting bottom layer of the ground truth (2.5 r = 0.69 R at r = 0.025,
+  // R = 0.09 m) and 0.10 at 0.8 R, inside the zone where the truth's boundary force acts (F < 4 r),
+  // so the decoder must output several times the force it stands for, and a particle's approach
+  // speed (w v) is hidden until it is about R / 2 from a wall (results/models/README.md).
+  double nearness_onset = 0.0;
 
   // Throws Error naming the offending field.
   void validate() const;

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/error.h"
 #include "tests/ad/expect_vjp.h"
 #include "tests/model/scenes.h"
@@ -221,7 +224,10 @@ struct FeatureCase {
 
   FeatureCase(FeatureMode mode, bool walls, bool taper = false, bool smooth = false, bool accel = false,
               bool relative = false)
-      : fb(config(mode, walls, taper, smooth, accel, relative)) {
+      : FeatureCase(config(mode, walls, taper, smooth, accel, relative)) {}
+  explicit FeatureCase(const FeatureConfig& config) : fb(config) {
+    const FeatureMode mode = config.mode;
+    const bool scaled = config.sdf_gradient_taper || config.smooth_clip || config.relative_velocities;
     // Particles in [-0.05, 0.55]^3 around a container of [0, 0.5] x [0, 0.6] x [0, 0.7] and R 0.1:
     // some wall features are clipped, some not; F / R spans beyond [-1, 1] as well.
     const std::vector<Positions> history = test::random_history(24, 6, -0.05, 0.6, 4e-3, 17);
@@ -237,7 +243,7 @@ struct FeatureCase {
       grad = at.add("grad_F", n, 3);
       // The features take F and grad F as independent inputs; with the taper or the smooth clip
       // F is scaled so that many particles fall in their range (0, R).
-      at.view(f) = taper || smooth || relative ? Eigen::VectorXd(0.25 * s.values) : s.values;
+      at.view(f) = scaled ? Eigen::VectorXd(0.25 * s.values) : s.values;
       at.view(grad) = s.gradients;
     } else {
       for (ad::Index i = 0; i < n; ++i) types.push_back(i % 3 ? ParticleType::kFluid : ParticleType::kSurface);
@@ -365,6 +371,54 @@ TEST(Features, RelativeVelocitiesVjpMatchesFiniteDifferences) {
                               [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) {
                                 c.vjp(p, w, g);
                               });
+  }
+}
+
+// nearness_onset: the nearness column and the velocities it weights, against central differences
+// with particles on both sides of the onset and of R.
+TEST(Features, NearnessOnsetVjpMatchesFiniteDifferences) {
+  for (const FeatureMode mode : {FeatureMode::kSurfsup, FeatureMode::kGnsBaseline}) {
+    FeatureConfig c = config(mode, true, mode == FeatureMode::kSurfsup, true, false, true);
+    c.nearness_feature = true;
+    c.nearness_onset = 0.5;
+    const FeatureCase fc(c);
+    if (mode == FeatureMode::kSurfsup) {
+      const FeatureCase::Unpacked u = fc.unpack(fc.at);
+      EXPECT_GE((u.F.array() > 0 && u.F.array() < 0.5 * c.radius).count(), 2);
+      EXPECT_GE((u.F.array() > 0.5 * c.radius && u.F.array() < c.radius).count(), 2);
+    }
+    expect_vjp_at_case_matches_fd(fc);
+  }
+}
+
+// The nearness ramp by hand: one wall (x lower) within reach, R = 0.1, onset a = 0.5: 1 up to a R,
+// 1 - smoothstep((x - a) / (1 - a)) to R, 0 beyond; with a = 0 the taper itself.
+TEST(Features, NearnessOnsetByHand) {
+  for (const double a : {0.0, 0.5}) {
+    FeatureConfig c = config(FeatureMode::kGnsBaseline, true, false, true, false, true);
+    c.nearness_feature = true;
+    c.nearness_onset = a;
+    c.container_hi = Eigen::Vector3d(1, 1, 1);
+    const FeatureBuilder fb(c);
+    const std::vector<double> xs = {0.0, 0.03, 0.05, 0.075, 0.09, 0.1, 0.2};
+    std::vector<Positions> history(c.num_velocities + 1, Positions(xs.size(), 3));
+    for (auto& h : history)
+      for (std::size_t i = 0; i < xs.size(); ++i) h.row(i) << xs[i], 0.5, 0.5;
+    const Graph g = radius_graph(history.back(), 0.01);
+    const std::vector<ParticleType> types(xs.size(), ParticleType::kFluid);
+    Mat<double> node(xs.size(), fb.node_dim()), edge(g.num_edges(), fb.edge_dim());
+    fb.forward<double>({history, nullptr, nullptr, types}, g, node, edge);
+    for (std::size_t i = 0; i < xs.size(); ++i) {
+      const double x = xs[i] / c.radius;
+      const double t = std::clamp((x - a) / (1 - a), 0.0, 1.0);
+      const double expected = x <= a ? 1.0 : 1 - t * t * (3 - 2 * t);
+      EXPECT_NEAR(node(i, fb.layout().nearness), expected, 1e-12) << "a " << a << ", x " << xs[i];
+    }
+  }
+  FeatureConfig bad = config(FeatureMode::kGnsBaseline, true);
+  for (const double a : {-0.1, 1.0, std::nan("")}) {
+    bad.nearness_onset = a;
+    EXPECT_THROW(bad.validate(), Error) << a;
   }
 }
 

@@ -545,6 +545,10 @@ TEST(Checkpoint, PairwiseForcesRoundTripWithTheirGravity) {
   EXPECT_EQ(back.gnn().config().out_offset, m.gnn().config().out_offset);
   EXPECT_NE(back.gnn().config().out_offset[2], 0.0);
   EXPECT_EQ(back.params().values(), m.params().values());
+  EXPECT_EQ(back.config().features.nearness_onset, 0.0);  // not written when 0
+  config.features.nearness_onset = 0.5;
+  save_checkpoint(file, Model<float>(config));
+  EXPECT_EQ(load_model(file).config().features.nearness_onset, 0.5);
   // A config that sets the derived fields itself is refused.
   ModelConfig bad = config;
   bad.gnn.gate_column = 0;
