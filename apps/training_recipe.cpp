@@ -23,7 +23,7 @@ Recipe parse_recipe(const fs::path& path) {
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
                 "sdf_gradient_taper", "smooth_clip", "history_accelerations", "relative_velocities", "edge_envelope", "pairwise_forces",
-                "nearness_onset", "surface_particles"});
+                "nearness_onset", "contact_normals", "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
   } catch (const Error& e) {
@@ -40,6 +40,8 @@ Recipe parse_recipe(const fs::path& path) {
   r.features.relative_velocities = m.boolean_or("relative_velocities", false);
   const bool pairwise = m.boolean_or("pairwise_forces", false);
   r.features.nearness_feature = pairwise;
+  r.features.contact_normals = m.boolean_or("contact_normals", false);
+  if (r.features.contact_normals && !pairwise) m.fail_at("contact_normals", "contact_normals needs pairwise_forces = true");
   if (m.has("nearness_onset")) {
     if (!r.features.relative_velocities && !pairwise)
       m.fail_at("nearness_onset", "the nearness is used only with relative_velocities or pairwise_forces");

@@ -76,6 +76,52 @@ Nearness nearness(const FeatureConfig& c, const Eigen::RowVector3d& p, const dou
   return n;
 }
 
+// FeatureConfig::contact_normals: C = diag(c_x, c_y, c_z) + e_s g g^T with c_d = t_a(lower_d) +
+// t_a(upper_d) (the two walls of axis d, with wall_features) and e_s = t_a(F / R) (SURFSUP), g = grad F.
+struct Contact {
+  double c[3] = {0, 0, 0}, dc_dp[3] = {0, 0, 0};  // the walls' diagonal and d c_d / d p_d
+  double es = 0, des_dF = 0;
+};
+
+Contact contact(const FeatureConfig& c, const Eigen::RowVector3d& p, const double* F) {
+  const double inv_r = 1 / c.radius, a = c.nearness_onset;
+  Contact k;
+  if (c.wall_features) {
+    // One call per axis, not a loop over d: GCC 12's loop vectorizer with -march=native (AVX-512)
+    // turned this loop into code whose d = 0 slope came out NaN where one of the two walls was
+    // beyond R (x > 1) and the other within the onset (x <= a); -O2, -fno-tree-vectorize or no
+    // -march=native computed 0 (Features.ContactNormalsVjpMatchesFiniteDifferences caught it).
+    const auto axis = [&](int d) {
+      const double lower = (p[d] - c.container_lo[d]) * inv_r, upper = (c.container_hi[d] - p[d]) * inv_r;
+      k.c[d] = ramp(lower, a) + ramp(upper, a);
+      k.dc_dp[d] = (ramp_slope(lower, a) - ramp_slope(upper, a)) * inv_r;
+    };
+    axis(0);
+    axis(1);
+    axis(2);
+  }
+  if (F) {
+    k.es = ramp(*F * inv_r, a);
+    k.des_dF = ramp_slope(*F * inv_r, a) * inv_r;
+  }
+  return k;
+}
+
+// The 6 stored entries of C (Cxx, Cyy, Czz, Cxy, Cxz, Cyz); g may be null (no SDF).
+Eigen::Matrix<double, 6, 1> contact_entries(const Contact& k, const double* g) {
+  Eigen::Matrix<double, 6, 1> e;
+  e << k.c[0], k.c[1], k.c[2], 0, 0, 0;
+  if (g) {
+    e[0] += k.es * g[0] * g[0];
+    e[1] += k.es * g[1] * g[1];
+    e[2] += k.es * g[2] * g[2];
+    e[3] = k.es * g[0] * g[1];
+    e[4] = k.es * g[0] * g[2];
+    e[5] = k.es * g[1] * g[2];
+  }
+  return e;
+}
+
 }  // namespace
 
 std::string_view to_string(FeatureMode mode) {
@@ -132,6 +178,10 @@ FeatureBuilder::FeatureBuilder(const FeatureConfig& config) : config_(config) {
     col += kNumParticleTypes;
   }
   if (config_.nearness_feature) layout_.nearness = col++;
+  if (config_.contact_normals) {
+    layout_.contact = col;
+    col += 6;
+  }
   layout_.dim = col;
   edge_dim_ = kEdgeFeatureDim + (config_.relative_velocities ? 3 * config_.num_velocities : 0);
 }
@@ -216,6 +266,12 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
     if (layout_.types >= 0) {
       row.segment(layout_.types, kNumParticleTypes).setZero();
       row(layout_.types + static_cast<Index>(in.types[static_cast<std::size_t>(i)])) = T(1);
+    }
+    if (layout_.contact >= 0) {
+      const bool sdf = layout_.sdf >= 0;
+      const Contact k = contact(config_, p.row(i), sdf ? &(*in.sdf_values)[i] : nullptr);
+      const Eigen::RowVector3d grad = sdf ? Eigen::RowVector3d(in.sdf_gradients->row(i)) : Eigen::RowVector3d::Zero();
+      row.template segment<6>(layout_.contact) = contact_entries(k, sdf ? grad.data() : nullptr).template cast<T>().transpose();
     }
   }
 
@@ -330,6 +386,27 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
         (*out.sdf_values)[i] += dF * inv_r + dL_dw * near.dw_dF;
       }
       if (out.sdf_gradients) out.sdf_gradients->row(i) += (config_.sdf_gradient_taper ? taper(f) : 1.0) * g_grad;
+    }
+    if (layout_.contact >= 0) {
+      // A = dL/d(Cxx, Cyy, Czz, Cxy, Cxz, Cyz); C = diag(c) + e_s g g^T.
+      const auto A = g.template segment<6>(layout_.contact);
+      const bool sdf = layout_.sdf >= 0;
+      const Contact k = contact(config_, p.row(i), sdf ? &(*in.sdf_values)[i] : nullptr);
+      if (want_history)
+        for (int d = 0; d < 3; ++d) out.history[last](i, d) += A[d] * k.dc_dp[d];
+      if (want_sdf) {
+        const Eigen::RowVector3d gr = in.sdf_gradients->row(i);
+        if (out.sdf_values) {
+          const double quad = A[0] * gr[0] * gr[0] + A[1] * gr[1] * gr[1] + A[2] * gr[2] * gr[2] + A[3] * gr[0] * gr[1] +
+                              A[4] * gr[0] * gr[2] + A[5] * gr[1] * gr[2];
+          (*out.sdf_values)[i] += k.des_dF * quad;
+        }
+        if (out.sdf_gradients) {
+          out.sdf_gradients->row(i) += k.es * Eigen::RowVector3d(2 * A[0] * gr[0] + A[3] * gr[1] + A[4] * gr[2],
+                                                                  2 * A[1] * gr[1] + A[3] * gr[0] + A[5] * gr[2],
+                                                                  2 * A[2] * gr[2] + A[4] * gr[0] + A[5] * gr[1]);
+        }
+      }
     }
   }
 

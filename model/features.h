@@ -20,6 +20,12 @@
 //   baseline:   types 2           one-hot particle type (fluid, surface)
 //   nearness    1 (nearness_feature) w below: 1 at a solid or wall, 0 from R on (the pairwise
 //                                 decoder's gate on the node decoder, model/gnn.h)
+//   contact     6 (contact_normals) the symmetric 3 x 3 matrix
+//                                 C = sum over the walls k of t_a(x_k) n_k n_k^T + t_a(F / R) grad F grad F^T
+//                                 (t_a the nearness ramp below, n_k the wall's axis, the SDF term in
+//                                 SURFSUP mode only) as Cxx, Cyy, Czz, Cxy, Cxz, Cyz: zero from R of
+//                                 every solid and wall, C1, and its range the span of the normals
+//                                 of the solids and walls within R
 // Edge features, one row per edge in Graph order, 4 columns: d = (p_sender - p_receiver) / R at the
 // current positions (3), then |d|; with relative_velocities 3 num_velocities more, the sender's
 // velocities relative to the receiver's, (v_k,sender - v_k,receiver) / vel_std, oldest first.
@@ -106,6 +112,10 @@ struct FeatureConfig {
   // so the decoder must output several times the force it stands for, and a particle's approach
   // speed (w v) is hidden until it is about R / 2 from a wall (results/models/README.md).
   double nearness_onset = 0.0;
+  // The contact block (below) as 6 node columns, for the pairwise decoder's contact gate
+  // (model/gnn.h, GnnConfig::contact_column): a node's own decoded term then acts only along the
+  // normals of the solids and walls within R, as the ground truth's free-slip boundary force does.
+  bool contact_normals = false;
 
   // Throws Error naming the offending field.
   void validate() const;
@@ -119,6 +129,7 @@ struct NodeFeatureLayout {
   Eigen::Index sdf = -1;    // SURFSUP: clip(F / R) here, grad F in the 3 columns after it
   Eigen::Index types = -1;  // baseline
   Eigen::Index nearness = -1;  // nearness_feature
+  Eigen::Index contact = -1;   // contact_normals: 6 columns
   Eigen::Index dim = 0;     // total width
 };
 

@@ -177,7 +177,26 @@ void GnnConfig::validate() const {
   if (!pairwise_decoder && (gate_column >= 0 || out_offset != std::array<double, 3>{0.0, 0.0, 0.0}))
     fail("GnnConfig: gate_column and out_offset belong to the pairwise decoder, which is off");
   if (pairwise_decoder && out_dim != 3) fail("GnnConfig: the pairwise decoder's offset has 3 entries, out_dim is {}", out_dim);
+  if (contact_column >= 0) {
+    if (!pairwise_decoder) fail("GnnConfig: contact_column belongs to the pairwise decoder, which is off");
+    if (gate_column >= 0) fail("GnnConfig: contact_column and gate_column are two gates for one term; set one");
+    if (contact_column + 6 > node_in)
+      fail("GnnConfig: contact_column {} needs 6 node feature columns, node_in is {}", contact_column, node_in);
+    for (const double v : out_scale)
+      if (!(v > 0) || !std::isfinite(v)) fail("GnnConfig: out_scale entries must be positive and finite");
+  }
 }
+
+namespace {
+// The contact gate's matrix C_i from its 6 node feature columns (xx, yy, zz, xy, xz, yz).
+template <class T>
+Eigen::Matrix<T, 3, 3> contact_matrix(ConstMatRef<T> node_feats, Index i, Index col) {
+  const auto c = node_feats.row(i).segment(col, 6);
+  Eigen::Matrix<T, 3, 3> m;
+  m << c[0], c[3], c[4], c[3], c[1], c[5], c[4], c[5], c[2];
+  return m;
+}
+}  // namespace
 
 template <class T>
 std::size_t GnnWorkspace<T>::bytes() const {
@@ -546,9 +565,18 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
     pair_decoder_->forward(params, ws.edge_latents[last], ws.pair_decoder, ws.pair_out);
     const Eigen::Matrix<T, 1, Eigen::Dynamic> offset =
         Eigen::Map<const Eigen::RowVector3d>(config_.out_offset.data()).cast<T>();
-    for (Index i = 0; i < n; ++i) {
-      const T g = config_.gate_column >= 0 ? node_feats(i, config_.gate_column) : T(1);
-      out.row(i) = offset + g * ws.node_out.row(i);
+    if (config_.contact_column >= 0) {
+      const Eigen::Matrix<T, 3, 1> S = Eigen::Map<const Eigen::Vector3d>(config_.out_scale.data()).cast<T>();
+      for (Index i = 0; i < n; ++i) {
+        const Eigen::Matrix<T, 3, 1> u = S.cwiseProduct(ws.node_out.row(i).transpose());
+        const Eigen::Matrix<T, 3, 1> y = contact_matrix<T>(node_feats, i, config_.contact_column) * u;
+        for (int a = 0; a < 3; ++a) out(i, a) = offset[a] + y[a] / S[a];
+      }
+    } else {
+      for (Index i = 0; i < n; ++i) {
+        const T g = config_.gate_column >= 0 ? node_feats(i, config_.gate_column) : T(1);
+        out.row(i) = offset + g * ws.node_out.row(i);
+      }
     }
     // One serial pass in edge order: the sums' order, and so their rounding, is fixed.
     for (Index k = 0; k < num_edges; ++k) {
@@ -582,7 +610,15 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
 
   zero(ws.d_node, n, L);
   const bool pairwise = config_.pairwise_decoder;
-  if (pairwise) {  // dL/d(decoder output) = g_i dL/dout_i
+  const Eigen::Matrix<T, 3, 1> S = Eigen::Map<const Eigen::Vector3d>(config_.out_scale.data()).cast<T>();
+  if (pairwise && config_.contact_column >= 0) {  // dL/d(decoder output) = S C_i S^-1 dL/dout_i
+    ws.d_node_out.resize(n, config_.out_dim);
+    for (Index i = 0; i < n; ++i) {
+      const Eigen::Matrix<T, 3, 1> gy = dL_dout.row(i).transpose().cwiseQuotient(S);
+      const Eigen::Matrix<T, 3, 1> y = contact_matrix<T>(node_feats, i, config_.contact_column) * gy;
+      for (int a = 0; a < 3; ++a) ws.d_node_out(i, a) = S[a] * y[a];
+    }
+  } else if (pairwise) {  // dL/d(decoder output) = g_i dL/dout_i
     ws.d_node_out.resize(n, config_.out_dim);
     for (Index i = 0; i < n; ++i)
       ws.d_node_out.row(i) = (config_.gate_column >= 0 ? node_feats(i, config_.gate_column) : T(1)) * dL_dout.row(i);
@@ -640,6 +676,22 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   if (pairwise && config_.gate_column >= 0 && dL_dnode_feats) {
     for (Index i = 0; i < n; ++i)
       (*dL_dnode_feats)(i, config_.gate_column) += dL_dout.row(i).dot(ws.node_out.row(i));
+  }
+  if (pairwise && config_.contact_column >= 0 && dL_dnode_feats) {
+    // out_i += S^-1 C u, u = S d: dL/dC_ab = gy_a u_b, gy = S^-1 dL/dout_i; C is symmetric, so an
+    // off-diagonal column collects both of its entries.
+    const Index c = config_.contact_column;
+    for (Index i = 0; i < n; ++i) {
+      const Eigen::Matrix<T, 3, 1> gy = dL_dout.row(i).transpose().cwiseQuotient(S);
+      const Eigen::Matrix<T, 3, 1> u = S.cwiseProduct(ws.node_out.row(i).transpose());
+      auto d = dL_dnode_feats->row(i);
+      d(c + 0) += gy[0] * u[0];
+      d(c + 1) += gy[1] * u[1];
+      d(c + 2) += gy[2] * u[2];
+      d(c + 3) += gy[0] * u[1] + gy[1] * u[0];
+      d(c + 4) += gy[0] * u[2] + gy[2] * u[0];
+      d(c + 5) += gy[1] * u[2] + gy[2] * u[1];
+    }
   }
   if (config_.edge_envelope && dL_dedge_feats) {
     for (Index k = 0; k < num_edges; ++k)

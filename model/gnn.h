@@ -21,6 +21,12 @@
 // pair terms sum to zero over the nodes: a group of nodes with gate 0 (a block of water in free
 // flight) has the mean output `offset` whatever the weights, as SPH's pressure and viscosity
 // forces cancel between particle pairs and leave the centre of mass to gravity.
+// With contact_column (the contact block of model/features.h, FeatureConfig::contact_normals) the
+// node term is S^-1 C_i S decoder(v_M)_i instead of g_i decoder(v_M)_i: C_i the symmetric 3 x 3
+// matrix stored in the 6 columns from contact_column (zero from R of every solid and wall, its
+// range the span of the normals of those within R), S = diag(out_scale) the output's scale (the
+// model's acc_std), so that the node's own acceleration in metres lies in the span of the contact
+// normals: no force along a wall, as the ground truth's free-slip boundaries have it.
 // Every MLP has mlp_hidden_layers hidden layers of width L with ReLU; all but the decoder end in
 // LayerNorm. The edge MLP's first layer is evaluated split, W_0 = [W_e; W_r; W_s] (rows 0..L,
 // L..2L, 2L..3L of "processor/<m>/edge/linear_0/w"):
@@ -78,6 +84,10 @@ struct GnnConfig {
   bool pairwise_decoder = false;
   ad::Index gate_column = -1;
   std::array<double, 3> out_offset = {0.0, 0.0, 0.0};
+  // The contact gate above (-1: off; it replaces gate_column) and the output scale S it needs.
+  // Not stored in a checkpoint either: the Model sets them.
+  ad::Index contact_column = -1;
+  std::array<double, 3> out_scale = {1.0, 1.0, 1.0};
 
   // The shipped configuration (L = 64, M = 5) and the paper's (L = 128, M = 10).
   static GnnConfig small(ad::Index node_in);

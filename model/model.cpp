@@ -28,8 +28,11 @@ void ModelConfig::validate() const {
   }
   if (gnn.pairwise_decoder && !features.nearness_feature)
     fail("model config: the pairwise decoder gates the node decoder by the nearness feature, which is off");
-  if (gnn.gate_column >= 0 || gnn.out_offset != std::array<double, 3>{0.0, 0.0, 0.0})
-    fail("model config: gnn.gate_column and gnn.out_offset are derived (leave them unset)");
+  if (gnn.gate_column >= 0 || gnn.out_offset != std::array<double, 3>{0.0, 0.0, 0.0} || gnn.contact_column >= 0 ||
+      gnn.out_scale != std::array<double, 3>{1.0, 1.0, 1.0})
+    fail("model config: gnn.gate_column, contact_column, out_offset and out_scale are derived (leave them unset)");
+  if (features.contact_normals && !gnn.pairwise_decoder)
+    fail("model config: contact_normals gates the pairwise decoder's node term, which is off");
   if (!gravity.allFinite()) fail("model config: gravity must be finite");
   if (features.mode == FeatureMode::kGnsBaseline && surface_particles < 1) {
     fail("model config: surface_particles = {} must be at least 1 for the GNS baseline", surface_particles);
@@ -46,7 +49,13 @@ const ModelConfig& validated(const ModelConfig& c) {
 GnnConfig network_config(const ModelConfig& c) {
   GnnConfig g = c.gnn;
   if (!g.pairwise_decoder) return g;
-  g.gate_column = FeatureBuilder(c.features).layout().nearness;
+  const NodeFeatureLayout layout = FeatureBuilder(c.features).layout();
+  if (c.features.contact_normals) {
+    g.contact_column = layout.contact;
+    g.out_scale = {c.acc_std[0], c.acc_std[1], c.acc_std[2]};
+  } else {
+    g.gate_column = layout.nearness;
+  }
   const Eigen::Vector3d offset = (c.gravity * (c.dt * c.dt) - c.acc_mean).cwiseQuotient(c.acc_std);
   g.out_offset = {offset[0], offset[1], offset[2]};
   return g;

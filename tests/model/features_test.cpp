@@ -391,6 +391,51 @@ TEST(Features, NearnessOnsetVjpMatchesFiniteDifferences) {
   }
 }
 
+// contact_normals: the contact block against central differences (positions through the walls, F
+// and grad F through the SDF term), in both modes.
+TEST(Features, ContactNormalsVjpMatchesFiniteDifferences) {
+  for (const FeatureMode mode : {FeatureMode::kSurfsup, FeatureMode::kGnsBaseline}) {
+    FeatureConfig c = config(mode, true, mode == FeatureMode::kSurfsup, true, false, true);
+    c.nearness_feature = true;
+    c.contact_normals = true;
+    c.nearness_onset = 0.3;
+    const FeatureCase fc(c);
+    EXPECT_EQ(fc.fb.layout().contact, fc.fb.layout().nearness + 1);
+    EXPECT_EQ(fc.fb.node_dim(), fc.fb.layout().contact + 6);
+    expect_vjp_at_case_matches_fd(fc);
+    ad::test::expect_vjp_adds(fc.at, fc.forward(fc.at).size(),
+                              [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) {
+                                fc.vjp(p, w, g);
+                              });
+  }
+}
+
+// The contact block by hand: C = sum_walls t_a(x_k) n_k n_k^T + t_a(F / R) g g^T.
+TEST(Features, ContactNormalsByHand) {
+  FeatureConfig c = config(FeatureMode::kSurfsup, true, true, true, false, true);
+  c.nearness_feature = true;
+  c.contact_normals = true;
+  c.container_hi = Eigen::Vector3d(1, 1, 1);
+  const FeatureBuilder fb(c);
+  // Particle 0: 0.03 from the x = 0 wall and 0.11 from y = 1 (beyond R), F = 0.05 with g = (0, 0.6, 0.8);
+  // particle 1: far from everything.
+  std::vector<Positions> history(c.num_velocities + 1, Positions(2, 3));
+  for (auto& h : history) h << 0.03, 0.89, 0.5, 0.5, 0.5, 0.5;
+  const Eigen::VectorXd F = Eigen::Vector2d(0.05, 0.5);
+  Positions G(2, 3);
+  G << 0, 0.6, 0.8, 0, 0, 1;
+  const Graph g = radius_graph(history.back(), 0.01);
+  Mat<double> node(2, fb.node_dim()), edge(g.num_edges(), fb.edge_dim());
+  fb.forward<double>({history, &F, &G, {}}, g, node, edge);
+  const auto t = [](double x) { return x >= 1 ? 0.0 : 1 - x * x * (3 - 2 * x); };
+  const double wx = t(0.3), es = t(0.5);
+  const Eigen::Index k = fb.layout().contact;
+  Eigen::Matrix<double, 1, 6> expected;
+  expected << wx, es * 0.36, es * 0.64, 0, 0, es * 0.48;
+  EXPECT_LT((node.row(0).segment(k, 6) - expected).cwiseAbs().maxCoeff(), 1e-12) << node.row(0).segment(k, 6);
+  EXPECT_EQ(node.row(1).segment(k, 6), Eigen::RowVectorXd::Zero(6));
+}
+
 // The nearness ramp by hand: one wall (x lower) within reach, R = 0.1, onset a = 0.5: 1 up to a R,
 // 1 - smoothstep((x - a) / (1 - a)) to R, 0 beyond; with a = 0 the taper itself.
 TEST(Features, NearnessOnsetByHand) {

@@ -102,13 +102,18 @@ Reference reference_forward(const Gnn<double>& gnn, const ParamBuffer<double>& p
   return r;
 }
 
-GnnConfig tiny_config(Index node_in, Index latent = 6, bool envelope = false, bool pairwise = false) {
+GnnConfig tiny_config(Index node_in, Index latent = 6, bool envelope = false, bool pairwise = false, bool contact = false) {
   GnnConfig c{latent, 2, 2, node_in, kEdgeFeatureDim, 3};
   c.edge_envelope = envelope;
   if (pairwise) {  // gated by node feature column 0, a made-up offset
     c.pairwise_decoder = true;
     c.gate_column = 0;
     c.out_offset = {0.1, -0.2, -0.35};
+  }
+  if (contact) {  // or by the contact matrix in columns 0-5, with an output scale
+    c.gate_column = -1;
+    c.contact_column = 0;
+    c.out_scale = {0.5, 1.0, 2.0};
   }
   return c;
 }
@@ -126,11 +131,12 @@ struct NetworkCase {
   Gnn<double> gnn;
 
   // n particles at one density (about 8 neighbours each).
-  explicit NetworkCase(std::uint64_t seed, Index n = 16, Index latent = 6, bool envelope = false, bool pairwise = false)
+  explicit NetworkCase(std::uint64_t seed, Index n = 16, Index latent = 6, bool envelope = false, bool pairwise = false,
+                       bool contact = false)
       : in(make_inputs(fb, test::random_history(n, 6, 0.1, 0.2 * std::cbrt(n / 16.0), 2e-3, seed))),
         node_slice(at.add("node_feats", in.node.rows(), in.node.cols())),
         edge_slice(at.add("edge_feats", in.edge.rows(), in.edge.cols())),
-        gnn(at, tiny_config(fb.node_dim(), latent, envelope, pairwise)) {
+        gnn(at, tiny_config(fb.node_dim(), latent, envelope, pairwise, contact)) {
     std::mt19937_64 rng(seed);
     ad::test::fill_random(at, rng);  // random biases and LayerNorm gains too
     at.view(node_slice) = in.node;
@@ -255,6 +261,43 @@ TEST(Gnn, PairwiseDecoderGradientsMatchFiniteDifferencesAndItsPairTermsCancel) {
     EXPECT_LT((mean - Eigen::RowVector3d(0.1, -0.2, -0.35)).cwiseAbs().maxCoeff(), 1e-14);
     EXPECT_GT((out.rowwise() - mean).cwiseAbs().maxCoeff(), 1e-3);  // while each node's output is its own
   }
+}
+
+// The contact gate: gradients (parameters, node features including the 6 contact columns, which
+// enter the node term and the encoder) match central differences, and with every contact matrix
+// zero the outputs' mean is the offset whatever the weights.
+TEST(Gnn, ContactGateGradientsMatchFiniteDifferencesAndAZeroContactShutsTheNodeTerm) {
+  std::uint64_t seed = 20;
+  while (seed < 200) {
+    const NetworkCase probe(seed, 16, 6, true, true, true);
+    if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
+    ++seed;
+  }
+  NetworkCase c(seed, 16, 6, true, true, true);
+  ASSERT_GE(c.fb.node_dim(), 6);
+  std::vector<std::string> biases;
+  for (int k = 0; k < c.gnn.pair_decoder()->num_layers(); ++k) biases.push_back(fmt::format("pair_decoder/linear_{}/b", k));
+  const auto f = [&](const ParamBuffer<double>& p) {
+    GnnWorkspace<double> w;
+    return ad::test::flat(c.forward(p, w, ForwardMode::kInference));
+  };
+  const auto vjp = [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); };
+  ad::test::expect_vjp_matches_fd(c.at, f, vjp, {}, 1e-5, biases);
+  GnnWorkspace<double> wi, wt;
+  EXPECT_LT(ad::test::max_rel_diff(c.forward(c.at, wi, ForwardMode::kInference), c.forward(c.at, wt, ForwardMode::kTraining)),
+            1e-13);
+  c.at.view(c.node_slice).leftCols(6).setZero();
+  GnnWorkspace<double> ws;
+  const Mat<double> out = c.forward(c.at, ws, ForwardMode::kInference);
+  const Eigen::RowVector3d mean = out.colwise().mean();
+  EXPECT_LT((mean - Eigen::RowVector3d(0.1, -0.2, -0.35)).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_GT((out.rowwise() - mean).cwiseAbs().maxCoeff(), 1e-3);
+  // Both gates at once, or the contact gate without the pairwise decoder, are refused.
+  GnnConfig bad = tiny_config(c.fb.node_dim(), 6, true, true, true);
+  bad.gate_column = 0;
+  EXPECT_THROW(bad.validate(), Error);
+  bad = tiny_config(c.fb.node_dim(), 6, true, false, true);
+  EXPECT_THROW(bad.validate(), Error);
 }
 
 TEST(Gnn, EnvelopeIsOneAtZeroAndVanishesSmoothlyAtTheRadius) {

@@ -181,14 +181,17 @@ TEST(Simulator, BaselineStepEqualsTheNetworkOverAllSurfaceParticles) {
 // so that the projection clamps some particles to it.
 void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false,
                                 bool envelope = false, bool relative = false, double theta_step = 1e-5,
-                                bool pairwise = false) {
-  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}, relative velocities {}, pairwise {}",
-                           to_string(mode), project, container_hi_x, taper, envelope, relative, pairwise));
+                                bool pairwise = false, bool contact = false) {
+  SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}, relative velocities {}, pairwise {}, "
+                           "contact normals {}",
+                           to_string(mode), project, container_hi_x, taper, envelope, relative, pairwise, contact));
   ModelConfig config = small_config(mode);
   config.features.container_hi.x() = container_hi_x;
   config.features.sdf_gradient_taper = taper;
   config.features.relative_velocities = relative;
   config.features.nearness_feature = pairwise;
+  config.features.contact_normals = contact;
+  config.features.nearness_onset = contact ? 0.5 : 0.0;
   config.gnn.node_in = FeatureBuilder(config.features).node_dim();
   config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
   config.gnn.edge_envelope = envelope;
@@ -444,6 +447,59 @@ TEST(Simulator, RelativeVelocityModelFallsTheSameAtEverySpeed) {
 TEST(Simulator, StepVjpWithThePairwiseDecoderMatchesFiniteDifferences) {
   expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6, true);
   expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true);
+}
+
+// The contact gate (with a nearness onset of R / 2): positions, the surface's parameters (through
+// grad F and H u) and the history, against central differences.
+TEST(Simulator, StepVjpWithContactNormalsMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6, true, true);
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true, true);
+}
+
+// contact_normals: a lone particle (its pair terms cancel) gets from its own decoded term only a
+// force along the normals of the walls and the solid within R: none along a wall, none up a
+// vertical corner's edge, none tangential to the sphere. The scalar gate (the session-18 model)
+// has all three, as the learned surfsup-v2-pairwise does in the drops test set, where a particle
+// pressed into a vertical corner was launched upward at 77-110 g (results/models/README.md).
+TEST(Simulator, ContactNormalsKeepALoneParticlesOwnForceAlongTheNormals) {
+  for (const bool contact : {true, false}) {
+    SCOPED_TRACE(contact ? "contact normals" : "scalar gate");
+    ModelConfig c = small_config();
+    c.features.relative_velocities = true;
+    c.features.nearness_feature = true;
+    c.features.contact_normals = contact;
+    c.gnn.pairwise_decoder = true;
+    c.gravity = Eigen::Vector3d(0.0, 0.0, -9.81);
+    const FarBlock b(c);
+    const sdf::SdfPtr surface = sphere();
+    Simulator<double> sim(*b.model, surface.get(), nullptr, {.project = false});
+    const double dt2 = b.config.dt * b.config.dt;
+    // Position, velocity (m per frame) and the directions the force must not have.
+    struct Probe {
+      Eigen::RowVector3d x, v;
+      std::vector<Eigen::Vector3d> tangents;
+    };
+    const Eigen::Vector3d n_sphere = (Eigen::Vector3d(0.5, 0.52, 0.38) - Eigen::Vector3d(0.5, 0.5, 0.2)).normalized();
+    const Eigen::Vector3d ex = Eigen::Vector3d::UnitX();  // Eigen/Geometry is not included here: the tangent by hand
+    const Eigen::Vector3d t_sphere = Eigen::Vector3d(0, -n_sphere.z(), n_sphere.y());  // n x e_x
+    const std::vector<Probe> probes = {
+        {{0.02, 0.5, 0.7}, {-3e-3, 1e-3, 2e-3}, {Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()}},
+        {{0.02, 0.98, 0.7}, {-3e-3, 2e-3, -1e-3}, {Eigen::Vector3d::UnitZ()}},
+        {{0.5, 0.52, 0.38}, {1e-3, -1e-3, -3e-3}, {ex, t_sphere}}};
+    double largest_tangential = 0, largest = 0;
+    for (const Probe& pr : probes) {
+      std::vector<Positions> h(static_cast<std::size_t>(b.config.features.num_velocities + 1), Positions(1, 3));
+      for (std::size_t k = 0; k < h.size(); ++k) h[k] = pr.x - static_cast<double>(h.size() - 1 - k) * pr.v;
+      Positions next;
+      sim.step(h, next);
+      const Eigen::Vector3d a = (next - 2 * h.back() + h[h.size() - 2]).row(0).transpose() / dt2 - b.config.gravity;
+      largest = std::max(largest, a.norm());
+      for (const Eigen::Vector3d& t : pr.tangents) largest_tangential = std::max(largest_tangential, std::abs(a.dot(t)));
+    }
+    ASSERT_GT(largest, 1e-2);  // the decoded terms act
+    if (contact) EXPECT_LT(largest_tangential, 1e-9 * largest);
+    else EXPECT_GT(largest_tangential, 1e-3 * largest);
+  }
 }
 
 // With the pairwise decoder a block farther than R from every solid and wall has the centre-of-mass

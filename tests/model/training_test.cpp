@@ -546,9 +546,18 @@ TEST(Checkpoint, PairwiseForcesRoundTripWithTheirGravity) {
   EXPECT_NE(back.gnn().config().out_offset[2], 0.0);
   EXPECT_EQ(back.params().values(), m.params().values());
   EXPECT_EQ(back.config().features.nearness_onset, 0.0);  // not written when 0
+  EXPECT_FALSE(back.config().features.contact_normals);
   config.features.nearness_onset = 0.5;
+  config.features.contact_normals = true;
+  config.gnn.node_in = FeatureBuilder(config.features).node_dim();
   save_checkpoint(file, Model<float>(config));
-  EXPECT_EQ(load_model(file).config().features.nearness_onset, 0.5);
+  const Model<float> contact = load_model(file);
+  EXPECT_EQ(contact.config().features.nearness_onset, 0.5);
+  EXPECT_TRUE(contact.config().features.contact_normals);
+  EXPECT_EQ(contact.gnn().config().contact_column, FeatureBuilder(config.features).layout().contact);
+  EXPECT_EQ(contact.gnn().config().gate_column, -1);
+  config.features.contact_normals = false;
+  config.gnn.node_in = FeatureBuilder(config.features).node_dim();
   // A config that sets the derived fields itself is refused.
   ModelConfig bad = config;
   bad.gnn.gate_column = 0;
