@@ -130,15 +130,21 @@ void add_fit_sdf_command(CLI::App& app) {
                         {"size_m", a->size},         {"normal_weight", a->s.w_normal},
                         {"eikonal_weight", a->s.w_eikonal}};
     write_file_atomic(dir / "fit_report.json", j.dump(2) + "\n");
+    // Every setting on the command line, so the report's command reproduces the fit whatever the defaults.
+    const std::string command = fmt::format(
+        "surfsup fit-sdf {} -o {}{} --width {} --depth {} --steps {} --batch {} --omega {} --seed {} --normal-weight {} "
+        "--eikonal-weight {}",
+        a->mesh, out.string(), a->size > 0 ? fmt::format(" --size {}", a->size) : "", a->s.width, a->s.depth,
+        a->s.steps, a->s.batch, a->s.first_omega, a->s.seed, a->s.w_normal, a->s.w_eikonal);
     const std::string md = fmt::format(
-        "# Neural SDF fit: {}\n\n`surfsup fit-sdf {} -o {}{}` ({} x {} SIREN, omega {}, {} steps, {:.0f} s).\n\n"
+        "# Neural SDF fit: {}\n\n`{}` ({} x {} SIREN, omega {}, {} steps, {:.0f} s).\n\n"
         "Mesh: {} vertices, {} faces, {} (sign of the targets from {}).\n\n"
         "| within {:.0f} cm of the surface ({} held-out points) | |\n|---|---|\n"
         "| mean abs(F - d_mesh) | {:.3f} mm |\n| 95th percentile | {:.3f} mm |\n"
         "| mean abs(abs(grad F) - 1) | {:.4f} |\n| largest | {:.4f} |\n"
         "| on the surface: mean angle between grad F and the mesh normal | {:.2f} deg |\n| 95th percentile | {:.2f} deg |\n\n"
         "![fitted](fitted.png)\n\n`fitted.stl`: marching cubes of the fit (128 cells along the box).\n",
-        a->mesh, a->mesh, out.string(), a->size > 0 ? fmt::format(" --size {}", a->size) : "", a->s.depth, a->s.width,
+        a->mesh, command, a->s.depth, a->s.width,
         a->s.first_omega, fit.steps_done(), seconds, mesh.vertices.rows(), mesh.faces.rows(), r.closed ? "closed" : "open",
         r.closed ? "angle-weighted pseudo-normals" : "generalised winding numbers", 100 * r.band, r.points,
         1e3 * r.mean_abs_error, 1e3 * r.p95_abs_error, r.mean_grad_norm_error, r.max_grad_norm_error, r.mean_normal_deg,

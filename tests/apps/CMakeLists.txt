@@ -143,6 +143,11 @@ add_test(NAME cli.fit_sdf
                  --batch 256 --omega 10)
 set_tests_properties(cli.fit_sdf PROPERTIES LABELS fast FIXTURES_REQUIRED "funnel_mesh;fit_sdf_clean" FIXTURES_SETUP fit_sdf
                      PASS_REGULAR_EXPRESSION "closed: sign from pseudo-normals.*funnel_sdf.h5: 2 x 16 SIREN after 60 steps .*mean \\|F - d\\| [0-9.]+ mm within 5 cm.*report in .*funnel_sdf_report/fit_report.md")
+# The report's command names every setting, so that it reproduces the fit.
+add_test(NAME cli.fit_sdf_report_command
+         COMMAND grep -F -- "funnel_sdf.h5 --width 16 --depth 2 --steps 60 --batch 256 --omega 10 --seed 1 --normal-weight 0.05 --eikonal-weight 0.05`"
+                 ${cli_out}/funnel_sdf_report/fit_report.md)
+set_tests_properties(cli.fit_sdf_report_command PROPERTIES LABELS fast FIXTURES_REQUIRED fit_sdf)
 add_test(NAME cli.fit_sdf_resume
          COMMAND surfsup fit-sdf ${cli_out}/funnel.ply -o ${cli_out}/funnel_sdf.h5 --width 16 --depth 2 --steps 80
                  --batch 256 --omega 10 --resume)
