@@ -34,26 +34,27 @@ execute_process(COMMAND ${EXE} fit-sdf ${OUT}/flat.obj -o ${OUT}/flat_sdf.h5 RES
 if(NOT rc EQUAL 1 OR NOT err MATCHES "flat.obj: .*no face of positive area")
   message(FATAL_ERROR "fit-sdf on a flat mesh: exit code ${rc}, message: ${err}")
 endif()
-# A training recipe: rollout_steps out of range, and with the one-step-only inward weighting, are
-# refused at their key before any data is read.
+# A recipe with these [model] and [training] lines must be refused at its key, before any data is
+# read, with a message matching `expect` (a "|" separates the lines from it in `bad`).
+function(expect_bad_recipe bad section)
+  string(REPLACE "|" ";" parts "${bad}")
+  list(GET parts 0 line)
+  list(GET parts 1 expect)
+  set(model_line "")
+  set(training_line "")
+  set(${section}_line "${line}")
+  file(WRITE ${OUT}/bad_recipe.toml "[data]\ndataset = \"${OUT}/no_such_data\"\n[model]\nkind = \"surfsup\"\nradius = 0.09\n${model_line}\n[training]\nsteps = 10\n${training_line}\n[output]\ncheckpoint = \"${OUT}/bad_recipe.h5\"\n")
+  execute_process(COMMAND ${EXE} train ${OUT}/bad_recipe.toml RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+  if(NOT rc EQUAL 1 OR NOT err MATCHES "bad_recipe.toml:[0-9]+:[0-9]+: .*${expect}")
+    message(FATAL_ERROR "train with '${line}': exit code ${rc}, message: ${err}")
+  endif()
+endfunction()
+# rollout_steps out of range, and with the one-step-only inward weighting.
 foreach(bad "rollout_steps = 0|rollout_steps: value 0 is outside" "rollout_steps = 3\ninward_lambda = 2.0|rollout_steps: inward_lambda works with the one-step loss only")
-  string(REPLACE "|" ";" parts "${bad}")
-  list(GET parts 0 line)
-  list(GET parts 1 expect)
-  file(WRITE ${OUT}/bad_recipe.toml "[data]\ndataset = \"${OUT}/no_such_data\"\n[model]\nkind = \"surfsup\"\nradius = 0.09\n[training]\nsteps = 10\n${line}\n[output]\ncheckpoint = \"${OUT}/bad_recipe.h5\"\n")
-  execute_process(COMMAND ${EXE} train ${OUT}/bad_recipe.toml RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
-  if(NOT rc EQUAL 1 OR NOT err MATCHES "bad_recipe.toml:[0-9]+:[0-9]+: .*${expect}")
-    message(FATAL_ERROR "train with '${line}': exit code ${rc}, message: ${err}")
-  endif()
+  expect_bad_recipe("${bad}" training)
 endforeach()
-# The model's nearness onset: out of range, and without a model that uses the nearness.
-foreach(bad "relative_velocities = true\nnearness_onset = 1.0|nearness_onset: value 1 is outside" "nearness_onset = 0.5|nearness_onset: the nearness is used only with relative_velocities or pairwise_forces")
-  string(REPLACE "|" ";" parts "${bad}")
-  list(GET parts 0 line)
-  list(GET parts 1 expect)
-  file(WRITE ${OUT}/bad_recipe.toml "[data]\ndataset = \"${OUT}/no_such_data\"\n[model]\nkind = \"surfsup\"\nradius = 0.09\n${line}\n[training]\nsteps = 10\n[output]\ncheckpoint = \"${OUT}/bad_recipe.h5\"\n")
-  execute_process(COMMAND ${EXE} train ${OUT}/bad_recipe.toml RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
-  if(NOT rc EQUAL 1 OR NOT err MATCHES "bad_recipe.toml:[0-9]+:[0-9]+: .*${expect}")
-    message(FATAL_ERROR "train with '${line}': exit code ${rc}, message: ${err}")
-  endif()
+# The model's nearness onset out of range or without a model that uses the nearness, and the
+# contact normals without the pairwise decoder.
+foreach(bad "relative_velocities = true\nnearness_onset = 1.0|nearness_onset: value 1 is outside" "nearness_onset = 0.5|nearness_onset: the nearness is used only with relative_velocities or pairwise_forces" "contact_normals = true|contact_normals: contact_normals needs pairwise_forces = true")
+  expect_bad_recipe("${bad}" model)
 endforeach()

@@ -157,6 +157,37 @@ struct NetworkCase {
   }
 };
 
+// The first seed from 20 whose ReLU inputs all stay 1e-3 from their kink, so that central
+// differences at the default steps (1e-4, the stencil reaching 2e-4) do not cross one.
+std::uint64_t seed_away_from_kinks(bool envelope, bool pairwise = false, bool contact = false) {
+  std::uint64_t seed = 20;
+  while (seed < 200) {
+    const NetworkCase probe(seed, 16, 6, envelope, pairwise, contact);
+    if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
+    ++seed;
+  }
+  return seed;
+}
+
+// The pairwise network's gradients against central differences (tolerance 1e-5), except the pair
+// decoder's biases: a shift of its output bias adds the same vector to phi on both edges of every
+// pair, which cancels exactly, and where an edge's ReLUs are on or off as its reverse's the hidden
+// biases cancel too; their gradients are zero or rounding-sized, so they are left out here.
+// Returns those biases' slice names.
+std::vector<std::string> expect_pairwise_vjp_matches_fd(const NetworkCase& c) {
+  std::vector<std::string> biases;
+  for (int k = 0; k < c.gnn.pair_decoder()->num_layers(); ++k) biases.push_back(fmt::format("pair_decoder/linear_{}/b", k));
+  ad::test::expect_vjp_matches_fd(
+      c.at,
+      [&](const ParamBuffer<double>& p) {
+        GnnWorkspace<double> w;
+        return ad::test::flat(c.forward(p, w, ForwardMode::kInference));
+      },
+      [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); }, {}, 1e-5,
+      biases);
+  return biases;
+}
+
 TEST(Gnn, SplitFirstEdgeLayerEqualsConcatenatedForm) {
   const NetworkCase c(21, 40);
   GnnWorkspace<double> ws;
@@ -187,13 +218,7 @@ TEST(Gnn, EnvelopedAggregationEqualsTheUnfusedFormAndItsGradientsMatchFiniteDiff
   // The envelope weighs each message by u(|d| / R) in the sum by receiver: the fused tiles agree
   // with the op-by-op network, and the gradients (through u into the edge features' |d| column
   // too) match central differences.
-  // The first seed whose ReLU inputs all stay 1e-3 from their kink (as the plain test's seed 20).
-  std::uint64_t seed = 20;
-  while (seed < 200) {
-    const NetworkCase probe(seed, 16, 6, true);
-    if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
-    ++seed;
-  }
+  const std::uint64_t seed = seed_away_from_kinks(true);
   const NetworkCase c(seed, 16, 6, true);
   GnnWorkspace<double> ws;
   const Mat<double> out = c.forward(c.at, ws, ForwardMode::kInference);
@@ -222,26 +247,15 @@ TEST(Gnn, EnvelopedAggregationEqualsTheUnfusedFormAndItsGradientsMatchFiniteDiff
 TEST(Gnn, PairwiseDecoderGradientsMatchFiniteDifferencesAndItsPairTermsCancel) {
   for (const bool envelope : {false, true}) {
     SCOPED_TRACE(envelope ? "envelope" : "plain sums");
-    std::uint64_t seed = 20;
-    while (seed < 200) {
-      const NetworkCase probe(seed, 16, 6, envelope, true);
-      if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
-      ++seed;
-    }
-    NetworkCase c(seed, 16, 6, envelope, true);
+    NetworkCase c(seed_away_from_kinks(envelope, true), 16, 6, envelope, true);
     ASSERT_NE(c.gnn.pair_decoder(), nullptr);
-    // The pair decoder's biases: a shift of its output bias adds the same vector to phi on both
-    // edges of every pair, which cancels exactly, and where an edge's ReLUs are on or off as its
-    // reverse's the hidden biases cancel too; their gradients are zero or rounding-sized, so they
-    // are checked below, not by relative error.
-    std::vector<std::string> biases;
-    for (int k = 0; k < c.gnn.pair_decoder()->num_layers(); ++k) biases.push_back(fmt::format("pair_decoder/linear_{}/b", k));
+    // The pair decoder's biases are checked below, not by relative error.
+    const std::vector<std::string> biases = expect_pairwise_vjp_matches_fd(c);
     const auto f = [&](const ParamBuffer<double>& p) {
       GnnWorkspace<double> w;
       return ad::test::flat(c.forward(p, w, ForwardMode::kInference));
     };
     const auto vjp = [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); };
-    ad::test::expect_vjp_matches_fd(c.at, f, vjp, {}, 1e-5, biases);
     {
       ParamBuffer<double> shifted = c.at;
       shifted.view(biases.back()).array() += 1.0;
@@ -267,22 +281,9 @@ TEST(Gnn, PairwiseDecoderGradientsMatchFiniteDifferencesAndItsPairTermsCancel) {
 // enter the node term and the encoder) match central differences, and with every contact matrix
 // zero the outputs' mean is the offset whatever the weights.
 TEST(Gnn, ContactGateGradientsMatchFiniteDifferencesAndAZeroContactShutsTheNodeTerm) {
-  std::uint64_t seed = 20;
-  while (seed < 200) {
-    const NetworkCase probe(seed, 16, 6, true, true, true);
-    if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
-    ++seed;
-  }
-  NetworkCase c(seed, 16, 6, true, true, true);
+  NetworkCase c(seed_away_from_kinks(true, true, true), 16, 6, true, true, true);
   ASSERT_GE(c.fb.node_dim(), 6);
-  std::vector<std::string> biases;
-  for (int k = 0; k < c.gnn.pair_decoder()->num_layers(); ++k) biases.push_back(fmt::format("pair_decoder/linear_{}/b", k));
-  const auto f = [&](const ParamBuffer<double>& p) {
-    GnnWorkspace<double> w;
-    return ad::test::flat(c.forward(p, w, ForwardMode::kInference));
-  };
-  const auto vjp = [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) { c.vjp(p, w, g); };
-  ad::test::expect_vjp_matches_fd(c.at, f, vjp, {}, 1e-5, biases);
+  expect_pairwise_vjp_matches_fd(c);
   GnnWorkspace<double> wi, wt;
   EXPECT_LT(ad::test::max_rel_diff(c.forward(c.at, wi, ForwardMode::kInference), c.forward(c.at, wt, ForwardMode::kTraining)),
             1e-13);
