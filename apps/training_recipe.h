@@ -22,6 +22,9 @@
 //   edge_envelope = false              # messages weighted by a smooth cutoff of |d| / R (model/envelope.h)
 //   pairwise_forces = false            # the pairwise decoder: antisymmetric pair forces plus gravity,
 //                                      #   the node's own term gated by its nearness (model/gnn.h)
+//   contact_normals = false            # pairwise: the node's own term only along the normals of the
+//                                      #   walls and the solid within R (model/features.h, model/gnn.h)
+//   nearness_onset = 0.0               # the nearness is 1 up to this fraction of R (model/features.h)
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]
 //   steps = 60000                      # optimiser steps in all (a resumed run continues to it)

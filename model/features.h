@@ -19,7 +19,8 @@
 //                                 are the constant (1, 0, 0, 0) beyond R of the surface
 //   baseline:   types 2           one-hot particle type (fluid, surface)
 //   nearness    1 (nearness_feature) w below: 1 at a solid or wall, 0 from R on (the pairwise
-//                                 decoder's gate on the node decoder, model/gnn.h)
+//                                 decoder's gate on the node decoder, model/gnn.h, unless the
+//                                 contact block gates it; an input feature either way)
 //   contact     6 (contact_normals) the symmetric 3 x 3 matrix
 //                                 C = sum over the walls k of t_a(x_k) n_k n_k^T + t_a(F / R) grad F grad F^T
 //                                 (t_a the nearness ramp below, n_k the wall's axis, the SDF term in

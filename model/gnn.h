@@ -193,7 +193,8 @@ class Gnn {
                const Graph& graph, GnnWorkspace<T>& ws, ad::MatRef<T> out,
                ForwardMode mode = ForwardMode::kInference) const;
 
-  // (pairwise_decoder: also adds into dL/d(node_feats) column gate_column.)
+  // (pairwise_decoder: also adds into dL/d(node_feats) column gate_column, or the 6 columns from
+  // contact_column.)
   // After a kTraining forward with these node_feats and edge_feats: given dL_dout (N x out_dim),
   // adds dL/dparams into dL_dparams (params' layout) and dL/d(node_feats), dL/d(edge_feats) into
   // the two matrices (with edge_envelope, dL/d(edge_feats) includes the envelope's dependence on

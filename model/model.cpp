@@ -27,7 +27,7 @@ void ModelConfig::validate() const {
     fail("model config: particle_radius = {} must be positive", particle_radius);
   }
   if (gnn.pairwise_decoder && !features.nearness_feature)
-    fail("model config: the pairwise decoder gates the node decoder by the nearness feature, which is off");
+    fail("model config: the pairwise decoder needs the nearness feature (its gate, or with contact_normals an input), which is off");
   if (gnn.gate_column >= 0 || gnn.out_offset != std::array<double, 3>{0.0, 0.0, 0.0} || gnn.contact_column >= 0 ||
       gnn.out_scale != std::array<double, 3>{1.0, 1.0, 1.0})
     fail("model config: gnn.gate_column, contact_column, out_offset and out_scale are derived (leave them unset)");
