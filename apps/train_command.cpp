@@ -131,16 +131,14 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     if (!same_structure(init.model.config(), net.config()))
       fail("{}: initial_weights {} hold a model that differs from what the recipe and dataset {} give",
            recipe_path.string(), r.initial_weights.string(), index.dir.string());
-    if (init.model.config().features.nearness_onset == config.features.nearness_onset) {
-      net = init.model;
-    } else {
-      model::ModelConfig tuned = init.model.config();
-      tuned.features.nearness_onset = config.features.nearness_onset;
+    // Its config and weights, with the recipe's nearness onset (the one setting a fine-tune may change).
+    model::ModelConfig tuned = init.model.config();
+    tuned.features.nearness_onset = config.features.nearness_onset;
+    if (tuned.features.nearness_onset != init.model.config().features.nearness_onset)
       fmt::print("fine-tuning with nearness_onset {} (initial_weights were trained with {})\n",
                  tuned.features.nearness_onset, init.model.config().features.nearness_onset);
-      net = model::Model<float>(tuned);
-      net.params() = init.model.params();
-    }
+    net = model::Model<float>(tuned);
+    net.params() = init.model.params();
     state.recipe = r.text;
   } else {
     net.init(r.settings.seed);

@@ -30,94 +30,90 @@ double taper(double x) {
 }
 double taper_slope(double x) { return x > 0 && x < 1 ? -6.0 * x * (1.0 - x) : 0.0; }
 
-// FeatureConfig::relative_velocities: a node's nearness to a solid, w = 1 - (1 - e_s) P with
-// e_s = t_a(F / R) (SURFSUP) and P = prod over the six walls of (1 - t_a(x_j)), x_j the wall
-// distances / R, t_a the ramp below (a = nearness_onset), and its derivatives dw/dF and dw/dp (the
-// current position, through the walls).
-struct Nearness {
-  double w = 0, dw_dF = 0;
-  Eigen::Vector3d dw_dp = Eigen::Vector3d::Zero();
-};
-
 // The nearness ramp of one solid or wall at x = distance / R: 1 up to the onset a, then the taper
 // stretched over [a, 1] (C1 at a and at 1), and d/dx.
 double ramp(double x, double a) { return x <= a ? 1.0 : taper((x - a) / (1 - a)); }
 double ramp_slope(double x, double a) { return x <= a ? 0.0 : taper_slope((x - a) / (1 - a)) / (1 - a); }
 
-Nearness nearness(const FeatureConfig& c, const Eigen::RowVector3d& p, const double* F) {
-  const double inv_r = 1 / c.radius, a = c.nearness_onset;
-  double es = 0, des_dF = 0;
-  if (F) {
-    es = ramp(*F * inv_r, a);
-    des_dF = ramp_slope(*F * inv_r, a) * inv_r;
-  }
-  double q[6] = {1, 1, 1, 1, 1, 1}, dq_dp[6] = {0, 0, 0, 0, 0, 0};  // walls: lower x, y, z, upper x, y, z
-  if (c.wall_features) {
-    for (int d = 0; d < 3; ++d) {
-      const double lower = (p[d] - c.container_lo[d]) * inv_r, upper = (c.container_hi[d] - p[d]) * inv_r;
-      q[d] = 1 - ramp(lower, a);
-      dq_dp[d] = -ramp_slope(lower, a) * inv_r;
-      q[3 + d] = 1 - ramp(upper, a);
-      dq_dp[3 + d] = ramp_slope(upper, a) * inv_r;
-    }
-  }
-  double P = 1;
-  for (double v : q) P *= v;
-  Nearness n;
-  n.w = 1 - (1 - es) * P;
-  n.dw_dF = P * des_dF;
-  for (int j = 0; j < 6; ++j) {
-    if (dq_dp[j] == 0) continue;
-    double others = 1;
-    for (int i = 0; i < 6; ++i)
-      if (i != j) others *= q[i];
-    n.dw_dp[j % 3] += -(1 - es) * others * dq_dp[j];
-  }
-  return n;
-}
-
-// FeatureConfig::contact_normals: C = diag(c_x, c_y, c_z) + e_s g g^T with c_d = t_a(lower_d) +
-// t_a(upper_d) (the two walls of axis d, with wall_features) and e_s = t_a(F / R) (SURFSUP), g = grad F.
-struct Contact {
-  double c[3] = {0, 0, 0}, dc_dp[3] = {0, 0, 0};  // the walls' diagonal and d c_d / d p_d
+// A node's ramps t_a, once per node for the nearness and the contact block: the six walls (lower
+// x, y, z, upper x, y, z; t = 0 without wall_features) at x_j = wall distance / R, with dt/dx_j, and
+// the SDF's e_s = t_a(F / R) with de_s/dF (0 without F).
+struct Ramps {
+  double t[6] = {0, 0, 0, 0, 0, 0}, slope[6] = {0, 0, 0, 0, 0, 0};
   double es = 0, des_dF = 0;
 };
 
-Contact contact(const FeatureConfig& c, const Eigen::RowVector3d& p, const double* F) {
+Ramps ramps(const FeatureConfig& c, const Eigen::RowVector3d& p, const double* F) {
   const double inv_r = 1 / c.radius, a = c.nearness_onset;
-  Contact k;
+  Ramps r;
+  if (F) {
+    r.es = ramp(*F * inv_r, a);
+    r.des_dF = ramp_slope(*F * inv_r, a) * inv_r;
+  }
   if (c.wall_features) {
     // One call per axis, not a loop over d: GCC 12's loop vectorizer with -march=native (AVX-512)
-    // turned this loop into code whose d = 0 slope came out NaN where one of the two walls was
-    // beyond R (x > 1) and the other within the onset (x <= a); -O2, -fno-tree-vectorize or no
-    // -march=native computed 0 (Features.ContactNormalsVjpMatchesFiniteDifferences caught it).
+    // turned such a loop (in the contact block's first version) into code whose d = 0 slope came out
+    // NaN where one of the two walls was beyond R (x > 1) and the other within the onset (x <= a);
+    // -O2, -fno-tree-vectorize or no -march=native computed 0
+    // (Features.ContactNormalsVjpMatchesFiniteDifferences caught it).
     const auto axis = [&](int d) {
       const double lower = (p[d] - c.container_lo[d]) * inv_r, upper = (c.container_hi[d] - p[d]) * inv_r;
-      k.c[d] = ramp(lower, a) + ramp(upper, a);
-      k.dc_dp[d] = (ramp_slope(lower, a) - ramp_slope(upper, a)) * inv_r;
+      r.t[d] = ramp(lower, a);
+      r.slope[d] = ramp_slope(lower, a);
+      r.t[3 + d] = ramp(upper, a);
+      r.slope[3 + d] = ramp_slope(upper, a);
     };
     axis(0);
     axis(1);
     axis(2);
   }
-  if (F) {
-    k.es = ramp(*F * inv_r, a);
-    k.des_dF = ramp_slope(*F * inv_r, a) * inv_r;
-  }
-  return k;
+  return r;
 }
 
-// The 6 stored entries of C (Cxx, Cyy, Czz, Cxy, Cxz, Cyz); g may be null (no SDF).
-Eigen::Matrix<double, 6, 1> contact_entries(const Contact& k, const double* g) {
+// FeatureConfig::relative_velocities: a node's nearness to a solid, w = 1 - (1 - e_s) P with
+// P = prod over the six walls of (1 - t_j), and its derivatives dw/dF and dw/dp (the current
+// position, through the walls).
+struct Nearness {
+  double w = 0, dw_dF = 0;
+  Eigen::Vector3d dw_dp = Eigen::Vector3d::Zero();
+};
+
+Nearness nearness(const FeatureConfig& c, const Ramps& r) {
+  const double inv_r = 1 / c.radius;
+  double q[6], dq_dp[6];  // walls: lower x, y, z, upper x, y, z
+  for (int d = 0; d < 3; ++d) {
+    q[d] = 1 - r.t[d];
+    dq_dp[d] = -r.slope[d] * inv_r;
+    q[3 + d] = 1 - r.t[3 + d];
+    dq_dp[3 + d] = r.slope[3 + d] * inv_r;
+  }
+  double P = 1;
+  for (double v : q) P *= v;
+  Nearness n;
+  n.w = 1 - (1 - r.es) * P;
+  n.dw_dF = P * r.des_dF;
+  for (int j = 0; j < 6; ++j) {
+    if (dq_dp[j] == 0) continue;
+    double others = 1;
+    for (int i = 0; i < 6; ++i)
+      if (i != j) others *= q[i];
+    n.dw_dp[j % 3] += -(1 - r.es) * others * dq_dp[j];
+  }
+  return n;
+}
+
+// FeatureConfig::contact_normals: C = diag(c_x, c_y, c_z) + e_s g g^T with c_d = t_d + t_(3+d) (the
+// two walls of axis d) and g = grad F (null: no SDF). The 6 stored entries Cxx, Cyy, Czz, Cxy, Cxz, Cyz.
+Eigen::Matrix<double, 6, 1> contact_entries(const Ramps& r, const double* g) {
   Eigen::Matrix<double, 6, 1> e;
-  e << k.c[0], k.c[1], k.c[2], 0, 0, 0;
+  e << r.t[0] + r.t[3], r.t[1] + r.t[4], r.t[2] + r.t[5], 0, 0, 0;
   if (g) {
-    e[0] += k.es * g[0] * g[0];
-    e[1] += k.es * g[1] * g[1];
-    e[2] += k.es * g[2] * g[2];
-    e[3] = k.es * g[0] * g[1];
-    e[4] = k.es * g[0] * g[2];
-    e[5] = k.es * g[1] * g[2];
+    e[0] += r.es * g[0] * g[0];
+    e[1] += r.es * g[1] * g[1];
+    e[2] += r.es * g[2] * g[2];
+    e[3] = r.es * g[0] * g[1];
+    e[4] = r.es * g[0] * g[2];
+    e[5] = r.es * g[1] * g[2];
   }
   return e;
 }
@@ -230,9 +226,11 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
 #pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
   for (Index i = 0; i < n; ++i) {
     auto row = node.row(i);
-    const double w = config_.relative_velocities || config_.nearness_feature
-                         ? nearness(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr).w
-                         : 1.0;
+    const bool uses_nearness = config_.relative_velocities || config_.nearness_feature;
+    const Ramps r = uses_nearness || layout_.contact >= 0
+                        ? ramps(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr)
+                        : Ramps{};
+    const double w = uses_nearness ? nearness(config_, r).w : 1.0;
     if (layout_.nearness >= 0) row(layout_.nearness) = static_cast<T>(w);
     for (int k = 0; k < config_.num_velocities; ++k) {
       const auto uk = static_cast<std::size_t>(k);
@@ -269,9 +267,8 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
     }
     if (layout_.contact >= 0) {
       const bool sdf = layout_.sdf >= 0;
-      const Contact k = contact(config_, p.row(i), sdf ? &(*in.sdf_values)[i] : nullptr);
       const Eigen::RowVector3d grad = sdf ? Eigen::RowVector3d(in.sdf_gradients->row(i)) : Eigen::RowVector3d::Zero();
-      row.template segment<6>(layout_.contact) = contact_entries(k, sdf ? grad.data() : nullptr).template cast<T>().transpose();
+      row.template segment<6>(layout_.contact) = contact_entries(r, sdf ? grad.data() : nullptr).template cast<T>().transpose();
     }
   }
 
@@ -339,7 +336,10 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
     Nearness near;
     double dL_dw = 0;
     const bool uses_nearness = config_.relative_velocities || config_.nearness_feature;
-    if (uses_nearness) near = nearness(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr);
+    const Ramps r = uses_nearness || layout_.contact >= 0
+                        ? ramps(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr)
+                        : Ramps{};
+    if (uses_nearness) near = nearness(config_, r);
     if (config_.relative_velocities) {
       for (int k = 0; k < config_.num_velocities; ++k) {
         const auto uk = static_cast<std::size_t>(k);
@@ -388,21 +388,19 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
       if (out.sdf_gradients) out.sdf_gradients->row(i) += (config_.sdf_gradient_taper ? taper(f) : 1.0) * g_grad;
     }
     if (layout_.contact >= 0) {
-      // A = dL/d(Cxx, Cyy, Czz, Cxy, Cxz, Cyz); C = diag(c) + e_s g g^T.
+      // A = dL/d(Cxx, Cyy, Czz, Cxy, Cxz, Cyz); C = diag(c) + e_s g g^T, dc_d/dp_d = (t'_d - t'_(3+d)) / R.
       const auto A = g.template segment<6>(layout_.contact);
-      const bool sdf = layout_.sdf >= 0;
-      const Contact k = contact(config_, p.row(i), sdf ? &(*in.sdf_values)[i] : nullptr);
       if (want_history)
-        for (int d = 0; d < 3; ++d) out.history[last](i, d) += A[d] * k.dc_dp[d];
+        for (int d = 0; d < 3; ++d) out.history[last](i, d) += A[d] * ((r.slope[d] - r.slope[3 + d]) * inv_r);
       if (want_sdf) {
         const Eigen::RowVector3d gr = in.sdf_gradients->row(i);
         if (out.sdf_values) {
           const double quad = A[0] * gr[0] * gr[0] + A[1] * gr[1] * gr[1] + A[2] * gr[2] * gr[2] + A[3] * gr[0] * gr[1] +
                               A[4] * gr[0] * gr[2] + A[5] * gr[1] * gr[2];
-          (*out.sdf_values)[i] += k.des_dF * quad;
+          (*out.sdf_values)[i] += r.des_dF * quad;
         }
         if (out.sdf_gradients) {
-          out.sdf_gradients->row(i) += k.es * Eigen::RowVector3d(2 * A[0] * gr[0] + A[3] * gr[1] + A[4] * gr[2],
+          out.sdf_gradients->row(i) += r.es * Eigen::RowVector3d(2 * A[0] * gr[0] + A[3] * gr[1] + A[4] * gr[2],
                                                                   2 * A[1] * gr[1] + A[3] * gr[0] + A[5] * gr[2],
                                                                   2 * A[2] * gr[2] + A[4] * gr[0] + A[5] * gr[1]);
         }
