@@ -23,7 +23,7 @@ Recipe parse_recipe(const fs::path& path) {
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
                 "sdf_gradient_taper", "smooth_clip", "history_accelerations", "relative_velocities", "edge_envelope", "pairwise_forces",
-                "nearness_onset", "contact_normals", "surface_particles"});
+                "nearness_onset", "contact_normals", "contact_head", "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
   } catch (const Error& e) {
@@ -42,6 +42,10 @@ Recipe parse_recipe(const fs::path& path) {
   r.features.nearness_feature = pairwise;
   r.features.contact_normals = m.boolean_or("contact_normals", false);
   if (r.features.contact_normals && !pairwise) m.fail_at("contact_normals", "contact_normals needs pairwise_forces = true");
+  r.features.contact_head = m.boolean_or("contact_head", false);
+  if (r.features.contact_head && !pairwise) m.fail_at("contact_head", "contact_head needs pairwise_forces = true");
+  if (r.features.contact_head && r.features.contact_normals)
+    m.fail_at("contact_head", "contact_head and contact_normals both define the node's own term; set one");
   if (m.has("nearness_onset")) {
     if (!r.features.relative_velocities && !pairwise)
       m.fail_at("nearness_onset", "the nearness is used only with relative_velocities or pairwise_forces");

@@ -24,6 +24,8 @@
 //                                      #   the node's own term gated by its nearness (model/gnn.h)
 //   contact_normals = false            # pairwise: the node's own term only along the normals of the
 //                                      #   walls and the solid within R (model/features.h, model/gnn.h)
+//   contact_head = false               # pairwise: the node's own term from one learned scalar per wall
+//                                      #   or surface within R, along its normal (model/gnn.h)
 //   nearness_onset = 0.0               # the nearness is 1 up to this fraction of R (model/features.h)
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]

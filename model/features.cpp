@@ -118,6 +118,14 @@ Eigen::Matrix<double, 6, 1> contact_entries(const Ramps& r, const double* g) {
   return e;
 }
 
+// The contact slots' wall normal into the fluid: +e_d at the lower wall of axis d (j = d), -e_d
+// at the upper one (j = 3 + d).
+Eigen::RowVector3d wall_normal(int j) {
+  Eigen::RowVector3d n = Eigen::RowVector3d::Zero();
+  n[j % 3] = j < 3 ? 1.0 : -1.0;
+  return n;
+}
+
 }  // namespace
 
 std::string_view to_string(FeatureMode mode) {
@@ -144,6 +152,9 @@ void FeatureConfig::validate() const {
     fail("FeatureConfig: history_accelerations needs num_velocities >= 2 (got {})", num_velocities);
   if (history_accelerations && (!acc_scale.allFinite() || (acc_scale.array() <= 0).any()))
     fail("FeatureConfig: acc_scale ({}, {}, {}) must be positive and finite", acc_scale[0], acc_scale[1], acc_scale[2]);
+  if (contact_head && contact_normals) fail("FeatureConfig: contact_head and contact_normals both define the node term; set one");
+  if (contact_head && mode == FeatureMode::kGnsBaseline && !wall_features)
+    fail("FeatureConfig: contact_head in the GNS baseline mode needs wall_features (its only contacts are the walls)");
   if (!vel_mean.allFinite()) fail("FeatureConfig: vel_mean must be finite");
   if (!vel_std.allFinite() || (vel_std.array() <= 0).any()) {
     fail("FeatureConfig: vel_std ({}, {}, {}) must be positive and finite", vel_std[0], vel_std[1], vel_std[2]);
@@ -177,6 +188,11 @@ FeatureBuilder::FeatureBuilder(const FeatureConfig& config) : config_(config) {
   if (config_.contact_normals) {
     layout_.contact = col;
     col += 6;
+  }
+  if (config_.contact_head) {
+    layout_.contact_slots = col;
+    layout_.num_contact_slots = (config_.wall_features ? 6 : 0) + (config_.mode == FeatureMode::kSurfsup ? 1 : 0);
+    col += kContactSlotWidth * layout_.num_contact_slots;
   }
   layout_.dim = col;
   edge_dim_ = kEdgeFeatureDim + (config_.relative_velocities ? 3 * config_.num_velocities : 0);
@@ -222,12 +238,13 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
   const Eigen::Array3d inv_std = config_.vel_std.array().inverse();
   const Eigen::Array3d mean = config_.vel_mean.array();
   const Eigen::Array3d inv_acc = config_.acc_scale.array().inverse();
+  const double inv_speed = 1 / config_.vel_std.mean();
 
 #pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
   for (Index i = 0; i < n; ++i) {
     auto row = node.row(i);
     const bool uses_nearness = config_.relative_velocities || config_.nearness_feature;
-    const Ramps r = uses_nearness || layout_.contact >= 0
+    const Ramps r = uses_nearness || layout_.contact >= 0 || layout_.contact_slots >= 0
                         ? ramps(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr)
                         : Ramps{};
     const double w = uses_nearness ? nearness(config_, r).w : 1.0;
@@ -269,6 +286,19 @@ void FeatureBuilder::forward(const FeatureInputs& in, const Graph& graph, ad::Ma
       const bool sdf = layout_.sdf >= 0;
       const Eigen::RowVector3d grad = sdf ? Eigen::RowVector3d(in.sdf_gradients->row(i)) : Eigen::RowVector3d::Zero();
       row.template segment<6>(layout_.contact) = contact_entries(r, sdf ? grad.data() : nullptr).template cast<T>().transpose();
+    }
+    if (layout_.contact_slots >= 0) {
+      const Eigen::RowVector3d v = in.history.back().row(i) - in.history[in.history.size() - 2].row(i);
+      Index col = layout_.contact_slots;
+      const auto slot = [&](double t, const Eigen::RowVector3d& normal) {
+        row(col) = static_cast<T>(t);
+        row.template segment<3>(col + 1) = normal.cast<T>();
+        row(col + 4) = static_cast<T>(v.dot(normal) * inv_speed);
+        col += kContactSlotWidth;
+      };
+      if (config_.wall_features)
+        for (int j = 0; j < 6; ++j) slot(r.t[j], wall_normal(j));
+      if (layout_.sdf >= 0) slot(r.es, in.sdf_gradients->row(i));
     }
   }
 
@@ -327,6 +357,7 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
   const auto clip_slope = config_.smooth_clip ? smooth_clip_unit_slope : clip_unit_slope;
   const Eigen::RowVector3d inv_std = config_.vel_std.cwiseInverse().transpose();
   const Eigen::RowVector3d inv_acc = config_.acc_scale.cwiseInverse().transpose();
+  const double inv_speed = 1 / config_.vel_std.mean();
   const std::size_t last = in.history.size() - 1;
 
 #pragma omp parallel for schedule(static) if (n >= kParallelMinNodes)
@@ -336,7 +367,7 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
     Nearness near;
     double dL_dw = 0;
     const bool uses_nearness = config_.relative_velocities || config_.nearness_feature;
-    const Ramps r = uses_nearness || layout_.contact >= 0
+    const Ramps r = uses_nearness || layout_.contact >= 0 || layout_.contact_slots >= 0
                         ? ramps(config_, p.row(i), layout_.sdf >= 0 ? &(*in.sdf_values)[i] : nullptr)
                         : Ramps{};
     if (uses_nearness) near = nearness(config_, r);
@@ -404,6 +435,31 @@ void FeatureBuilder::vjp(const FeatureInputs& in, const Graph& graph, ad::ConstM
                                                                   2 * A[1] * gr[1] + A[3] * gr[0] + A[5] * gr[2],
                                                                   2 * A[2] * gr[2] + A[4] * gr[0] + A[5] * gr[1]);
         }
+      }
+    }
+    if (layout_.contact_slots >= 0) {
+      // Slot (t, n, v_n): walls t = ramp(distance / R) with n constant; the surface t = e_s(F),
+      // n = grad F; v_n = v . n / mean(vel_std) with v = history[last] - history[last - 1].
+      const Eigen::RowVector3d v = in.history[last].row(i) - in.history[last - 1].row(i);
+      Index col = layout_.contact_slots;
+      Eigen::RowVector3d dv = Eigen::RowVector3d::Zero();
+      if (config_.wall_features) {
+        for (int j = 0; j < 6; ++j, col += kContactSlotWidth) {
+          const double d_vn = g(col + 4) * inv_speed;
+          dv += d_vn * wall_normal(j);
+          if (want_history) out.history[last](i, j % 3) += g(col) * r.slope[j] * inv_r * (j < 3 ? 1.0 : -1.0);
+        }
+      }
+      if (layout_.sdf >= 0) {
+        const Eigen::RowVector3d gr = in.sdf_gradients->row(i);
+        const double d_vn = g(col + 4) * inv_speed;
+        dv += d_vn * gr;
+        if (want_sdf && out.sdf_values) (*out.sdf_values)[i] += g(col) * r.des_dF;
+        if (want_sdf && out.sdf_gradients) out.sdf_gradients->row(i) += g.template segment<3>(col + 1) + d_vn * v;
+      }
+      if (want_history) {
+        out.history[last].row(i) += dv;
+        out.history[last - 1].row(i) -= dv;
       }
     }
   }

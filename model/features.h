@@ -27,6 +27,15 @@
 //                                 SURFSUP mode only) as Cxx, Cyy, Czz, Cxy, Cxz, Cyz: zero from R of
 //                                 every solid and wall, C1, and its range the span of the normals
 //                                 of the solids and walls within R
+//   contact slots 5 per slot (contact_head) one slot per wall (lower x, y, z, upper x, y, z;
+//                                 with wall_features) and, in SURFSUP mode, one for the surface,
+//                                 in that order, each (t, n_x, n_y, n_z, v_n): t the nearness ramp
+//                                 below of that solid (0 from R on), n its normal into the fluid
+//                                 (the wall's axis, +e_d at a lower wall and -e_d at an upper one;
+//                                 grad F for the surface, as given), and v_n = v . n / mean(vel_std)
+//                                 with v the current velocity (the last history step). n and v_n
+//                                 are written whatever t: only the contact head reads these
+//                                 columns (model/gnn.h), and only of slots with t > 0
 // Edge features, one row per edge in Graph order, 4 columns: d = (p_sender - p_receiver) / R at the
 // current positions (3), then |d|; with relative_velocities 3 num_velocities more, the sender's
 // velocities relative to the receiver's, (v_k,sender - v_k,receiver) / vel_std, oldest first.
@@ -117,6 +126,13 @@ struct FeatureConfig {
   // (model/gnn.h, GnnConfig::contact_column): a node's own decoded term then acts only along the
   // normals of the solids and walls within R, as the ground truth's free-slip boundary force does.
   bool contact_normals = false;
+  // The contact slots (above), for the pairwise decoder's contact head (model/gnn.h,
+  // GnnConfig::contact_slots): a node's own term is then a sum over the solids and walls within R
+  // of one learned scalar each, computed in that contact's frame (how near, how fast towards it,
+  // which way gravity points along its normal) and pushed along its normal. One head serves every
+  // wall and the surface, so what it learns at the floor (38 % of the training data's contacts)
+  // also holds at the lid (0.08 %). Excludes contact_normals (both define the node term).
+  bool contact_head = false;
 
   // Throws Error naming the offending field.
   void validate() const;
@@ -131,9 +147,12 @@ struct NodeFeatureLayout {
   Eigen::Index types = -1;  // baseline
   Eigen::Index nearness = -1;  // nearness_feature
   Eigen::Index contact = -1;   // contact_normals: 6 columns
+  Eigen::Index contact_slots = -1;  // contact_head: kContactSlotWidth columns per slot, the last block
+  Eigen::Index num_contact_slots = 0;
   Eigen::Index dim = 0;     // total width
 };
 
+inline constexpr Eigen::Index kContactSlotWidth = 5;  // t, n (3), v_n
 inline constexpr Eigen::Index kEdgeFeatureDim = 4;  // without relative_velocities
 inline constexpr Eigen::Index kEdgeNormColumn = 3;  // |d| (in units of R)
 

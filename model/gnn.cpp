@@ -185,9 +185,23 @@ void GnnConfig::validate() const {
     for (const double v : out_scale)
       if (!(v > 0) || !std::isfinite(v)) fail("GnnConfig: out_scale entries must be positive and finite");
   }
+  if (contact_slots < 0) fail("GnnConfig: contact_slots {} must not be negative", contact_slots);
+  if (contact_slots > 0) {
+    if (!pairwise_decoder) fail("GnnConfig: contact_slots belong to the pairwise decoder, which is off");
+    if (gate_column >= 0 || contact_column >= 0)
+      fail("GnnConfig: the contact head replaces gate_column and contact_column; set one");
+    if (contact_slot_column < 1 || contact_slot_column + kContactSlotWidth * contact_slots != node_in)
+      fail("GnnConfig: {} contact slots from column {} must be the last node feature columns (node_in {}), after at least one other",
+           contact_slots, contact_slot_column, node_in);
+    for (const double v : out_scale)
+      if (!(v > 0) || !std::isfinite(v)) fail("GnnConfig: out_scale entries must be positive and finite");
+  }
 }
 
 namespace {
+// The contact head's frame inputs after the latent: t, v_n, n_z.
+constexpr Index kHeadFrameInputs = 3;
+
 // The contact gate's matrix C_i from its 6 node feature columns (xx, yy, zz, xy, xz, yz).
 template <class T>
 Eigen::Matrix<T, 3, 3> contact_matrix(ConstMatRef<T> node_feats, Index i, Index col) {
@@ -196,6 +210,42 @@ Eigen::Matrix<T, 3, 3> contact_matrix(ConstMatRef<T> node_feats, Index i, Index 
   m << c[0], c[3], c[4], c[3], c[1], c[5], c[4], c[5], c[2];
   return m;
 }
+
+// The first column of contact slot a.
+Index slot_column(const GnnConfig& c, std::int32_t a) { return c.contact_slot_column + kContactSlotWidth * a; }
+
+// sigma S^-1 as a row: the contact head's normal n (metres) to the output's normalised units.
+template <class T>
+Eigen::Matrix<T, 1, 3> head_direction_scale(const GnnConfig& c) {
+  const Eigen::Vector3d S = Eigen::Map<const Eigen::Vector3d>(c.out_scale.data());
+  return (S.mean() * S.cwiseInverse()).transpose().cast<T>();
+}
+
+// The contacts (node, slot) with t > 0 in node order, and the head's input rows [v_i, t, v_n, n_z].
+template <class T>
+void gather_contacts(const GnnConfig& c, ConstMatRef<T> node_feats, const ad::RowBuffer<T>& v, GnnWorkspace<T>& ws) {
+  const Index L = c.latent;
+  ws.contact_node.clear();
+  ws.contact_slot.clear();
+  for (Index i = 0; i < node_feats.rows(); ++i) {
+    for (std::int32_t a = 0; a < c.contact_slots; ++a) {
+      if (node_feats(i, slot_column(c, a)) > T(0)) {
+        ws.contact_node.push_back(static_cast<std::int32_t>(i));
+        ws.contact_slot.push_back(a);
+      }
+    }
+  }
+  ws.head_in.resize(static_cast<Index>(ws.contact_node.size()), L + kHeadFrameInputs);
+  for (std::size_t k = 0; k < ws.contact_node.size(); ++k) {
+    const Index i = ws.contact_node[k], row = static_cast<Index>(k);
+    const auto slot = node_feats.row(i).segment(slot_column(c, ws.contact_slot[k]), kContactSlotWidth);
+    ws.head_in.row(row).head(L) = v.row(i);
+    ws.head_in(row, L) = slot[0];
+    ws.head_in(row, L + 1) = slot[4];
+    ws.head_in(row, L + 2) = slot[3];
+  }
+}
+
 }  // namespace
 
 template <class T>
@@ -209,7 +259,8 @@ std::size_t GnnWorkspace<T>::bytes() const {
                           &d_node_inputs, &d_from_receiver, &d_from_sender}) {
     b += mat_bytes(*m);
   }
-  for (const ad::RowBuffer<T>* m : {&node_out, &pair_out, &d_node_out, &d_pair_out}) b += mat_bytes(*m);
+  for (const ad::RowBuffer<T>* m : {&node_out, &pair_out, &d_node_out, &d_pair_out, &head_in, &d_head_in}) b += mat_bytes(*m);
+  b += (contact_node.capacity() + contact_slot.capacity()) * sizeof(std::int32_t);
   for (const ad::MlpWorkspace<T>* w :
        {&node_encoder, &edge_encoder, &decoder, &pair_decoder, &edge_vjp_scratch, &node_vjp_scratch}) {
     b += mlp_bytes(*w);
@@ -250,12 +301,14 @@ template <class T>
 Gnn<T>::Gnn(ad::ParamBuffer<T>& params, const GnnConfig& config)
     : config_(validated(config)),
       node_encoder_(params, "node_encoder",
-                    ad::MlpConfig::make(config.node_in, config.latent, config.latent, true, config.mlp_hidden_layers)),
+                    ad::MlpConfig::make(config.encoder_in(), config.latent, config.latent, true, config.mlp_hidden_layers)),
       edge_encoder_(params, "edge_encoder",
                     ad::MlpConfig::make(config.edge_in, config.latent, config.latent, true, config.mlp_hidden_layers)),
       blocks_(make_blocks(params, config)),
       decoder_(params, "decoder",
-               ad::MlpConfig::make(config.latent, config.latent, config.out_dim, false, config.mlp_hidden_layers)) {
+               config.contact_slots > 0
+                   ? ad::MlpConfig::make(config.latent + kHeadFrameInputs, config.latent, 1, false, config.mlp_hidden_layers)
+                   : ad::MlpConfig::make(config.latent, config.latent, config.out_dim, false, config.mlp_hidden_layers)) {
   if (config_.pairwise_decoder)
     pair_decoder_.emplace(params, "pair_decoder",
                           ad::MlpConfig::make(config.latent, config.latent, config.out_dim, false, config.mlp_hidden_layers));
@@ -517,7 +570,7 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
   }
   ws.node_latents[0].resize(n, L);
   ws.edge_latents[0].resize(num_edges, L);
-  node_encoder_.forward(params, node_feats, ws.node_encoder, ws.node_latents[0]);
+  node_encoder_.forward(params, node_feats.leftCols(config_.encoder_in()), ws.node_encoder, ws.node_latents[0]);
   edge_encoder_.forward(params, edge_feats, ws.edge_encoder, ws.edge_latents[0]);
 
   ws.node_update.resize(n, L);
@@ -559,13 +612,29 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
   if (!config_.pairwise_decoder) {
     decoder_.forward(params, ws.node_latents[last], ws.decoder, out);
   } else {
-    ws.node_out.resize(n, config_.out_dim);
     ws.pair_out.resize(num_edges, config_.out_dim);
-    decoder_.forward(params, ws.node_latents[last], ws.decoder, ws.node_out);
+    if (config_.contact_slots > 0) {
+      gather_contacts(config_, node_feats, ws.node_latents[last], ws);
+      ws.node_out.resize(static_cast<Index>(ws.contact_node.size()), 1);
+      decoder_.forward(params, ws.head_in, ws.decoder, ws.node_out);
+    } else {
+      ws.node_out.resize(n, config_.out_dim);
+      decoder_.forward(params, ws.node_latents[last], ws.decoder, ws.node_out);
+    }
     pair_decoder_->forward(params, ws.edge_latents[last], ws.pair_decoder, ws.pair_out);
     const Eigen::Matrix<T, 1, Eigen::Dynamic> offset =
         Eigen::Map<const Eigen::RowVector3d>(config_.out_offset.data()).cast<T>();
-    if (config_.contact_column >= 0) {
+    if (config_.contact_slots > 0) {
+      // out_i = offset + sum over i's contacts of t s sigma S^-1 n (contacts are in node order).
+      for (Index i = 0; i < n; ++i) out.row(i) = offset;
+      const Eigen::Matrix<T, 1, 3> scale = head_direction_scale<T>(config_);
+      for (std::size_t k = 0; k < ws.contact_node.size(); ++k) {
+        const Index i = ws.contact_node[k];
+        const auto slot = node_feats.row(i).segment(slot_column(config_, ws.contact_slot[k]), kContactSlotWidth);
+        const T ts = slot[0] * ws.node_out(static_cast<Index>(k), 0);
+        for (int a = 0; a < 3; ++a) out(i, a) += ts * slot[1 + a] * scale[a];
+      }
+    } else if (config_.contact_column >= 0) {
       const Eigen::Matrix<T, 3, 1> S = Eigen::Map<const Eigen::Vector3d>(config_.out_scale.data()).cast<T>();
       for (Index i = 0; i < n; ++i) {
         const Eigen::Matrix<T, 3, 1> u = S.cwiseProduct(ws.node_out.row(i).transpose());
@@ -611,7 +680,17 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   zero(ws.d_node, n, L);
   const bool pairwise = config_.pairwise_decoder;
   const Eigen::Matrix<T, 3, 1> S = Eigen::Map<const Eigen::Vector3d>(config_.out_scale.data()).cast<T>();
-  if (pairwise && config_.contact_column >= 0) {  // dL/d(decoder output) = S C_i S^-1 dL/dout_i
+  const bool head = pairwise && config_.contact_slots > 0;
+  const Eigen::Matrix<T, 1, 3> head_scale = head_direction_scale<T>(config_);
+  if (head) {  // dL/ds_k = t (sigma S^-1 n) . dL/dout_i
+    const auto K = static_cast<Index>(ws.contact_node.size());
+    ws.d_node_out.resize(K, 1);
+    for (Index k = 0; k < K; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      const auto slot = node_feats.row(ws.contact_node[uk]).segment(slot_column(config_, ws.contact_slot[uk]), kContactSlotWidth);
+      ws.d_node_out(k, 0) = slot[0] * slot.template segment<3>(1).cwiseProduct(head_scale).dot(dL_dout.row(ws.contact_node[uk]));
+    }
+  } else if (pairwise && config_.contact_column >= 0) {  // dL/d(decoder output) = S C_i S^-1 dL/dout_i
     ws.d_node_out.resize(n, config_.out_dim);
     for (Index i = 0; i < n; ++i) {
       const Eigen::Matrix<T, 3, 1> gy = dL_dout.row(i).transpose().cwiseQuotient(S);
@@ -623,10 +702,20 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
     for (Index i = 0; i < n; ++i)
       ws.d_node_out.row(i) = (config_.gate_column >= 0 ? node_feats(i, config_.gate_column) : T(1)) * dL_dout.row(i);
   }
-  with_scratch(ws.node_vjp_scratch, ws.decoder, [&] {
-    decoder_.vjp(params, ws.node_latents[static_cast<std::size_t>(M)], ws.decoder,
-                 pairwise ? ConstMatRef<T>(ws.d_node_out) : dL_dout, ws.d_node, dL_dparams);
-  });
+  if (head) {
+    zero(ws.d_head_in, ws.head_in.rows(), ws.head_in.cols());
+    with_scratch(ws.node_vjp_scratch, ws.decoder, [&] {
+      decoder_.vjp(params, ws.head_in, ws.decoder, ws.d_node_out, ws.d_head_in, dL_dparams);
+    });
+    // In contact order (node order): each node's latent adjoint sums its contacts in a fixed order.
+    for (std::size_t k = 0; k < ws.contact_node.size(); ++k)
+      ws.d_node.row(ws.contact_node[k]) += ws.d_head_in.row(static_cast<Index>(k)).head(L);
+  } else {
+    with_scratch(ws.node_vjp_scratch, ws.decoder, [&] {
+      decoder_.vjp(params, ws.node_latents[static_cast<std::size_t>(M)], ws.decoder,
+                   pairwise ? ConstMatRef<T>(ws.d_node_out) : dL_dout, ws.d_node, dL_dparams);
+    });
+  }
   zero(ws.d_edge, num_edges, L);
   if (config_.edge_envelope) ws.d_edge_weight.assign(static_cast<std::size_t>(num_edges), T(0));
   if (pairwise) {  // dL/dphi_k = u_k (dL/dout_receiver - dL/dout_sender), dL/du_k = phi_k . (the same)
@@ -667,8 +756,10 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
     ad::linear_vjp<T>(v, w.middleRows(2 * L, L), ws.d_from_sender, ws.d_node, grad_rows(dL_dparams, w0, 2 * L, L),
                       nullptr);
   }
+  const Index enc = config_.encoder_in();
   with_scratch(ws.node_vjp_scratch, ws.node_encoder, [&] {
-    node_encoder_.vjp(params, node_feats, ws.node_encoder, ws.d_node, dL_dnode_feats, dL_dparams);
+    node_encoder_.vjp(params, node_feats.leftCols(enc), ws.node_encoder, ws.d_node,
+                      dL_dnode_feats ? OptMatRef<T>(dL_dnode_feats->leftCols(enc)) : OptMatRef<T>(nullptr), dL_dparams);
   });
   with_scratch(ws.edge_vjp_scratch, ws.edge_encoder, [&] {
     edge_encoder_.vjp(params, edge_feats, ws.edge_encoder, ws.d_edge, dL_dedge_feats, dL_dparams);
@@ -691,6 +782,23 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
       d(c + 3) += gy[0] * u[1] + gy[1] * u[0];
       d(c + 4) += gy[0] * u[2] + gy[2] * u[0];
       d(c + 5) += gy[1] * u[2] + gy[2] * u[1];
+    }
+  }
+  if (head && dL_dnode_feats) {
+    // out_i += t s sigma S^-1 n, s = head([v, t, v_n, n_z]): dL/dt = s h + dL/d(head t),
+    // dL/dn = t s sigma S^-1 dL/dout_i (+ dL/d(head n_z) on z), dL/dv_n = dL/d(head v_n), with
+    // h = sigma S^-1 n . dL/dout_i.
+    for (std::size_t k = 0; k < ws.contact_node.size(); ++k) {
+      const Index i = ws.contact_node[k], row = static_cast<Index>(k);
+      const Index col = slot_column(config_, ws.contact_slot[k]);
+      const auto slot = node_feats.row(i).segment(col, kContactSlotWidth);
+      const Eigen::Matrix<T, 1, 3> gs = dL_dout.row(i).cwiseProduct(head_scale);
+      const T s_k = ws.node_out(row, 0);
+      auto d = dL_dnode_feats->row(i);
+      d(col) += s_k * slot.template segment<3>(1).dot(gs) + ws.d_head_in(row, L);
+      d.template segment<3>(col + 1) += (slot[0] * s_k) * gs;
+      d(col + 3) += ws.d_head_in(row, L + 2);
+      d(col + 4) += ws.d_head_in(row, L + 1);
     }
   }
   if (config_.edge_envelope && dL_dedge_feats) {

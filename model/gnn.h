@@ -27,6 +27,18 @@
 // range the span of the normals of those within R), S = diag(out_scale) the output's scale (the
 // model's acc_std), so that the node's own acceleration in metres lies in the span of the contact
 // normals: no force along a wall, as the ground truth's free-slip boundaries have it.
+// With contact_slots (the contact head; model/features.h, FeatureConfig::contact_head) the node
+// term is instead a sum over node i's contacts, the slots a of its last contact_slots x 5 node
+// feature columns (t_a, n_a, v_n,a) with t_a > 0:
+//   s_a   = decoder([v_M,i, t_a, v_n,a, n_a,z])              one scalar per contact
+//   out_i = offset + sum_a t_a s_a sigma S^-1 n_a + (pair terms)
+// S = diag(out_scale), sigma = the mean of out_scale: in metres the node's own acceleration is
+// sum_a t_a s_a sigma n_a, along the normals of what is within R. The decoder (here the contact
+// head, input L + 3, output 1) sees a contact in its own frame: how near (t), how fast towards it
+// (v_n), and gravity along its normal (n_z), not which wall or which way the surface faces, so one
+// head serves every wall and the surface. The node encoder reads the columns before the slots
+// only (a far solid's normal never enters the latents), and a slot with t_a = 0 is not
+// evaluated, so a solid beyond R leaves the step bitwise unchanged.
 // Every MLP has mlp_hidden_layers hidden layers of width L with ReLU; all but the decoder end in
 // LayerNorm. The edge MLP's first layer is evaluated split, W_0 = [W_e; W_r; W_s] (rows 0..L,
 // L..2L, 2L..3L of "processor/<m>/edge/linear_0/w"):
@@ -88,6 +100,13 @@ struct GnnConfig {
   // Not stored in a checkpoint either: the Model sets them.
   ad::Index contact_column = -1;
   std::array<double, 3> out_scale = {1.0, 1.0, 1.0};
+  // The contact head above: contact_slots slots of 5 columns from contact_slot_column, the last
+  // node feature columns (0: off; it replaces gate_column and contact_column). Set by the Model.
+  ad::Index contact_slot_column = -1;
+  ad::Index contact_slots = 0;
+
+  // The node encoder's input width: node_in, or the columns before the contact slots.
+  ad::Index encoder_in() const { return contact_slots > 0 ? contact_slot_column : node_in; }
 
   // The shipped configuration (L = 64, M = 5) and the paper's (L = 128, M = 10).
   static GnnConfig small(ad::Index node_in);
@@ -156,6 +175,10 @@ struct GnnWorkspace {
   ad::MlpWorkspace<T> pair_decoder;             // pairwise_decoder
   ad::RowBuffer<T> node_out, pair_out;          // decoder(v_M) before the gate (N), phi (E)
   ad::RowBuffer<T> d_node_out, d_pair_out;      // backward: their adjoints
+  // Contact head: the contacts (node, slot) with t > 0 in node order, the head's input
+  // (K x (L + 3)) and dL/d(input); node_out then holds the K scalars s.
+  std::vector<std::int32_t> contact_node, contact_slot;
+  ad::RowBuffer<T> head_in, d_head_in;
   std::vector<ad::MlpWorkspace<T>> node_blocks;         // per block (training) or one
   std::vector<detail::EdgeBlockSaved<T>> edge_blocks;   // per block (training only)
   std::vector<detail::EdgeTileScratch<T>> tile_scratch;  // per OpenMP thread
@@ -194,7 +217,7 @@ class Gnn {
                ForwardMode mode = ForwardMode::kInference) const;
 
   // (pairwise_decoder: also adds into dL/d(node_feats) column gate_column, or the 6 columns from
-  // contact_column.)
+  // contact_column, or the contact slots' columns.)
   // After a kTraining forward with these node_feats and edge_feats: given dL_dout (N x out_dim),
   // adds dL/dparams into dL_dparams (params' layout) and dL/d(node_feats), dL/d(edge_feats) into
   // the two matrices (with edge_envelope, dL/d(edge_feats) includes the envelope's dependence on

@@ -29,10 +29,13 @@ void ModelConfig::validate() const {
   if (gnn.pairwise_decoder && !features.nearness_feature)
     fail("model config: the pairwise decoder needs the nearness feature (its gate, or with contact_normals an input), which is off");
   if (gnn.gate_column >= 0 || gnn.out_offset != std::array<double, 3>{0.0, 0.0, 0.0} || gnn.contact_column >= 0 ||
-      gnn.out_scale != std::array<double, 3>{1.0, 1.0, 1.0})
-    fail("model config: gnn.gate_column, contact_column, out_offset and out_scale are derived (leave them unset)");
+      gnn.out_scale != std::array<double, 3>{1.0, 1.0, 1.0} || gnn.contact_slot_column >= 0 || gnn.contact_slots != 0)
+    fail("model config: gnn.gate_column, contact_column, contact_slot_column, contact_slots, out_offset and out_scale are "
+         "derived (leave them unset)");
   if (features.contact_normals && !gnn.pairwise_decoder)
     fail("model config: contact_normals gates the pairwise decoder's node term, which is off");
+  if (features.contact_head && !gnn.pairwise_decoder)
+    fail("model config: contact_head is the pairwise decoder's node term, which is off");
   if (!gravity.allFinite()) fail("model config: gravity must be finite");
   if (features.mode == FeatureMode::kGnsBaseline && surface_particles < 1) {
     fail("model config: surface_particles = {} must be at least 1 for the GNS baseline", surface_particles);
@@ -52,6 +55,10 @@ GnnConfig network_config(const ModelConfig& c) {
   const NodeFeatureLayout layout = FeatureBuilder(c.features).layout();
   if (c.features.contact_normals) {
     g.contact_column = layout.contact;
+    g.out_scale = {c.acc_std[0], c.acc_std[1], c.acc_std[2]};
+  } else if (c.features.contact_head) {
+    g.contact_slot_column = layout.contact_slots;
+    g.contact_slots = layout.num_contact_slots;
     g.out_scale = {c.acc_std[0], c.acc_std[1], c.acc_std[2]};
   } else {
     g.gate_column = layout.nearness;

@@ -436,6 +436,63 @@ TEST(Features, ContactNormalsByHand) {
   EXPECT_EQ(node.row(1).segment(k, 6), Eigen::RowVectorXd::Zero(6));
 }
 
+// contact_head: the contact slots against central differences (t through the walls and F, n
+// through grad F, v_n through the last two frames and grad F), in both modes; the slots are the
+// last block, 7 of them with the surface, 6 without.
+TEST(Features, ContactHeadVjpMatchesFiniteDifferences) {
+  for (const FeatureMode mode : {FeatureMode::kSurfsup, FeatureMode::kGnsBaseline}) {
+    FeatureConfig c = config(mode, true, mode == FeatureMode::kSurfsup, true, false, true);
+    c.nearness_feature = true;
+    c.contact_head = true;
+    c.nearness_onset = 0.3;
+    const FeatureCase fc(c);
+    const Eigen::Index slots = mode == FeatureMode::kSurfsup ? 7 : 6;
+    EXPECT_EQ(fc.fb.layout().num_contact_slots, slots);
+    EXPECT_EQ(fc.fb.layout().contact_slots, fc.fb.layout().nearness + 1);
+    EXPECT_EQ(fc.fb.node_dim(), fc.fb.layout().contact_slots + kContactSlotWidth * slots);
+    expect_vjp_at_case_matches_fd(fc);
+    ad::test::expect_vjp_adds(fc.at, fc.forward(fc.at).size(),
+                              [&](const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) {
+                                fc.vjp(p, w, g);
+                              });
+  }
+  FeatureConfig both = config(FeatureMode::kSurfsup, true);
+  both.contact_head = both.contact_normals = true;
+  EXPECT_THROW(both.validate(), Error);
+}
+
+// The contact slots by hand: (t, n, v . n / mean(vel_std)) per wall, then the surface.
+TEST(Features, ContactHeadSlotsByHand) {
+  FeatureConfig c = config(FeatureMode::kSurfsup, true, true, true, false, true);
+  c.nearness_feature = true;
+  c.contact_head = true;
+  c.container_hi = Eigen::Vector3d(1, 1, 1);
+  const FeatureBuilder fb(c);
+  // Particle 0: 0.03 from the x = 0 wall and 0.11 from y = 1 (beyond R), F = 0.05 with
+  // g = (0, 0.6, 0.8), moving (1, -2, 3) mm in the last frame; particle 1: far from everything.
+  std::vector<Positions> history(c.num_velocities + 1, Positions(2, 3));
+  for (auto& h : history) h << 0.03, 0.89, 0.5, 0.5, 0.5, 0.5;
+  history[c.num_velocities - 1].row(0) -= Eigen::RowVector3d(1e-3, -2e-3, 3e-3);
+  const Eigen::VectorXd F = Eigen::Vector2d(0.05, 0.5);
+  Positions G(2, 3);
+  G << 0, 0.6, 0.8, 0, 0, 1;
+  const Graph g = radius_graph(history.back(), 0.01);
+  Mat<double> node(2, fb.node_dim()), edge(g.num_edges(), fb.edge_dim());
+  fb.forward<double>({history, &F, &G, {}}, g, node, edge);
+  const auto t = [](double x) { return x >= 1 ? 0.0 : 1 - x * x * (3 - 2 * x); };
+  const double sigma = c.vel_std.mean();
+  const Eigen::Index k = fb.layout().contact_slots;
+  const auto slot = [&](Eigen::Index i, int a) { return node.row(i).segment(k + kContactSlotWidth * a, kContactSlotWidth); };
+  Eigen::Matrix<double, 1, 5> lower_x, upper_y, surface;
+  lower_x << t(0.3), 1, 0, 0, 1e-3 / sigma;
+  upper_y << 0, 0, -1, 0, 2e-3 / sigma;
+  surface << t(0.5), 0, 0.6, 0.8, (-1.2e-3 + 2.4e-3) / sigma;
+  EXPECT_LT((slot(0, 0) - lower_x).cwiseAbs().maxCoeff(), 1e-12) << slot(0, 0);
+  EXPECT_LT((slot(0, 4) - upper_y).cwiseAbs().maxCoeff(), 1e-12) << slot(0, 4);
+  EXPECT_LT((slot(0, 6) - surface).cwiseAbs().maxCoeff(), 1e-12) << slot(0, 6);
+  for (int a = 0; a < 7; ++a) EXPECT_EQ(slot(1, a)[0], 0.0) << "slot " << a;
+}
+
 // The nearness ramp by hand: one wall (x lower) within reach, R = 0.1, onset a = 0.5: 1 up to a R,
 // 1 - smoothstep((x - a) / (1 - a)) to R, 0 beyond; with a = 0 the taper itself.
 TEST(Features, NearnessOnsetByHand) {

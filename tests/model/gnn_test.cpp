@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <numeric>
 
+#include <Eigen/Geometry>
+
 #include "ad/concat.h"
 #include "ad/gather.h"
 #include "ad/layer_norm.h"
@@ -82,8 +84,9 @@ Reference reference_forward(const Gnn<double>& gnn, const ParamBuffer<double>& p
     for (Index k = 0; k < edge.rows(); ++k) u(k) = edge_envelope(edge(k, kEdgeNormColumn));
   Reference r;
   const Index n = node.rows(), num_edges = edge.rows(), L = gnn.config().latent;
+  const Index enc = gnn.config().encoder_in();
   const ad::RowIndex senders(graph.senders, n), receivers(graph.receivers, n);
-  Mat<double> v = reference_mlp(gnn.node_encoder(), p, node, r.min_abs_preactivation);
+  Mat<double> v = reference_mlp(gnn.node_encoder(), p, node.leftCols(enc), r.min_abs_preactivation);
   Mat<double> e = reference_mlp(gnn.edge_encoder(), p, edge, r.min_abs_preactivation);
   for (int m = 0; m < gnn.config().message_passing; ++m) {
     Mat<double> vr(num_edges, L), vs(num_edges, L), x(num_edges, 3 * L);
@@ -98,7 +101,24 @@ Reference reference_forward(const Gnn<double>& gnn, const ParamBuffer<double>& p
     ad::concat_forward<double>({agg, v}, y);
     v += reference_mlp(gnn.node_mlp(m), p, y, r.min_abs_preactivation);
   }
-  r.out = reference_mlp(gnn.decoder(), p, v, r.min_abs_preactivation);
+  if (gnn.config().contact_slots == 0) {
+    r.out = reference_mlp(gnn.decoder(), p, v, r.min_abs_preactivation);
+    return r;
+  }
+  // The contact head on [v_i, t, v_n, n_z] of every slot with t > 0 (r.out: its scalars).
+  std::vector<Eigen::RowVectorXd> rows;
+  for (Index i = 0; i < n; ++i) {
+    for (Index a = 0; a < gnn.config().contact_slots; ++a) {
+      const auto slot = node.row(i).segment(gnn.config().contact_slot_column + kContactSlotWidth * a, kContactSlotWidth);
+      if (slot[0] <= 0) continue;
+      Eigen::RowVectorXd x(L + 3);
+      x << v.row(i), slot[0], slot[4], slot[3];
+      rows.push_back(x);
+    }
+  }
+  Mat<double> x(static_cast<Index>(rows.size()), L + 3);
+  for (std::size_t k = 0; k < rows.size(); ++k) x.row(static_cast<Index>(k)) = rows[k];
+  r.out = reference_mlp(gnn.decoder(), p, x, r.min_abs_preactivation);
   return r;
 }
 
@@ -174,7 +194,8 @@ std::uint64_t seed_away_from_kinks(bool envelope, bool pairwise = false, bool co
 // pair, which cancels exactly, and where an edge's ReLUs are on or off as its reverse's the hidden
 // biases cancel too; their gradients are zero or rounding-sized, so they are left out here.
 // Returns those biases' slice names.
-std::vector<std::string> expect_pairwise_vjp_matches_fd(const NetworkCase& c) {
+template <class Case>
+std::vector<std::string> expect_pairwise_vjp_matches_fd(const Case& c) {
   std::vector<std::string> biases;
   for (int k = 0; k < c.gnn.pair_decoder()->num_layers(); ++k) biases.push_back(fmt::format("pair_decoder/linear_{}/b", k));
   ad::test::expect_vjp_matches_fd(
@@ -298,6 +319,140 @@ TEST(Gnn, ContactGateGradientsMatchFiniteDifferencesAndAZeroContactShutsTheNodeT
   bad.gate_column = 0;
   EXPECT_THROW(bad.validate(), Error);
   bad = tiny_config(c.fb.node_dim(), 6, true, false, true);
+  EXPECT_THROW(bad.validate(), Error);
+}
+
+// The contact head's network: 16 particles in [0.1, 0.3]^3 in a container of [0.03, 0.36]^3 (R
+// 0.1), so some are within R of walls and of the test sphere and some of nothing. Slots out of
+// reach (t = 0) get t = -0.5: still out of reach, and central differences in t do not cross 0.
+struct HeadCase {
+  static constexpr Index kSmallTiles = 24;
+  FeatureBuilder fb;
+  Inputs in;
+  ParamBuffer<double> at;
+  Index node_slice, edge_slice;
+  Gnn<double> gnn;
+
+  static FeatureConfig head_features() {
+    FeatureConfig c = feature_config(true);
+    c.nearness_feature = true;
+    c.contact_head = true;
+    c.container_lo = Eigen::Vector3d::Constant(0.03);
+    c.container_hi = Eigen::Vector3d::Constant(0.36);
+    return c;
+  }
+  static GnnConfig head_config(const FeatureBuilder& fb, bool envelope) {
+    GnnConfig c = tiny_config(fb.node_dim(), 6, envelope, true);
+    c.gate_column = -1;
+    c.contact_slot_column = fb.layout().contact_slots;
+    c.contact_slots = fb.layout().num_contact_slots;
+    c.out_scale = {0.5, 1.0, 2.0};
+    return c;
+  }
+  HeadCase(std::uint64_t seed, bool envelope)
+      : fb(head_features()),
+        in(make_inputs(fb, test::random_history(16, 6, 0.1, 0.2, 2e-3, seed))),
+        node_slice(at.add("node_feats", in.node.rows(), in.node.cols())),
+        edge_slice(at.add("edge_feats", in.edge.rows(), in.edge.cols())),
+        gnn(at, head_config(fb, envelope)) {
+    std::mt19937_64 rng(seed);
+    ad::test::fill_random(at, rng);
+    for (Index i = 0; i < in.node.rows(); ++i)
+      for (Index a = 0; a < fb.layout().num_contact_slots; ++a) {
+        double& t = in.node(i, fb.layout().contact_slots + kContactSlotWidth * a);
+        if (t == 0) t = -0.5;
+      }
+    at.view(node_slice) = in.node;
+    at.view(edge_slice) = in.edge;
+  }
+  Index n() const { return in.node.rows(); }
+  Index contacts() const {
+    Index k = 0;
+    for (Index a = 0; a < fb.layout().num_contact_slots; ++a)
+      k += (in.node.col(fb.layout().contact_slots + kContactSlotWidth * a).array() > 0).count();
+    return k;
+  }
+  Mat<double> forward(const ParamBuffer<double>& p, GnnWorkspace<double>& ws, ForwardMode mode) const {
+    ws.tile_scalars = kSmallTiles;
+    Mat<double> out(n(), 3);
+    gnn.forward(p, p.view(node_slice), p.view(edge_slice), in.graph, ws, out, mode);
+    return out;
+  }
+  void vjp(const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) const {
+    GnnWorkspace<double> ws;
+    forward(p, ws, ForwardMode::kTraining);
+    gnn.backward(p, p.view(node_slice), p.view(edge_slice), ws, ad::test::as_mat(w, n(), 3), &g, g.view(node_slice),
+                 g.view(edge_slice));
+  }
+};
+
+// The contact head: gradients (parameters; node features, the slots' t, n and v_n among them;
+// edge features) match central differences; with the pair terms off, each node's own term is
+// sum_a t_a s_a sigma S^-1 n_a: zero for a node out of reach (the output is the offset, exactly),
+// along the one normal for a node with one contact; a slot out of reach is never read.
+TEST(Gnn, ContactHeadGradientsMatchFiniteDifferencesAndItPushesAlongTheContactNormalsOnly) {
+  std::uint64_t seed = 20;
+  for (; seed < 200; ++seed) {
+    const HeadCase probe(seed, true);
+    if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
+  }
+  HeadCase c(seed, true);
+  const Index slots = c.fb.layout().num_contact_slots, col0 = c.fb.layout().contact_slots;
+  ASSERT_EQ(slots, 7);
+  ASSERT_GE(c.contacts(), 6) << "too few contacts for the check to mean anything";
+  ASSERT_LE(c.contacts(), c.n() * slots - 20);
+  EXPECT_EQ(c.gnn.node_encoder().config().in_dim, col0);  // the encoder does not read the slots
+  expect_pairwise_vjp_matches_fd(c);
+  GnnWorkspace<double> wi, wt;
+  const Mat<double> base = c.forward(c.at, wi, ForwardMode::kInference);
+  EXPECT_LT(ad::test::max_rel_diff(base, c.forward(c.at, wt, ForwardMode::kTraining)), 1e-13);
+
+  // A slot out of reach: its normal and speed may be anything.
+  ParamBuffer<double> moved = c.at;
+  auto node = moved.view(c.node_slice);
+  for (Index i = 0; i < c.n(); ++i)
+    for (Index a = 0; a < slots; ++a)
+      if (node(i, col0 + kContactSlotWidth * a) <= 0) node.row(i).segment(col0 + kContactSlotWidth * a + 1, 4).setConstant(7.0);
+  GnnWorkspace<double> wm;
+  EXPECT_EQ(c.forward(moved, wm, ForwardMode::kInference), base);
+
+  // Pair terms off: the own term by node.
+  ParamBuffer<double> own = c.at;
+  const ad::Mlp<double>& pd = *c.gnn.pair_decoder();
+  own.view(pd.weight_slice(pd.num_layers() - 1)).setZero();
+  own.view(pd.bias_slice(pd.num_layers() - 1)).setZero();
+  GnnWorkspace<double> wo;
+  const Mat<double> out = c.forward(own, wo, ForwardMode::kInference);
+  const Eigen::RowVector3d offset(0.1, -0.2, -0.35), S(0.5, 1.0, 2.0);
+  int lone = 0, single = 0;
+  for (Index i = 0; i < c.n(); ++i) {
+    std::vector<Index> active;
+    for (Index a = 0; a < slots; ++a)
+      if (c.in.node(i, col0 + kContactSlotWidth * a) > 0) active.push_back(a);
+    const Eigen::RowVector3d metres = (out.row(i) - offset).cwiseProduct(S);
+    if (active.empty()) {
+      EXPECT_EQ(out.row(i), offset) << "node " << i;
+      ++lone;
+    } else if (active.size() == 1) {
+      const Eigen::RowVector3d nrm = c.in.node.row(i).segment<3>(col0 + kContactSlotWidth * active[0] + 1);
+      EXPECT_GT(metres.norm(), 1e-6);
+      EXPECT_LT(metres.cross(nrm).norm(), 1e-12 * (1 + metres.norm())) << "node " << i;
+      ++single;
+    }
+  }
+  EXPECT_GT(lone, 0);
+  EXPECT_GT(single, 0);
+
+  // The head without the pairwise decoder, or with another gate, is refused.
+  GnnConfig bad = HeadCase::head_config(c.fb, true);
+  bad.gate_column = 0;
+  EXPECT_THROW(bad.validate(), Error);
+  bad = HeadCase::head_config(c.fb, true);
+  bad.contact_slot_column -= 1;
+  EXPECT_THROW(bad.validate(), Error);
+  bad = HeadCase::head_config(c.fb, true);
+  bad.pairwise_decoder = false;
+  bad.out_offset = {0, 0, 0};
   EXPECT_THROW(bad.validate(), Error);
 }
 

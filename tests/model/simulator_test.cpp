@@ -181,17 +181,18 @@ TEST(Simulator, BaselineStepEqualsTheNetworkOverAllSurfaceParticles) {
 // so that the projection clamps some particles to it.
 void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false,
                                 bool envelope = false, bool relative = false, double theta_step = 1e-5,
-                                bool pairwise = false, bool contact = false) {
+                                bool pairwise = false, bool contact = false, bool head = false) {
   SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}, relative velocities {}, pairwise {}, "
-                           "contact normals {}",
-                           to_string(mode), project, container_hi_x, taper, envelope, relative, pairwise, contact));
+                           "contact normals {}, contact head {}",
+                           to_string(mode), project, container_hi_x, taper, envelope, relative, pairwise, contact, head));
   ModelConfig config = small_config(mode);
   config.features.container_hi.x() = container_hi_x;
   config.features.sdf_gradient_taper = taper;
   config.features.relative_velocities = relative;
   config.features.nearness_feature = pairwise;
   config.features.contact_normals = contact;
-  config.features.nearness_onset = contact ? 0.5 : 0.0;
+  config.features.contact_head = head;
+  config.features.nearness_onset = contact || head ? 0.5 : 0.0;
   config.gnn.node_in = FeatureBuilder(config.features).node_dim();
   config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
   config.gnn.edge_envelope = envelope;
@@ -342,11 +343,19 @@ TEST(Simulator, EnvelopedStepIsSmoothWhereAnEdgeCrossesR) {
 // With sdf_gradient_taper a particle beyond R of the surface sees the constant SDF features
 // (1, 0, 0, 0): its step is the same with any surface, or none. Without the taper a far surface's
 // direction reaches it (which is why the taper exists).
+// So does the contact head's model, whose slots carry the far surface's normal (never read).
 TEST(Simulator, TaperedModelIgnoresASurfaceBeyondR) {
-  for (const bool taper : {true, false}) {
-    SCOPED_TRACE(taper ? "taper" : "no taper");
+  for (const int variant : {0, 1, 2}) {
+    const bool taper = variant != 1;
+    SCOPED_TRACE(variant == 2 ? "contact head" : taper ? "taper" : "no taper");
     ModelConfig config = small_config();
     config.features.sdf_gradient_taper = taper;
+    if (variant == 2) {
+      config.features.relative_velocities = config.features.nearness_feature = config.features.contact_head = true;
+      config.gnn.pairwise_decoder = true;
+      config.gnn.node_in = FeatureBuilder(config.features).node_dim();
+      config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
+    }
     Model<double> model(config);
     model.init(7);
     auto h = random_history(8, config.features.num_velocities + 1, 11);
@@ -456,18 +465,28 @@ TEST(Simulator, StepVjpWithContactNormalsMatchesFiniteDifferences) {
   expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true, true);
 }
 
+// The contact head (onset R / 2): positions (t through the walls and F, v_n through the last two
+// frames), the surface's parameters (through F, grad F and H u), against central differences.
+TEST(Simulator, StepVjpWithTheContactHeadMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6, true, false, true);
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true, false, true);
+}
+
 // contact_normals: a lone particle (its pair terms cancel) gets from its own decoded term only a
 // force along the normals of the walls and the solid within R: none along a wall, none up a
 // vertical corner's edge, none tangential to the sphere. The scalar gate (the session-18 model)
 // has all three, as the learned surfsup-v2-pairwise does in the drops test set, where a particle
 // pressed into a vertical corner was launched upward at 77-110 g (results/models/README.md).
+// The contact head has the same property by construction (a sum of t s n over the contacts).
 TEST(Simulator, ContactNormalsKeepALoneParticlesOwnForceAlongTheNormals) {
-  for (const bool contact : {true, false}) {
-    SCOPED_TRACE(contact ? "contact normals" : "scalar gate");
+  for (const int variant : {0, 1, 2}) {
+    const bool contact = variant > 0;
+    SCOPED_TRACE(variant == 2 ? "contact head" : variant == 1 ? "contact normals" : "scalar gate");
     ModelConfig c = small_config();
     c.features.relative_velocities = true;
     c.features.nearness_feature = true;
-    c.features.contact_normals = contact;
+    c.features.contact_normals = variant == 1;
+    c.features.contact_head = variant == 2;
     c.gnn.pairwise_decoder = true;
     c.gravity = Eigen::Vector3d(0.0, 0.0, -9.81);
     const FarBlock b(c);

@@ -556,7 +556,20 @@ TEST(Checkpoint, PairwiseForcesRoundTripWithTheirGravity) {
   EXPECT_TRUE(contact.config().features.contact_normals);
   EXPECT_EQ(contact.gnn().config().contact_column, FeatureBuilder(config.features).layout().contact);
   EXPECT_EQ(contact.gnn().config().gate_column, -1);
+  EXPECT_FALSE(contact.config().features.contact_head);
   config.features.contact_normals = false;
+  config.features.contact_head = true;
+  config.gnn.node_in = FeatureBuilder(config.features).node_dim();
+  Model<float> with_head(config);
+  with_head.init(4);
+  save_checkpoint(file, with_head);
+  const Model<float> head = load_model(file);
+  EXPECT_TRUE(head.config().features.contact_head);
+  EXPECT_EQ(head.gnn().config().contact_slot_column, FeatureBuilder(config.features).layout().contact_slots);
+  EXPECT_EQ(head.gnn().config().contact_slots, 7);
+  EXPECT_EQ(head.gnn().config().gate_column, -1);
+  EXPECT_EQ(head.params().values(), with_head.params().values());
+  config.features.contact_head = false;
   config.gnn.node_in = FeatureBuilder(config.features).node_dim();
   // A config that sets the derived fields itself is refused.
   ModelConfig bad = config;
