@@ -525,12 +525,15 @@ TEST(Simulator, ContactNormalsKeepALoneParticlesOwnForceAlongTheNormals) {
 // acceleration g dt^2 whatever the weights (its pair forces cancel, its nodes' own terms are gated
 // off); without it the centre falls as the weights say (the learned models: 0.34-0.81 g, and the
 // more neighbours a particle has the slower it falls, surfsup free-fall and results/models/README.md).
+// With the contact head such a block has no contact at all (the head runs on zero rows).
 TEST(Simulator, PairwiseModelsCentreOfMassFallsAtGravity) {
-  for (const bool pairwise : {true, false}) {
-    SCOPED_TRACE(pairwise ? "pairwise decoder" : "node decoder");
+  for (const int variant : {0, 1, 2}) {
+    const bool pairwise = variant > 0;
+    SCOPED_TRACE(variant == 2 ? "contact head" : pairwise ? "pairwise decoder" : "node decoder");
     ModelConfig c = small_config();
     c.features.relative_velocities = true;
     c.features.nearness_feature = pairwise;
+    c.features.contact_head = variant == 2;
     c.gnn.pairwise_decoder = pairwise;
     c.gravity = Eigen::Vector3d(0.5, 0.0, -9.81);
     const FarBlock b(c);
