@@ -44,6 +44,8 @@ Recipe parse_recipe(const fs::path& path) {
   if (r.features.contact_normals && !pairwise) m.fail_at("contact_normals", "contact_normals needs pairwise_forces = true");
   r.features.contact_head = m.boolean_or("contact_head", false);
   if (r.features.contact_head && !pairwise) m.fail_at("contact_head", "contact_head needs pairwise_forces = true");
+  if (r.features.contact_head && r.mode == model::FeatureMode::kGnsBaseline && !r.features.wall_features)
+    m.fail_at("contact_head", "contact_head in the gns_baseline mode needs wall_features = true (the walls are its only contacts)");
   if (r.features.contact_head && r.features.contact_normals)
     m.fail_at("contact_head", "contact_head and contact_normals both define the node's own term; set one");
   if (m.has("nearness_onset")) {

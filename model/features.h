@@ -33,7 +33,8 @@
 //                                 below of that solid (0 from R on), n its normal into the fluid
 //                                 (the wall's axis, +e_d at a lower wall and -e_d at an upper one;
 //                                 grad F for the surface, as given), and v_n = v . n / mean(vel_std)
-//                                 with v the current velocity (the last history step). n and v_n
+//                                 with v the current velocity (the last history step), negative
+//                                 for a particle moving towards the contact. n and v_n
 //                                 are written whatever t: only the contact head reads these
 //                                 columns (model/gnn.h), and only of slots with t > 0
 // Edge features, one row per edge in Graph order, 4 columns: d = (p_sender - p_receiver) / R at the
@@ -128,7 +129,7 @@ struct FeatureConfig {
   bool contact_normals = false;
   // The contact slots (above), for the pairwise decoder's contact head (model/gnn.h,
   // GnnConfig::contact_slots): a node's own term is then a sum over the solids and walls within R
-  // of one learned scalar each, computed in that contact's frame (how near, how fast towards it,
+  // of one learned scalar each, computed in that contact's frame (how near, the speed along its normal,
   // which way gravity points along its normal) and pushed along its normal. One head serves every
   // wall and the surface, so what it learns at the floor (38 % of the training data's contacts)
   // also holds at the lid (0.08 %). Excludes contact_normals (both define the node term).

@@ -182,10 +182,13 @@ void GnnConfig::validate() const {
     if (gate_column >= 0) fail("GnnConfig: contact_column and gate_column are two gates for one term; set one");
     if (contact_column + 6 > node_in)
       fail("GnnConfig: contact_column {} needs 6 node feature columns, node_in is {}", contact_column, node_in);
+  }
+  if (contact_column >= 0 || contact_slots > 0)
     for (const double v : out_scale)
       if (!(v > 0) || !std::isfinite(v)) fail("GnnConfig: out_scale entries must be positive and finite");
-  }
   if (contact_slots < 0) fail("GnnConfig: contact_slots {} must not be negative", contact_slots);
+  if (contact_slots == 0 && contact_slot_column >= 0)
+    fail("GnnConfig: contact_slot_column {} is set without contact slots", contact_slot_column);
   if (contact_slots > 0) {
     if (!pairwise_decoder) fail("GnnConfig: contact_slots belong to the pairwise decoder, which is off");
     if (gate_column >= 0 || contact_column >= 0)
@@ -193,8 +196,6 @@ void GnnConfig::validate() const {
     if (contact_slot_column < 1 || contact_slot_column + kContactSlotWidth * contact_slots != node_in)
       fail("GnnConfig: {} contact slots from column {} must be the last node feature columns (node_in {}), after at least one other",
            contact_slots, contact_slot_column, node_in);
-    for (const double v : out_scale)
-      if (!(v > 0) || !std::isfinite(v)) fail("GnnConfig: out_scale entries must be positive and finite");
   }
 }
 

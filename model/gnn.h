@@ -34,8 +34,9 @@
 //   out_i = offset + sum_a t_a s_a sigma S^-1 n_a + (pair terms)
 // S = diag(out_scale), sigma = the mean of out_scale: in metres the node's own acceleration is
 // sum_a t_a s_a sigma n_a, along the normals of what is within R. The decoder (here the contact
-// head, input L + 3, output 1) sees a contact in its own frame: how near (t), how fast towards it
-// (v_n), and gravity along its normal (n_z), not which wall or which way the surface faces, so one
+// head, input L + 3, output 1) sees a contact in its own frame: how near (t), the speed along its
+// normal (v_n, negative towards the contact: n points into the fluid), and gravity along its
+// normal (n_z), not which wall or which way the surface faces, so one
 // head serves every wall and the surface. The node encoder reads the columns before the slots
 // only (a far solid's normal never enters the latents), and a slot with t_a = 0 is not
 // evaluated, so a solid beyond R leaves the step bitwise unchanged.
