@@ -48,7 +48,7 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
          a.gnn.message_passing == b.gnn.message_passing && a.gnn.mlp_hidden_layers == b.gnn.mlp_hidden_layers &&
          a.gnn.edge_envelope == b.gnn.edge_envelope && a.gnn.pairwise_decoder == b.gnn.pairwise_decoder &&
          fa.nearness_feature == fb.nearness_feature && fa.contact_normals == fb.contact_normals &&
-         fa.contact_head == fb.contact_head && a.gravity == b.gravity &&
+         fa.contact_head == fb.contact_head && a.gnn.inelastic_contacts == b.gnn.inelastic_contacts && a.gravity == b.gravity &&
          a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&
          a.surface_particles == b.surface_particles;
 }

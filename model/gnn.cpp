@@ -197,6 +197,15 @@ void GnnConfig::validate() const {
       fail("GnnConfig: {} contact slots from column {} must be the last node feature columns (node_in {}), after at least one other",
            contact_slots, contact_slot_column, node_in);
   }
+  if (contact_slots > 8) fail("GnnConfig: contact_slots {} must be at most 8", contact_slots);
+  if (inelastic_contacts) {
+    if (contact_slots == 0) fail("GnnConfig: inelastic_contacts needs the contact head (contact_slots > 0)");
+    if (!(contact_speed_scale > 0) || !std::isfinite(contact_speed_scale) || !(contact_softness > 0) ||
+        !std::isfinite(contact_softness))
+      fail("GnnConfig: inelastic_contacts needs a positive contact_speed_scale and contact_softness");
+    for (const double v : out_mean)
+      if (!std::isfinite(v)) fail("GnnConfig: out_mean entries must be finite");
+  }
 }
 
 namespace {
@@ -220,6 +229,41 @@ template <class T>
 Eigen::Matrix<T, 1, 3> head_direction_scale(const GnnConfig& c) {
   const Eigen::Vector3d S = Eigen::Map<const Eigen::Vector3d>(c.out_scale.data());
   return (S.mean() * S.cwiseInverse()).transpose().cast<T>();
+}
+
+// GnnConfig::inelastic_contacts: rho(x) and rho'(x) with softness delta.
+template <class T>
+T soft_ramp(T x, T delta) {
+  return x <= T(0) ? T(0) : x < delta ? x * x / (2 * delta) : x - delta / 2;
+}
+template <class T>
+T soft_ramp_slope(T x, T delta) {
+  return x <= T(0) ? T(0) : x < delta ? x / delta : T(1);
+}
+
+// One node's inelastic contact step, contacts [k0, k1) of the workspace's list: y (m / frame^2)
+// enters as y_0 and leaves as y_last; with `saved`, each contact's y_(a-1), u, sigmoid(h) kept.
+template <class T>
+struct InelasticSaved {
+  Eigen::Matrix<T, 3, 1> y_prev[8];
+  T u[8], sig[8];
+};
+template <class T>
+void inelastic_step(const GnnConfig& c, ConstMatRef<T> node_feats, const GnnWorkspace<T>& ws, std::size_t k0, std::size_t k1,
+                    Eigen::Matrix<T, 3, 1>& y, InelasticSaved<T>* saved) {
+  const T speed = static_cast<T>(c.contact_speed_scale), delta = static_cast<T>(c.contact_softness);
+  for (std::size_t k = k0; k < k1; ++k) {
+    const auto slot = node_feats.row(ws.contact_node[k]).segment(slot_column(c, ws.contact_slot[k]), kContactSlotWidth);
+    const Eigen::Matrix<T, 3, 1> n(slot[1], slot[2], slot[3]);
+    const T u = slot[4] * speed + y.dot(n);
+    const T sig = T(1) / (T(1) + std::exp(-ws.node_out(static_cast<Index>(k), 0)));
+    if (saved) {
+      saved->y_prev[k - k0] = y;
+      saved->u[k - k0] = u;
+      saved->sig[k - k0] = sig;
+    }
+    y += (slot[0] * sig * soft_ramp(-u, delta)) * n;
+  }
 }
 
 // The contacts (node, slot) with t > 0 in node order, and the head's input rows [v_i, t, v_n, n_z].
@@ -260,7 +304,9 @@ std::size_t GnnWorkspace<T>::bytes() const {
                           &d_node_inputs, &d_from_receiver, &d_from_sender}) {
     b += mat_bytes(*m);
   }
-  for (const ad::RowBuffer<T>* m : {&node_out, &pair_out, &d_node_out, &d_pair_out, &head_in, &d_head_in}) b += mat_bytes(*m);
+  for (const ad::RowBuffer<T>* m :
+       {&node_out, &pair_out, &d_node_out, &d_pair_out, &head_in, &d_head_in, &d_pair_node, &d_slot, &pre_contact})
+    b += mat_bytes(*m);
   b += (contact_node.capacity() + contact_slot.capacity()) * sizeof(std::int32_t);
   for (const ad::MlpWorkspace<T>* w :
        {&node_encoder, &edge_encoder, &decoder, &pair_decoder, &edge_vjp_scratch, &node_vjp_scratch}) {
@@ -625,7 +671,9 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
     pair_decoder_->forward(params, ws.edge_latents[last], ws.pair_decoder, ws.pair_out);
     const Eigen::Matrix<T, 1, Eigen::Dynamic> offset =
         Eigen::Map<const Eigen::RowVector3d>(config_.out_offset.data()).cast<T>();
-    if (config_.contact_slots > 0) {
+    if (config_.inelastic_contacts) {
+      for (Index i = 0; i < n; ++i) out.row(i) = offset;  // the contacts act after the pair terms, below
+    } else if (config_.contact_slots > 0) {
       // out_i = offset + sum over i's contacts of t s sigma S^-1 n (contacts are in node order).
       for (Index i = 0; i < n; ++i) out.row(i) = offset;
       const Eigen::Matrix<T, 1, 3> scale = head_direction_scale<T>(config_);
@@ -653,6 +701,20 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
       const T u = config_.edge_envelope ? ws.edge_weight[static_cast<std::size_t>(k)] : T(1);
       out.row(graph.receivers[static_cast<std::size_t>(k)]) += u * ws.pair_out.row(k);
       out.row(graph.senders[static_cast<std::size_t>(k)]) -= u * ws.pair_out.row(k);
+    }
+    if (config_.inelastic_contacts) {
+      const Eigen::Matrix<T, 3, 1> S = Eigen::Map<const Eigen::Vector3d>(config_.out_scale.data()).cast<T>();
+      const Eigen::Matrix<T, 3, 1> mean = Eigen::Map<const Eigen::Vector3d>(config_.out_mean.data()).cast<T>();
+      ws.pre_contact.resize(n, 3);
+      for (Index i = 0; i < n; ++i) ws.pre_contact.row(i) = out.row(i);
+      for (std::size_t k0 = 0, k1 = 0; k0 < ws.contact_node.size(); k0 = k1) {
+        const Index i = ws.contact_node[k0];
+        for (k1 = k0; k1 < ws.contact_node.size() && ws.contact_node[k1] == i; ++k1) {}
+        Eigen::Matrix<T, 3, 1> y;
+        for (int a = 0; a < 3; ++a) y[a] = S[a] * out(i, a) + mean[a];
+        inelastic_step<T>(config_, node_feats, ws, k0, k1, y, nullptr);
+        for (int a = 0; a < 3; ++a) out(i, a) = (y[a] - mean[a]) / S[a];
+      }
     }
   }
   ws.num_nodes = n;
@@ -683,7 +745,47 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   const Eigen::Matrix<T, 3, 1> S = Eigen::Map<const Eigen::Vector3d>(config_.out_scale.data()).cast<T>();
   const bool head = pairwise && config_.contact_slots > 0;
   const Eigen::Matrix<T, 1, 3> head_scale = head_direction_scale<T>(config_);
-  if (head) {  // dL/ds_k = t (sigma S^-1 n) . dL/dout_i
+  const bool inelastic = head && config_.inelastic_contacts;
+  if (inelastic) {  // the contact step backwards, node by node: dL/dh, dL/d(slot), dL/d(pair sum)
+    const auto K = static_cast<Index>(ws.contact_node.size());
+    ws.d_node_out.resize(K, 1);
+    ws.d_slot.resize(K, kContactSlotWidth);
+    ws.d_pair_node.resize(n, 3);
+    for (Index i = 0; i < n; ++i) ws.d_pair_node.row(i) = dL_dout.row(i);
+    const Eigen::Matrix<T, 3, 1> mean = Eigen::Map<const Eigen::Vector3d>(config_.out_mean.data()).cast<T>();
+    const T speed = static_cast<T>(config_.contact_speed_scale), delta = static_cast<T>(config_.contact_softness);
+    for (std::size_t k0 = 0, k1 = 0; k0 < ws.contact_node.size(); k0 = k1) {
+      const Index i = ws.contact_node[k0];
+      for (k1 = k0; k1 < ws.contact_node.size() && ws.contact_node[k1] == i; ++k1) {}
+      if (k1 - k0 > 8) fail("Gnn::backward: node {} has {} contacts, more than 8", i, k1 - k0);
+      // y_0 = S (out_i before the contacts) + mean, as the forward kept it.
+      InelasticSaved<T> saved;
+      Eigen::Matrix<T, 3, 1> y, gy;  // per entry: GCC 12 warns on (and once miscompiled) fixed-size ops on dynamic rows
+      for (int a = 0; a < 3; ++a) {
+        y[a] = S[a] * ws.pre_contact(i, a) + mean[a];
+        gy[a] = dL_dout(i, a) / S[a];
+      }
+      inelastic_step<T>(config_, node_feats, ws, k0, k1, y, &saved);
+      for (std::size_t k = k1; k-- > k0;) {
+        const std::size_t j = k - k0;
+        const auto row = static_cast<Index>(k);
+        const auto slot = node_feats.row(i).segment(slot_column(config_, ws.contact_slot[k]), kContactSlotWidth);
+        const Eigen::Matrix<T, 3, 1> nrm(slot[1], slot[2], slot[3]);
+        const T t = slot[0], sig = saved.sig[j], x = -saved.u[j];
+        const T r = soft_ramp(x, delta), lambda = t * sig, p = lambda * r;
+        const T dp = gy.dot(nrm);
+        const T du = -dp * lambda * soft_ramp_slope(x, delta);
+        const T dlambda = dp * r;
+        const Eigen::Matrix<T, 3, 1> dn = p * gy + du * saved.y_prev[j];
+        ws.d_slot(row, 0) = dlambda * sig;
+        for (int a = 0; a < 3; ++a) ws.d_slot(row, 1 + a) = dn[a];
+        ws.d_slot(row, 4) = du * speed;
+        ws.d_node_out(row, 0) = dlambda * t * sig * (T(1) - sig);
+        gy += du * nrm;
+      }
+      for (int a = 0; a < 3; ++a) ws.d_pair_node(i, a) = S[a] * gy[a];
+    }
+  } else if (head) {  // dL/ds_k = t (sigma S^-1 n) . dL/dout_i
     const auto K = static_cast<Index>(ws.contact_node.size());
     ws.d_node_out.resize(K, 1);
     for (Index k = 0; k < K; ++k) {
@@ -723,7 +825,8 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
     ws.d_pair_out.resize(num_edges, config_.out_dim);
     for (Index k = 0; k < num_edges; ++k) {
       const auto uk = static_cast<std::size_t>(k);
-      const auto diff = (dL_dout.row(ws.receivers.indices()[uk]) - dL_dout.row(ws.senders.indices()[uk])).eval();
+      const ConstMatRef<T> g = inelastic ? ConstMatRef<T>(ws.d_pair_node) : dL_dout;
+      const auto diff = (g.row(ws.receivers.indices()[uk]) - g.row(ws.senders.indices()[uk])).eval();
       const T u = config_.edge_envelope ? ws.edge_weight[uk] : T(1);
       ws.d_pair_out.row(k) = u * diff;
       if (config_.edge_envelope) ws.d_edge_weight[uk] += ws.pair_out.row(k).dot(diff);
@@ -785,7 +888,18 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
       d(c + 5) += gy[1] * u[2] + gy[2] * u[1];
     }
   }
-  if (head && dL_dnode_feats) {
+  if (inelastic && dL_dnode_feats) {
+    // The contact step's own slot gradients, then the head's input path (t, v_n, n_z).
+    for (std::size_t k = 0; k < ws.contact_node.size(); ++k) {
+      const Index i = ws.contact_node[k], row = static_cast<Index>(k);
+      const Index col = slot_column(config_, ws.contact_slot[k]);
+      auto d = dL_dnode_feats->row(i);
+      for (int a = 0; a < kContactSlotWidth; ++a) d(col + a) += ws.d_slot(row, a);
+      d(col) += ws.d_head_in(row, L);
+      d(col + 3) += ws.d_head_in(row, L + 2);
+      d(col + 4) += ws.d_head_in(row, L + 1);
+    }
+  } else if (head && dL_dnode_feats) {
     // out_i += t s sigma S^-1 n, s = head([v, t, v_n, n_z]): dL/dt = s h + dL/d(head t),
     // dL/dn = t s sigma S^-1 dL/dout_i (+ dL/d(head n_z) on z), dL/dv_n = dL/d(head v_n), with
     // h = sigma S^-1 n . dL/dout_i.

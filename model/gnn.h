@@ -40,6 +40,19 @@
 // head serves every wall and the surface. The node encoder reads the columns before the slots
 // only (a far solid's normal never enters the latents), and a slot with t_a = 0 is not
 // evaluated, so a solid beyond R leaves the step bitwise unchanged.
+// With inelastic_contacts the head's scalar is instead the logit h_a of how much of the approach
+// contact a cancels, and the contacts act after the free step, one after another in slot order:
+//   y_0   = S (offset + pair terms) + acc_mean                 the step without contacts (m / frame^2)
+//   u_a   = v . n_a + y_(a-1) . n_a                            the normal velocity it would leave (m / frame)
+//   y_a   = y_(a-1) + t_a sigmoid(h_a) rho(-u_a) n_a            rho(x) = 0 for x <= 0, x^2 / (2 delta) up
+//                                                              to delta, x - delta / 2 beyond (C1, <= max(x, 0))
+//   out_i = S^-1 (y_last - acc_mean)
+// (v . n_a from the slot's v_n times contact_speed_scale, delta = contact_softness.) Each push is
+// along its normal, at most the approach speed it cancels, and never for a particle leaving the
+// contact: it takes kinetic energy from the step and never adds any, as the ground truth's
+// boundaries do (DFSPH removes the approaching velocity; its walls do not bounce). The free head
+// learned a push in proportion to the approach speed with a gain that bounces a lone particle off
+// the floor faster than it came (13 -> 17 m/s, then 25, 38: results/models/README.md).
 // Every MLP has mlp_hidden_layers hidden layers of width L with ReLU; all but the decoder end in
 // LayerNorm. The edge MLP's first layer is evaluated split, W_0 = [W_e; W_r; W_s] (rows 0..L,
 // L..2L, 2L..3L of "processor/<m>/edge/linear_0/w"):
@@ -105,6 +118,12 @@ struct GnnConfig {
   // node feature columns (0: off; it replaces gate_column and contact_column). Set by the Model.
   ad::Index contact_slot_column = -1;
   ad::Index contact_slots = 0;
+  // The inelastic contact step above (stored in a checkpoint), and what it needs, set by the Model:
+  // v_n's scale (m per frame), delta (m per frame) and the output's mean (m per frame^2).
+  bool inelastic_contacts = false;
+  double contact_speed_scale = 1.0;
+  double contact_softness = 0.0;
+  std::array<double, 3> out_mean = {0.0, 0.0, 0.0};
 
   // The node encoder's input width: node_in, or the columns before the contact slots.
   ad::Index encoder_in() const { return contact_slots > 0 ? contact_slot_column : node_in; }
@@ -180,6 +199,10 @@ struct GnnWorkspace {
   // (K x (L + 3)) and dL/d(input); node_out then holds the K scalars s.
   std::vector<std::int32_t> contact_node, contact_slot;
   ad::RowBuffer<T> head_in, d_head_in;
+  // Inelastic contacts, backward: dL/d(pair sum of each node) (N x 3) and dL/d(slot) from the
+  // contact step itself (K x 5, before the head's input path).
+  ad::RowBuffer<T> d_pair_node, d_slot;
+  ad::RowBuffer<T> pre_contact;  // forward: each node's output before the contacts (N x 3)
   std::vector<ad::MlpWorkspace<T>> node_blocks;         // per block (training) or one
   std::vector<detail::EdgeBlockSaved<T>> edge_blocks;   // per block (training only)
   std::vector<detail::EdgeTileScratch<T>> tile_scratch;  // per OpenMP thread

@@ -8,7 +8,11 @@ namespace surfsup::model {
 
 void ModelConfig::validate() const {
   features.validate();
-  gnn.validate();
+  // The inelastic contacts' fields are derived below (network_config) and checked with them when
+  // the network is built; here the rest of the network's config.
+  GnnConfig underived = gnn;
+  underived.inelastic_contacts = false;
+  underived.validate();
   const FeatureBuilder builder(features);
   if (gnn.node_in != builder.node_dim()) {
     fail("model config: gnn.node_in = {} but the {} features have {} columns", gnn.node_in,
@@ -29,13 +33,18 @@ void ModelConfig::validate() const {
   if (gnn.pairwise_decoder && !features.nearness_feature)
     fail("model config: the pairwise decoder needs the nearness feature (its gate, or with contact_normals an input), which is off");
   if (gnn.gate_column >= 0 || gnn.out_offset != std::array<double, 3>{0.0, 0.0, 0.0} || gnn.contact_column >= 0 ||
-      gnn.out_scale != std::array<double, 3>{1.0, 1.0, 1.0} || gnn.contact_slot_column >= 0 || gnn.contact_slots != 0)
-    fail("model config: gnn.gate_column, contact_column, contact_slot_column, contact_slots, out_offset and out_scale are "
-         "derived (leave them unset)");
+      gnn.out_scale != std::array<double, 3>{1.0, 1.0, 1.0} || gnn.contact_slot_column >= 0 || gnn.contact_slots != 0 ||
+      gnn.contact_speed_scale != 1.0 || gnn.contact_softness != 0.0 || gnn.out_mean != std::array<double, 3>{0.0, 0.0, 0.0})
+    fail("model config: gnn.gate_column, contact_column, contact_slot_column, contact_slots, contact_speed_scale, "
+         "contact_softness, out_offset, out_scale and out_mean are derived (leave them unset)");
   if (features.contact_normals && !gnn.pairwise_decoder)
     fail("model config: contact_normals gates the pairwise decoder's node term, which is off");
   if (features.contact_head && !gnn.pairwise_decoder)
     fail("model config: contact_head is the pairwise decoder's node term, which is off");
+  if (gnn.inelastic_contacts && !features.contact_head)
+    fail("model config: inelastic_contacts is a way of the contact head's, which is off");
+  if (gnn.inelastic_contacts && !(gravity.norm() * dt * dt > 0))
+    fail("model config: inelastic_contacts takes its softness from gravity's speed per frame, |g| dt^2, which is 0");
   if (!gravity.allFinite()) fail("model config: gravity must be finite");
   if (features.mode == FeatureMode::kGnsBaseline && surface_particles < 1) {
     fail("model config: surface_particles = {} must be at least 1 for the GNS baseline", surface_particles);
@@ -60,6 +69,12 @@ GnnConfig network_config(const ModelConfig& c) {
     g.contact_slot_column = layout.contact_slots;
     g.contact_slots = layout.num_contact_slots;
     g.out_scale = {c.acc_std[0], c.acc_std[1], c.acc_std[2]};
+    if (g.inelastic_contacts) {
+      // v_n is stored over mean(vel_std); the ramp rounds off below gravity's speed gain per frame.
+      g.contact_speed_scale = c.features.vel_std.mean();
+      g.contact_softness = c.gravity.norm() * c.dt * c.dt;
+      g.out_mean = {c.acc_mean[0], c.acc_mean[1], c.acc_mean[2]};
+    }
   } else {
     g.gate_column = layout.nearness;
   }

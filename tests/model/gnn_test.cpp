@@ -341,20 +341,27 @@ struct HeadCase {
     c.container_hi = Eigen::Vector3d::Constant(0.36);
     return c;
   }
-  static GnnConfig head_config(const FeatureBuilder& fb, bool envelope) {
+  // inelastic: v_n in units of 1 m per frame, a softness of 0.3, a made-up output mean.
+  static GnnConfig head_config(const FeatureBuilder& fb, bool envelope, bool inelastic = false) {
     GnnConfig c = tiny_config(fb.node_dim(), 6, envelope, true);
     c.gate_column = -1;
     c.contact_slot_column = fb.layout().contact_slots;
     c.contact_slots = fb.layout().num_contact_slots;
     c.out_scale = {0.5, 1.0, 2.0};
+    if (inelastic) {
+      c.inelastic_contacts = true;
+      c.contact_speed_scale = 1.0;
+      c.contact_softness = 0.3;
+      c.out_mean = {0.01, 0.02, -0.03};
+    }
     return c;
   }
-  HeadCase(std::uint64_t seed, bool envelope)
+  HeadCase(std::uint64_t seed, bool envelope, bool inelastic = false)
       : fb(head_features()),
         in(make_inputs(fb, test::random_history(16, 6, 0.1, 0.2, 2e-3, seed))),
         node_slice(at.add("node_feats", in.node.rows(), in.node.cols())),
         edge_slice(at.add("edge_feats", in.edge.rows(), in.edge.cols())),
-        gnn(at, head_config(fb, envelope)) {
+        gnn(at, head_config(fb, envelope, inelastic)) {
     std::mt19937_64 rng(seed);
     ad::test::fill_random(at, rng);
     for (Index i = 0; i < in.node.rows(); ++i)
@@ -390,13 +397,16 @@ struct HeadCase {
 // edge features) match central differences; with the pair terms off, each node's own term is
 // sum_a t_a s_a sigma S^-1 n_a: zero for a node out of reach (the output is the offset, exactly),
 // along the one normal for a node with one contact; a slot out of reach is never read.
-TEST(Gnn, ContactHeadGradientsMatchFiniteDifferencesAndItPushesAlongTheContactNormalsOnly) {
+// With inelastic_contacts, a node with one contact leaves it with the normal velocity u' in
+// [u, max(u, 0)]: the approach u < 0 reduced, never reversed, and nothing for a leaving node.
+void expect_contact_head_properties(bool inelastic) {
+  SCOPED_TRACE(inelastic ? "inelastic" : "free head");
   std::uint64_t seed = 20;
   for (; seed < 200; ++seed) {
-    const HeadCase probe(seed, true);
+    const HeadCase probe(seed, true, inelastic);
     if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
   }
-  HeadCase c(seed, true);
+  HeadCase c(seed, true, inelastic);
   const Index slots = c.fb.layout().num_contact_slots, col0 = c.fb.layout().contact_slots;
   ASSERT_EQ(slots, 7);
   ASSERT_GE(c.contacts(), 6) << "too few contacts for the check to mean anything";
@@ -434,10 +444,20 @@ TEST(Gnn, ContactHeadGradientsMatchFiniteDifferencesAndItPushesAlongTheContactNo
       EXPECT_EQ(out.row(i), offset) << "node " << i;
       ++lone;
     } else if (active.size() == 1) {
-      const Eigen::RowVector3d nrm = c.in.node.row(i).segment<3>(col0 + kContactSlotWidth * active[0] + 1);
-      EXPECT_GT(metres.norm(), 1e-6);
+      const auto slot = c.in.node.row(i).segment(col0 + kContactSlotWidth * active[0], kContactSlotWidth);
+      const Eigen::RowVector3d nrm = slot.segment<3>(1);
       EXPECT_LT(metres.cross(nrm).norm(), 1e-12 * (1 + metres.norm())) << "node " << i;
-      ++single;
+      if (inelastic) {
+        // y_0 = S offset + mean (no pair terms); u = v_n + y_0 . n; u' = u + push.
+        const Eigen::RowVector3d y0 = offset.cwiseProduct(S) + Eigen::RowVector3d(0.01, 0.02, -0.03);
+        const double u = slot[4] + y0.dot(nrm), push = metres.dot(nrm) / nrm.squaredNorm();
+        EXPECT_GE(push, 0.0) << "node " << i;
+        EXPECT_LE(u + push, std::max(u, 0.0) + 1e-12) << "node " << i;
+        if (push > 1e-6) ++single;
+      } else {
+        EXPECT_GT(metres.norm(), 1e-6);
+        ++single;
+      }
     }
   }
   EXPECT_GT(lone, 0);
@@ -454,6 +474,17 @@ TEST(Gnn, ContactHeadGradientsMatchFiniteDifferencesAndItPushesAlongTheContactNo
   bad.pairwise_decoder = false;
   bad.out_offset = {0, 0, 0};
   EXPECT_THROW(bad.validate(), Error);
+  bad = HeadCase::head_config(c.fb, true, true);
+  bad.contact_softness = 0;
+  EXPECT_THROW(bad.validate(), Error);
+}
+
+TEST(Gnn, ContactHeadGradientsMatchFiniteDifferencesAndItPushesAlongTheContactNormalsOnly) {
+  expect_contact_head_properties(false);
+}
+
+TEST(Gnn, InelasticContactsGradientsMatchFiniteDifferencesAndTheyNeverReverseAnApproach) {
+  expect_contact_head_properties(true);
 }
 
 TEST(Gnn, EnvelopeIsOneAtZeroAndVanishesSmoothlyAtTheRadius) {

@@ -181,7 +181,7 @@ TEST(Simulator, BaselineStepEqualsTheNetworkOverAllSurfaceParticles) {
 // so that the projection clamps some particles to it.
 void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false,
                                 bool envelope = false, bool relative = false, double theta_step = 1e-5,
-                                bool pairwise = false, bool contact = false, bool head = false) {
+                                bool pairwise = false, bool contact = false, bool head = false, bool inelastic = false) {
   SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}, relative velocities {}, pairwise {}, "
                            "contact normals {}, contact head {}",
                            to_string(mode), project, container_hi_x, taper, envelope, relative, pairwise, contact, head));
@@ -197,6 +197,7 @@ void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container
   config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
   config.gnn.edge_envelope = envelope;
   config.gnn.pairwise_decoder = pairwise;
+  config.gnn.inelastic_contacts = inelastic;
   Model<double> model(config);
   model.init(4);
   const sdf::SdfPtr surface = sphere();
@@ -470,6 +471,71 @@ TEST(Simulator, StepVjpWithContactNormalsMatchesFiniteDifferences) {
 TEST(Simulator, StepVjpWithTheContactHeadMatchesFiniteDifferences) {
   expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6, true, false, true);
   expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true, false, true);
+}
+
+TEST(Simulator, StepVjpWithInelasticContactsMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6, true, false, true, true);
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true, false, true, true);
+}
+
+// inelastic_contacts: a lone particle flying at a wall or the sphere at 1-20 m/s, under weights
+// made large at random, leaves the step with a normal speed between its free step's and 0: the
+// contact cancels some or all of the approach, never bounces it back. The free head, with the
+// same weights, bounces some of them (the learned free head did: 13 -> 17 m/s off the floor,
+// funnels test 00013).
+TEST(Simulator, InelasticContactsNeverBounceALoneParticle) {
+  for (const bool inelastic : {true, false}) {
+    SCOPED_TRACE(inelastic ? "inelastic" : "free head");
+    ModelConfig c = small_config();
+    c.features.relative_velocities = true;
+    c.features.nearness_feature = true;
+    c.features.contact_head = true;
+    c.gnn.pairwise_decoder = true;
+    c.gnn.inelastic_contacts = inelastic;
+    c.gravity = Eigen::Vector3d(0.0, 0.0, -9.81);
+    c.features.container_lo = Eigen::Vector3d::Zero();
+    c.features.container_hi = Eigen::Vector3d::Ones();
+    c.gnn.node_in = FeatureBuilder(c.features).node_dim();
+    c.gnn.edge_in = FeatureBuilder(c.features).edge_dim();
+    const sdf::SdfPtr surface = sphere();
+    const Eigen::Vector3d n_sphere = (Eigen::Vector3d(0.5, 0.52, 0.38) - Eigen::Vector3d(0.5, 0.5, 0.2)).normalized();
+    struct Probe {
+      Eigen::RowVector3d x;
+      Eigen::Vector3d n;  // into the fluid
+    };
+    const std::vector<Probe> probes = {{{0.5, 0.5, 0.02}, Eigen::Vector3d::UnitZ()},
+                                       {{0.5, 0.5, 0.98}, -Eigen::Vector3d::UnitZ()},
+                                       {{0.02, 0.5, 0.7}, Eigen::Vector3d::UnitX()},
+                                       {{0.5, 0.52, 0.38}, n_sphere}};
+    int bounced = 0, pushed = 0;
+    for (const std::uint64_t seed : {1, 2, 3}) {
+      Model<double> model(c);
+      model.init(seed);
+      std::mt19937_64 rng(seed);
+      std::normal_distribution<double> nd(0.0, 1.0);
+      for (Eigen::Index i = 0; i < model.params().size(); ++i) model.params().values()[i] += 2.0 * nd(rng);
+      Simulator<double> sim(model, surface.get(), nullptr, {.project = false});
+      for (const Probe& pr : probes) {
+        for (const double speed : {1.0, 5.0, 20.0}) {
+          const Eigen::RowVector3d v = -speed * c.dt * pr.n.transpose();  // m per frame, towards the solid
+          std::vector<Positions> h(static_cast<std::size_t>(c.features.num_velocities + 1), Positions(1, 3));
+          for (std::size_t k = 0; k < h.size(); ++k) h[k] = pr.x - static_cast<double>(h.size() - 1 - k) * v;
+          Positions next;
+          sim.step(h, next);
+          const double u_free = (v + (c.gravity * c.dt * c.dt).transpose()).dot(pr.n.transpose());
+          const double u_after = (next - h.back()).row(0).dot(pr.n.transpose());
+          if (u_after > 1e-12) ++bounced;
+          if (u_after > u_free + 1e-12) ++pushed;
+          if (inelastic) {
+            EXPECT_LE(u_after, 1e-12) << "seed " << seed << ", speed " << speed << ", at " << pr.x;
+            EXPECT_GE(u_after, u_free - 1e-12) << "seed " << seed << ", speed " << speed << ", at " << pr.x;
+          }
+        }
+      }
+    }
+    EXPECT_GT(pushed, 0);  // the contacts act
+    if (!inelastic) EXPECT_GT(bounced, 0);
+  }
 }
 
 // contact_normals: a lone particle (its pair terms cancel) gets from its own decoded term only a
