@@ -410,23 +410,37 @@ TEST(Features, ContactNormalsVjpMatchesFiniteDifferences) {
   }
 }
 
+// Two particles in the unit container for the contact blocks by hand (R = 0.1): particle 0 0.03
+// from the x = 0 wall and 0.11 from y = 1 (beyond R), F = 0.05 with g = (0, 0.6, 0.8), moving
+// `last_step` in the last frame; particle 1 far from everything, at rest.
+struct TwoParticles {
+  FeatureConfig c;
+  Mat<double> node;
+  explicit TwoParticles(FeatureConfig config, const Eigen::RowVector3d& last_step = Eigen::RowVector3d::Zero())
+      : c(std::move(config)) {
+    c.nearness_feature = true;
+    c.container_hi = Eigen::Vector3d(1, 1, 1);
+    const FeatureBuilder fb(c);
+    std::vector<Positions> history(c.num_velocities + 1, Positions(2, 3));
+    for (auto& h : history) h << 0.03, 0.89, 0.5, 0.5, 0.5, 0.5;
+    history[c.num_velocities - 1].row(0) -= last_step;
+    const Eigen::VectorXd F = Eigen::Vector2d(0.05, 0.5);
+    Positions G(2, 3);
+    G << 0, 0.6, 0.8, 0, 0, 1;
+    const Graph g = radius_graph(history.back(), 0.01);
+    node.resize(2, fb.node_dim());
+    Mat<double> edge(g.num_edges(), fb.edge_dim());
+    fb.forward<double>({history, &F, &G, {}}, g, node, edge);
+  }
+};
+
 // The contact block by hand: C = sum_walls t_a(x_k) n_k n_k^T + t_a(F / R) g g^T.
 TEST(Features, ContactNormalsByHand) {
   FeatureConfig c = config(FeatureMode::kSurfsup, true, true, true, false, true);
-  c.nearness_feature = true;
   c.contact_normals = true;
-  c.container_hi = Eigen::Vector3d(1, 1, 1);
-  const FeatureBuilder fb(c);
-  // Particle 0: 0.03 from the x = 0 wall and 0.11 from y = 1 (beyond R), F = 0.05 with g = (0, 0.6, 0.8);
-  // particle 1: far from everything.
-  std::vector<Positions> history(c.num_velocities + 1, Positions(2, 3));
-  for (auto& h : history) h << 0.03, 0.89, 0.5, 0.5, 0.5, 0.5;
-  const Eigen::VectorXd F = Eigen::Vector2d(0.05, 0.5);
-  Positions G(2, 3);
-  G << 0, 0.6, 0.8, 0, 0, 1;
-  const Graph g = radius_graph(history.back(), 0.01);
-  Mat<double> node(2, fb.node_dim()), edge(g.num_edges(), fb.edge_dim());
-  fb.forward<double>({history, &F, &G, {}}, g, node, edge);
+  const TwoParticles two(c);
+  const Mat<double>& node = two.node;
+  const FeatureBuilder fb(two.c);
   const auto t = [](double x) { return x >= 1 ? 0.0 : 1 - x * x * (3 - 2 * x); };
   const double wx = t(0.3), es = t(0.5);
   const Eigen::Index k = fb.layout().contact;
@@ -464,21 +478,10 @@ TEST(Features, ContactHeadVjpMatchesFiniteDifferences) {
 // The contact slots by hand: (t, n, v . n / mean(vel_std)) per wall, then the surface.
 TEST(Features, ContactHeadSlotsByHand) {
   FeatureConfig c = config(FeatureMode::kSurfsup, true, true, true, false, true);
-  c.nearness_feature = true;
   c.contact_head = true;
-  c.container_hi = Eigen::Vector3d(1, 1, 1);
-  const FeatureBuilder fb(c);
-  // Particle 0: 0.03 from the x = 0 wall and 0.11 from y = 1 (beyond R), F = 0.05 with
-  // g = (0, 0.6, 0.8), moving (1, -2, 3) mm in the last frame; particle 1: far from everything.
-  std::vector<Positions> history(c.num_velocities + 1, Positions(2, 3));
-  for (auto& h : history) h << 0.03, 0.89, 0.5, 0.5, 0.5, 0.5;
-  history[c.num_velocities - 1].row(0) -= Eigen::RowVector3d(1e-3, -2e-3, 3e-3);
-  const Eigen::VectorXd F = Eigen::Vector2d(0.05, 0.5);
-  Positions G(2, 3);
-  G << 0, 0.6, 0.8, 0, 0, 1;
-  const Graph g = radius_graph(history.back(), 0.01);
-  Mat<double> node(2, fb.node_dim()), edge(g.num_edges(), fb.edge_dim());
-  fb.forward<double>({history, &F, &G, {}}, g, node, edge);
+  const TwoParticles two(c, Eigen::RowVector3d(1e-3, -2e-3, 3e-3));  // particle 0 moves (1, -2, 3) mm
+  const Mat<double>& node = two.node;
+  const FeatureBuilder fb(two.c);
   const auto t = [](double x) { return x >= 1 ? 0.0 : 1 - x * x * (3 - 2 * x); };
   const double sigma = c.vel_std.mean();
   const Eigen::Index k = fb.layout().contact_slots;
