@@ -53,6 +53,10 @@
 // boundaries do (DFSPH removes the approaching velocity; its walls do not bounce). The free head
 // learned a push in proportion to the approach speed with a gain that bounces a lone particle off
 // the floor faster than it came (13 -> 17 m/s, then 25, 38: results/models/README.md).
+// Measured, it does not hold resting water: a share sigmoid(h) < 1 leaves each frame a part of the
+// load's approach, which accumulates, so a resting layer sinks (at 10,000 steps every drops and
+// funnels rollout left through the floor); it lacks the truth's position-level push (DFSPH's
+// density step moves a particle that is too close back out). An experiment, not a default.
 // Every MLP has mlp_hidden_layers hidden layers of width L with ReLU; all but the decoder end in
 // LayerNorm. The edge MLP's first layer is evaluated split, W_0 = [W_e; W_r; W_s] (rows 0..L,
 // L..2L, 2L..3L of "processor/<m>/edge/linear_0/w"):
