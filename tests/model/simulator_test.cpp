@@ -519,7 +519,8 @@ TEST(Simulator, InelasticContactsNeverBounceALoneParticle) {
         for (const double speed : {1.0, 5.0, 20.0}) {
           const Eigen::RowVector3d v = -speed * c.dt * pr.n.transpose();  // m per frame, towards the solid
           std::vector<Positions> h(static_cast<std::size_t>(c.features.num_velocities + 1), Positions(1, 3));
-          for (std::size_t k = 0; k < h.size(); ++k) h[k] = pr.x - static_cast<double>(h.size() - 1 - k) * v;
+          for (std::size_t k = 0; k < h.size(); ++k)
+            for (int a = 0; a < 3; ++a) h[k](0, a) = pr.x[a] - static_cast<double>(h.size() - 1 - k) * v[a];
           Positions next;
           sim.step(h, next);
           const double u_free = (v + (c.gravity * c.dt * c.dt).transpose()).dot(pr.n.transpose());
@@ -534,7 +535,9 @@ TEST(Simulator, InelasticContactsNeverBounceALoneParticle) {
       }
     }
     EXPECT_GT(pushed, 0);  // the contacts act
-    if (!inelastic) EXPECT_GT(bounced, 0);
+    if (!inelastic) {
+      EXPECT_GT(bounced, 0);
+    }
   }
 }
 
