@@ -757,7 +757,6 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
     for (std::size_t k0 = 0, k1 = 0; k0 < ws.contact_node.size(); k0 = k1) {
       const Index i = ws.contact_node[k0];
       for (k1 = k0; k1 < ws.contact_node.size() && ws.contact_node[k1] == i; ++k1) {}
-      if (k1 - k0 > 8) fail("Gnn::backward: node {} has {} contacts, more than 8", i, k1 - k0);
       // y_0 = S (out_i before the contacts) + mean, as the forward kept it.
       InelasticSaved<T> saved;
       Eigen::Matrix<T, 3, 1> y, gy;  // per entry: GCC 12 warns on (and once miscompiled) fixed-size ops on dynamic rows
@@ -823,9 +822,10 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   if (config_.edge_envelope) ws.d_edge_weight.assign(static_cast<std::size_t>(num_edges), T(0));
   if (pairwise) {  // dL/dphi_k = u_k (dL/dout_receiver - dL/dout_sender), dL/du_k = phi_k . (the same)
     ws.d_pair_out.resize(num_edges, config_.out_dim);
+    // With inelastic contacts the pair sums' adjoint is the contact step's, not dL/dout's.
+    const ConstMatRef<T> g = inelastic ? ConstMatRef<T>(ws.d_pair_node) : dL_dout;
     for (Index k = 0; k < num_edges; ++k) {
       const auto uk = static_cast<std::size_t>(k);
-      const ConstMatRef<T> g = inelastic ? ConstMatRef<T>(ws.d_pair_node) : dL_dout;
       const auto diff = (g.row(ws.receivers.indices()[uk]) - g.row(ws.senders.indices()[uk])).eval();
       const T u = config_.edge_envelope ? ws.edge_weight[uk] : T(1);
       ws.d_pair_out.row(k) = u * diff;

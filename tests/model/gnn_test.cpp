@@ -138,6 +138,22 @@ GnnConfig tiny_config(Index node_in, Index latent = 6, bool envelope = false, bo
   return c;
 }
 
+// The network of a test case (features and weights as slices of `p`), forward and VJP.
+template <class Case>
+Mat<double> case_forward(const Case& c, const ParamBuffer<double>& p, GnnWorkspace<double>& ws, ForwardMode mode) {
+  ws.tile_scalars = c.tile_scalars;
+  Mat<double> out(c.n(), 3);
+  c.gnn.forward(p, p.view(c.node_slice), p.view(c.edge_slice), c.in.graph, ws, out, mode);
+  return out;
+}
+template <class Case>
+void case_vjp(const Case& c, const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) {
+  GnnWorkspace<double> ws;
+  case_forward(c, p, ws, ForwardMode::kTraining);
+  c.gnn.backward(p, p.view(c.node_slice), p.view(c.edge_slice), ws, ad::test::as_mat(w, c.n(), 3), &g,
+                 g.view(c.node_slice), g.view(c.edge_slice));
+}
+
 // Node and edge features and the network's parameters as slices of one buffer.
 struct NetworkCase {
   // Edge tiles of about 4 edges (24 latent scalars / L = 6), so tiling and the chunked weight
@@ -164,17 +180,9 @@ struct NetworkCase {
   }
   Index n() const { return in.node.rows(); }
   Mat<double> forward(const ParamBuffer<double>& p, GnnWorkspace<double>& ws, ForwardMode mode) const {
-    ws.tile_scalars = tile_scalars;
-    Mat<double> out(n(), 3);
-    gnn.forward(p, p.view(node_slice), p.view(edge_slice), in.graph, ws, out, mode);
-    return out;
+    return case_forward(*this, p, ws, mode);
   }
-  void vjp(const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) const {
-    GnnWorkspace<double> ws;
-    forward(p, ws, ForwardMode::kTraining);
-    gnn.backward(p, p.view(node_slice), p.view(edge_slice), ws, ad::test::as_mat(w, n(), 3), &g,
-                 g.view(node_slice), g.view(edge_slice));
-  }
+  void vjp(const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) const { case_vjp(*this, p, w, g); }
 };
 
 // The first seed from 20 whose ReLU inputs all stay 1e-3 from their kink, so that central
@@ -326,7 +334,7 @@ TEST(Gnn, ContactGateGradientsMatchFiniteDifferencesAndAZeroContactShutsTheNodeT
 // 0.1), so some are within R of walls and of the test sphere and some of nothing. Slots out of
 // reach (t = 0) get t = -0.5: still out of reach, and central differences in t do not cross 0.
 struct HeadCase {
-  static constexpr Index kSmallTiles = 24;
+  Index tile_scalars = 24;  // small tiles, as NetworkCase's
   FeatureBuilder fb;
   Inputs in;
   ParamBuffer<double> at;
@@ -380,17 +388,9 @@ struct HeadCase {
     return k;
   }
   Mat<double> forward(const ParamBuffer<double>& p, GnnWorkspace<double>& ws, ForwardMode mode) const {
-    ws.tile_scalars = kSmallTiles;
-    Mat<double> out(n(), 3);
-    gnn.forward(p, p.view(node_slice), p.view(edge_slice), in.graph, ws, out, mode);
-    return out;
+    return case_forward(*this, p, ws, mode);
   }
-  void vjp(const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) const {
-    GnnWorkspace<double> ws;
-    forward(p, ws, ForwardMode::kTraining);
-    gnn.backward(p, p.view(node_slice), p.view(edge_slice), ws, ad::test::as_mat(w, n(), 3), &g, g.view(node_slice),
-                 g.view(edge_slice));
-  }
+  void vjp(const ParamBuffer<double>& p, const Eigen::VectorXd& w, ParamBuffer<double>& g) const { case_vjp(*this, p, w, g); }
 };
 
 // The contact head: gradients (parameters; node features, the slots' t, n and v_n among them;
