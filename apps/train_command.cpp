@@ -48,14 +48,15 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
          a.gnn.message_passing == b.gnn.message_passing && a.gnn.mlp_hidden_layers == b.gnn.mlp_hidden_layers &&
          a.gnn.edge_envelope == b.gnn.edge_envelope && a.gnn.pairwise_decoder == b.gnn.pairwise_decoder &&
          fa.nearness_feature == fb.nearness_feature && fa.contact_normals == fb.contact_normals &&
-         fa.contact_head == fb.contact_head && a.gnn.inelastic_contacts == b.gnn.inelastic_contacts && a.gravity == b.gravity &&
+         fa.contact_head == fb.contact_head && a.gravity == b.gravity &&
          a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&
          a.surface_particles == b.surface_particles;
 }
-// A resumed run must also keep its nearness onset; a fine-tune may change it (the weights' shapes
-// do not depend on it).
+// A resumed run must also keep its nearness onset and contact step; a fine-tune may change them
+// (the weights' shapes do not depend on them).
 bool same_run(const model::ModelConfig& a, const model::ModelConfig& b) {
-  return same_structure(a, b) && a.features.nearness_onset == b.features.nearness_onset;
+  return same_structure(a, b) && a.features.nearness_onset == b.features.nearness_onset &&
+         a.gnn.contact_step == b.gnn.contact_step;
 }
 
 void write_curves(const fs::path& path, const model::TrainingState& st, const std::string& title) {
@@ -132,12 +133,17 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     if (!same_structure(init.model.config(), net.config()))
       fail("{}: initial_weights {} hold a model that differs from what the recipe and dataset {} give",
            recipe_path.string(), r.initial_weights.string(), index.dir.string());
-    // Its config and weights, with the recipe's nearness onset (the one setting a fine-tune may change).
+    // Its config and weights, with the recipe's nearness onset and contact step (the settings a
+    // fine-tune may change).
     model::ModelConfig tuned = init.model.config();
     tuned.features.nearness_onset = config.features.nearness_onset;
+    tuned.gnn.contact_step = config.gnn.contact_step;
     if (tuned.features.nearness_onset != init.model.config().features.nearness_onset)
       fmt::print("fine-tuning with nearness_onset {} (initial_weights were trained with {})\n",
                  tuned.features.nearness_onset, init.model.config().features.nearness_onset);
+    if (tuned.gnn.contact_step != init.model.config().gnn.contact_step)
+      fmt::print("fine-tuning with contact_step {} (initial_weights were trained with {})\n",
+                 model::to_string(tuned.gnn.contact_step), model::to_string(init.model.config().gnn.contact_step));
     net = model::Model<float>(tuned);
     net.params() = init.model.params();
     state.recipe = r.text;

@@ -23,7 +23,7 @@ Recipe parse_recipe(const fs::path& path) {
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
                 "sdf_gradient_taper", "smooth_clip", "history_accelerations", "relative_velocities", "edge_envelope", "pairwise_forces",
-                "nearness_onset", "contact_normals", "contact_head", "inelastic_contacts", "surface_particles"});
+                "nearness_onset", "contact_normals", "contact_head", "contact_step", "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
   } catch (const Error& e) {
@@ -46,8 +46,16 @@ Recipe parse_recipe(const fs::path& path) {
   if (r.features.contact_head && !pairwise) m.fail_at("contact_head", "contact_head needs pairwise_forces = true");
   if (r.features.contact_head && r.mode == model::FeatureMode::kGnsBaseline && !r.features.wall_features)
     m.fail_at("contact_head", "contact_head in the gns_baseline mode needs wall_features = true (the walls are its only contacts)");
-  const bool inelastic = m.boolean_or("inelastic_contacts", false);
-  if (inelastic && !r.features.contact_head) m.fail_at("inelastic_contacts", "inelastic_contacts needs contact_head = true");
+  model::ContactStep contact_step = model::ContactStep::kFree;
+  if (m.has("contact_step")) {
+    try {
+      contact_step = model::parse_contact_step(m.string("contact_step"));
+    } catch (const Error& e) {
+      m.fail_at("contact_step", e.what());
+    }
+  }
+  if (contact_step != model::ContactStep::kFree && !r.features.contact_head)
+    m.fail_at("contact_step", "contact_step = \"" + std::string(model::to_string(contact_step)) + "\" needs contact_head = true");
   if (r.features.contact_head && r.features.contact_normals)
     m.fail_at("contact_head", "contact_head and contact_normals both define the node's own term; set one");
   if (m.has("nearness_onset")) {
@@ -66,7 +74,7 @@ Recipe parse_recipe(const fs::path& path) {
   r.gnn.mlp_hidden_layers = static_cast<int>(m.integer_in("mlp_hidden_layers", r.gnn.mlp_hidden_layers, 0, 10));
   r.gnn.edge_envelope = m.boolean_or("edge_envelope", false);
   r.gnn.pairwise_decoder = pairwise;
-  r.gnn.inelastic_contacts = inelastic;
+  r.gnn.contact_step = contact_step;
   r.surface_particles = static_cast<int>(m.integer_or("surface_particles", r.mode == model::FeatureMode::kGnsBaseline ? 2000 : 0));
   if (r.mode == model::FeatureMode::kGnsBaseline) m.check_range("surface_particles", r.surface_particles, 1, 1000000);
   else if (m.has("surface_particles")) m.fail_at("surface_particles", "only the gns_baseline kind has surface particles");

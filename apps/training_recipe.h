@@ -26,8 +26,9 @@
 //                                      #   walls and the solid within R (model/features.h, model/gnn.h)
 //   contact_head = false               # pairwise: the node's own term from one learned scalar per wall
 //                                      #   or surface within R, along its normal (model/gnn.h)
-//   inelastic_contacts = false         # contact_head: each contact cancels a learned share of the
-//                                      #   approach speed, never pushes a leaving particle (model/gnn.h)
+//   contact_step = "free"              # contact_head: "passive" bounds each push so that a contact
+//                                      #   adds no normal speed; "inelastic" cancels a learned share
+//                                      #   of the approach (an experiment that sinks; model/gnn.h)
 //   nearness_onset = 0.0               # the nearness is 1 up to this fraction of R (model/features.h)
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]

@@ -50,7 +50,7 @@ void write_config(io::Group& g, const ModelConfig& c) {
   if (c.features.nearness_onset != 0) g.set_attr("nearness_onset", c.features.nearness_onset);  // written when set
   if (c.features.contact_normals) g.set_attr("contact_normals", 1);                            // written when on
   if (c.features.contact_head) g.set_attr("contact_head", 1);                                  // written when on
-  if (c.gnn.inelastic_contacts) g.set_attr("inelastic_contacts", 1);                           // written when on
+  if (c.gnn.contact_step != ContactStep::kFree) g.set_attr("contact_step", std::string(to_string(c.gnn.contact_step)));  // when not free
 }
 
 ModelConfig read_config(const io::Group& g, const std::string& file) {
@@ -94,7 +94,9 @@ ModelConfig read_config(const io::Group& g, const std::string& file) {
   if (g.has_attr("nearness_onset")) c.features.nearness_onset = g.get_attr<double>("nearness_onset");
   c.features.contact_normals = g.has_attr("contact_normals") && g.get_attr<int>("contact_normals") != 0;  // absent: before session 20
   c.features.contact_head = g.has_attr("contact_head") && g.get_attr<int>("contact_head") != 0;  // absent: before session 21
-  c.gnn.inelastic_contacts = g.has_attr("inelastic_contacts") && g.get_attr<int>("inelastic_contacts") != 0;  // likewise
+  // absent: the free head, and every file before session 22 (session 21's inelastic runs, which
+  // wrote an int "inelastic_contacts", were not kept)
+  if (g.has_attr("contact_step")) c.gnn.contact_step = parse_contact_step(g.get_attr<std::string>("contact_step"));
   return c;
 }
 

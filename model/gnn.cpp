@@ -161,6 +161,21 @@ std::string_view to_string(ForwardMode mode) {
   fail("to_string: ForwardMode value {} out of range", static_cast<int>(mode));
 }
 
+std::string_view to_string(ContactStep step) {
+  switch (step) {
+    case ContactStep::kFree: return "free";
+    case ContactStep::kInelastic: return "inelastic";
+    case ContactStep::kPassive: return "passive";
+  }
+  fail("to_string: ContactStep value {} out of range", static_cast<int>(step));
+}
+
+ContactStep parse_contact_step(std::string_view name) {
+  for (const ContactStep s : {ContactStep::kFree, ContactStep::kInelastic, ContactStep::kPassive})
+    if (name == to_string(s)) return s;
+  fail("contact step '{}' is not one of free, inelastic, passive", name);
+}
+
 GnnConfig GnnConfig::small(Index node_in) { return GnnConfig{64, 5, 2, node_in, kEdgeFeatureDim, 3}; }
 GnnConfig GnnConfig::paper(Index node_in) { return GnnConfig{128, 10, 2, node_in, kEdgeFeatureDim, 3}; }
 
@@ -198,11 +213,11 @@ void GnnConfig::validate() const {
            contact_slots, contact_slot_column, node_in);
   }
   if (contact_slots > 8) fail("GnnConfig: contact_slots {} must be at most 8", contact_slots);
-  if (inelastic_contacts) {
-    if (contact_slots == 0) fail("GnnConfig: inelastic_contacts needs the contact head (contact_slots > 0)");
+  if (contact_step != ContactStep::kFree) {
+    if (contact_slots == 0) fail("GnnConfig: contact_step {} needs the contact head (contact_slots > 0)", to_string(contact_step));
     if (!(contact_speed_scale > 0) || !std::isfinite(contact_speed_scale) || !(contact_softness > 0) ||
         !std::isfinite(contact_softness))
-      fail("GnnConfig: inelastic_contacts needs a positive contact_speed_scale and contact_softness");
+      fail("GnnConfig: contact_step {} needs a positive contact_speed_scale and contact_softness", to_string(contact_step));
     for (const double v : out_mean)
       if (!std::isfinite(v)) fail("GnnConfig: out_mean entries must be finite");
   }
@@ -231,7 +246,7 @@ Eigen::Matrix<T, 1, 3> head_direction_scale(const GnnConfig& c) {
   return (S.mean() * S.cwiseInverse()).transpose().cast<T>();
 }
 
-// GnnConfig::inelastic_contacts: rho(x) and rho'(x) with softness delta.
+// GnnConfig::contact_step: rho(x) and rho'(x) with softness delta.
 template <class T>
 T soft_ramp(T x, T delta) {
   return x <= T(0) ? T(0) : x < delta ? x * x / (2 * delta) : x - delta / 2;
@@ -241,28 +256,55 @@ T soft_ramp_slope(T x, T delta) {
   return x <= T(0) ? T(0) : x < delta ? x / delta : T(1);
 }
 
-// One node's inelastic contact step, contacts [k0, k1) of the workspace's list: y (m / frame^2)
-// enters as y_0 and leaves as y_last; with `saved`, each contact's y_(a-1), u, sigmoid(h) kept.
+// One contact's push p (metres per frame^2, along n) under GnnConfig::contact_step, and its
+// partial derivatives in the head's scalar h, the nearness t, the approach w = v . n and the
+// normal velocity u = w + y_(a-1) . n it would leave with (w also enters through u).
 template <class T>
-struct InelasticSaved {
-  Eigen::Matrix<T, 3, 1> y_prev[8];
-  T u[8], sig[8];
+struct ContactPush {
+  T p, dp_dh, dp_dt, dp_dw, dp_du;
 };
 template <class T>
-void inelastic_step(const GnnConfig& c, ConstMatRef<T> node_feats, const GnnWorkspace<T>& ws, std::size_t k0, std::size_t k1,
-                    Eigen::Matrix<T, 3, 1>& y, InelasticSaved<T>* saved) {
+ContactPush<T> contact_push(ContactStep step, T t, T h, T w, T u, T sigma, T delta) {
+  if (step == ContactStep::kInelastic) {
+    const T sig = T(1) / (T(1) + std::exp(-h)), r = soft_ramp(-u, delta);
+    return {t * sig * r, t * r * sig * (T(1) - sig), sig * r, T(0), -t * sig * soft_ramp_slope(-u, delta)};
+  }
+  // kPassive: p = q - rho(q - hi) + rho(lo - q), q = t h sigma, hi = rho(a - u) + delta,
+  // lo = -rho(a + u) - delta, a = rho(w) + rho(-w).
+  const T q = t * h * sigma;
+  const T a = soft_ramp(w, delta) + soft_ramp(-w, delta);
+  const T hi = soft_ramp(a - u, delta) + delta, lo = -soft_ramp(a + u, delta) - delta;
+  const T dp_dhi = soft_ramp_slope(q - hi, delta), dp_dlo = soft_ramp_slope(lo - q, delta);
+  const T dp_dq = T(1) - dp_dhi - dp_dlo;
+  const T s_hi = soft_ramp_slope(a - u, delta), s_lo = soft_ramp_slope(a + u, delta);
+  const T dp_da = dp_dhi * s_hi - dp_dlo * s_lo;
+  return {q - soft_ramp(q - hi, delta) + soft_ramp(lo - q, delta), dp_dq * t * sigma, dp_dq * h * sigma,
+          dp_da * (soft_ramp_slope(w, delta) - soft_ramp_slope(-w, delta)), -dp_dhi * s_hi - dp_dlo * s_lo};
+}
+
+// One node's contact step, contacts [k0, k1) of the workspace's list: y (m / frame^2) enters as
+// y_0 and leaves as y_last; with `saved`, each contact's y_(a-1) and push kept for backward.
+template <class T>
+struct ContactSaved {
+  Eigen::Matrix<T, 3, 1> y_prev[8];
+  ContactPush<T> push[8];
+};
+template <class T>
+void contact_step(const GnnConfig& c, ConstMatRef<T> node_feats, const GnnWorkspace<T>& ws, std::size_t k0, std::size_t k1,
+                  Eigen::Matrix<T, 3, 1>& y, ContactSaved<T>* saved) {
   const T speed = static_cast<T>(c.contact_speed_scale), delta = static_cast<T>(c.contact_softness);
+  const T sigma = static_cast<T>(Eigen::Map<const Eigen::Vector3d>(c.out_scale.data()).mean());
   for (std::size_t k = k0; k < k1; ++k) {
     const auto slot = node_feats.row(ws.contact_node[k]).segment(slot_column(c, ws.contact_slot[k]), kContactSlotWidth);
     const Eigen::Matrix<T, 3, 1> n(slot[1], slot[2], slot[3]);
-    const T u = slot[4] * speed + y.dot(n);
-    const T sig = T(1) / (T(1) + std::exp(-ws.node_out(static_cast<Index>(k), 0)));
+    const T w = slot[4] * speed;
+    const ContactPush<T> push =
+        contact_push(c.contact_step, slot[0], ws.node_out(static_cast<Index>(k), 0), w, w + y.dot(n), sigma, delta);
     if (saved) {
       saved->y_prev[k - k0] = y;
-      saved->u[k - k0] = u;
-      saved->sig[k - k0] = sig;
+      saved->push[k - k0] = push;
     }
-    y += (slot[0] * sig * soft_ramp(-u, delta)) * n;
+    y += push.p * n;
   }
 }
 
@@ -660,6 +702,7 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
     decoder_.forward(params, ws.node_latents[last], ws.decoder, out);
   } else {
     ws.pair_out.resize(num_edges, config_.out_dim);
+    const bool stepped = config_.contact_slots > 0 && config_.contact_step != ContactStep::kFree;
     if (config_.contact_slots > 0) {
       gather_contacts(config_, node_feats, ws.node_latents[last], ws);
       ws.node_out.resize(static_cast<Index>(ws.contact_node.size()), 1);
@@ -671,7 +714,7 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
     pair_decoder_->forward(params, ws.edge_latents[last], ws.pair_decoder, ws.pair_out);
     const Eigen::Matrix<T, 1, Eigen::Dynamic> offset =
         Eigen::Map<const Eigen::RowVector3d>(config_.out_offset.data()).cast<T>();
-    if (config_.inelastic_contacts) {
+    if (stepped) {
       for (Index i = 0; i < n; ++i) out.row(i) = offset;  // the contacts act after the pair terms, below
     } else if (config_.contact_slots > 0) {
       // out_i = offset + sum over i's contacts of t s sigma S^-1 n (contacts are in node order).
@@ -702,7 +745,7 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
       out.row(graph.receivers[static_cast<std::size_t>(k)]) += u * ws.pair_out.row(k);
       out.row(graph.senders[static_cast<std::size_t>(k)]) -= u * ws.pair_out.row(k);
     }
-    if (config_.inelastic_contacts) {
+    if (stepped) {
       const Eigen::Matrix<T, 3, 1> S = Eigen::Map<const Eigen::Vector3d>(config_.out_scale.data()).cast<T>();
       const Eigen::Matrix<T, 3, 1> mean = Eigen::Map<const Eigen::Vector3d>(config_.out_mean.data()).cast<T>();
       ws.pre_contact.resize(n, 3);
@@ -712,7 +755,7 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
         for (k1 = k0; k1 < ws.contact_node.size() && ws.contact_node[k1] == i; ++k1) {}
         Eigen::Matrix<T, 3, 1> y;
         for (int a = 0; a < 3; ++a) y[a] = S[a] * out(i, a) + mean[a];
-        inelastic_step<T>(config_, node_feats, ws, k0, k1, y, nullptr);
+        contact_step<T>(config_, node_feats, ws, k0, k1, y, nullptr);
         for (int a = 0; a < 3; ++a) out(i, a) = (y[a] - mean[a]) / S[a];
       }
     }
@@ -745,41 +788,40 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   const Eigen::Matrix<T, 3, 1> S = Eigen::Map<const Eigen::Vector3d>(config_.out_scale.data()).cast<T>();
   const bool head = pairwise && config_.contact_slots > 0;
   const Eigen::Matrix<T, 1, 3> head_scale = head_direction_scale<T>(config_);
-  const bool inelastic = head && config_.inelastic_contacts;
-  if (inelastic) {  // the contact step backwards, node by node: dL/dh, dL/d(slot), dL/d(pair sum)
+  const bool stepped = head && config_.contact_step != ContactStep::kFree;
+  if (stepped) {  // the contact step backwards, node by node: dL/dh, dL/d(slot), dL/d(pair sum)
     const auto K = static_cast<Index>(ws.contact_node.size());
     ws.d_node_out.resize(K, 1);
     ws.d_slot.resize(K, kContactSlotWidth);
     ws.d_pair_node.resize(n, 3);
     for (Index i = 0; i < n; ++i) ws.d_pair_node.row(i) = dL_dout.row(i);
     const Eigen::Matrix<T, 3, 1> mean = Eigen::Map<const Eigen::Vector3d>(config_.out_mean.data()).cast<T>();
-    const T speed = static_cast<T>(config_.contact_speed_scale), delta = static_cast<T>(config_.contact_softness);
+    const T speed = static_cast<T>(config_.contact_speed_scale);
     for (std::size_t k0 = 0, k1 = 0; k0 < ws.contact_node.size(); k0 = k1) {
       const Index i = ws.contact_node[k0];
       for (k1 = k0; k1 < ws.contact_node.size() && ws.contact_node[k1] == i; ++k1) {}
       // y_0 = S (out_i before the contacts) + mean, as the forward kept it.
-      InelasticSaved<T> saved;
+      ContactSaved<T> saved;
       Eigen::Matrix<T, 3, 1> y, gy;  // per entry: GCC 12 warns on (and once miscompiled) fixed-size ops on dynamic rows
       for (int a = 0; a < 3; ++a) {
         y[a] = S[a] * ws.pre_contact(i, a) + mean[a];
         gy[a] = dL_dout(i, a) / S[a];
       }
-      inelastic_step<T>(config_, node_feats, ws, k0, k1, y, &saved);
+      contact_step<T>(config_, node_feats, ws, k0, k1, y, &saved);
+      // y_a = y_(a-1) + p n, p = p(h, t, w, u), u = w + y_(a-1) . n, w = v_n speed.
       for (std::size_t k = k1; k-- > k0;) {
         const std::size_t j = k - k0;
         const auto row = static_cast<Index>(k);
         const auto slot = node_feats.row(i).segment(slot_column(config_, ws.contact_slot[k]), kContactSlotWidth);
         const Eigen::Matrix<T, 3, 1> nrm(slot[1], slot[2], slot[3]);
-        const T t = slot[0], sig = saved.sig[j], x = -saved.u[j];
-        const T r = soft_ramp(x, delta), lambda = t * sig, p = lambda * r;
+        const ContactPush<T>& push = saved.push[j];
         const T dp = gy.dot(nrm);
-        const T du = -dp * lambda * soft_ramp_slope(x, delta);
-        const T dlambda = dp * r;
-        const Eigen::Matrix<T, 3, 1> dn = p * gy + du * saved.y_prev[j];
-        ws.d_slot(row, 0) = dlambda * sig;
+        const T du = dp * push.dp_du;
+        const Eigen::Matrix<T, 3, 1> dn = push.p * gy + du * saved.y_prev[j];
+        ws.d_slot(row, 0) = dp * push.dp_dt;
         for (int a = 0; a < 3; ++a) ws.d_slot(row, 1 + a) = dn[a];
-        ws.d_slot(row, 4) = du * speed;
-        ws.d_node_out(row, 0) = dlambda * t * sig * (T(1) - sig);
+        ws.d_slot(row, 4) = (dp * push.dp_dw + du) * speed;
+        ws.d_node_out(row, 0) = dp * push.dp_dh;
         gy += du * nrm;
       }
       for (int a = 0; a < 3; ++a) ws.d_pair_node(i, a) = S[a] * gy[a];
@@ -822,8 +864,8 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
   if (config_.edge_envelope) ws.d_edge_weight.assign(static_cast<std::size_t>(num_edges), T(0));
   if (pairwise) {  // dL/dphi_k = u_k (dL/dout_receiver - dL/dout_sender), dL/du_k = phi_k . (the same)
     ws.d_pair_out.resize(num_edges, config_.out_dim);
-    // With inelastic contacts the pair sums' adjoint is the contact step's, not dL/dout's.
-    const ConstMatRef<T> g = inelastic ? ConstMatRef<T>(ws.d_pair_node) : dL_dout;
+    // With a contact step the pair sums' adjoint is the contact step's, not dL/dout's.
+    const ConstMatRef<T> g = stepped ? ConstMatRef<T>(ws.d_pair_node) : dL_dout;
     for (Index k = 0; k < num_edges; ++k) {
       const auto uk = static_cast<std::size_t>(k);
       const auto diff = (g.row(ws.receivers.indices()[uk]) - g.row(ws.senders.indices()[uk])).eval();
@@ -888,7 +930,7 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
       d(c + 5) += gy[1] * u[2] + gy[2] * u[1];
     }
   }
-  if (inelastic && dL_dnode_feats) {
+  if (stepped && dL_dnode_feats) {
     // The contact step's own slot gradients, then the head's input path (t, v_n, n_z).
     for (std::size_t k = 0; k < ws.contact_node.size(); ++k) {
       const Index i = ws.contact_node[k], row = static_cast<Index>(k);

@@ -40,23 +40,32 @@
 // head serves every wall and the surface. The node encoder reads the columns before the slots
 // only (a far solid's normal never enters the latents), and a slot with t_a = 0 is not
 // evaluated, so a solid beyond R leaves the step bitwise unchanged.
-// With inelastic_contacts the head's scalar is instead the logit h_a of how much of the approach
-// contact a cancels, and the contacts act after the free step, one after another in slot order:
-//   y_0   = S (offset + pair terms) + acc_mean                 the step without contacts (m / frame^2)
-//   u_a   = v . n_a + y_(a-1) . n_a                            the normal velocity it would leave (m / frame)
-//   y_a   = y_(a-1) + t_a sigmoid(h_a) rho(-u_a) n_a            rho(x) = 0 for x <= 0, x^2 / (2 delta) up
-//                                                              to delta, x - delta / 2 beyond (C1, <= max(x, 0))
-//   out_i = S^-1 (y_last - acc_mean)
-// (v . n_a from the slot's v_n times contact_speed_scale, delta = contact_softness.) Each push is
-// along its normal, at most the approach speed it cancels, and never for a particle leaving the
-// contact: it takes kinetic energy from the step and never adds any, as the ground truth's
-// boundaries do (DFSPH removes the approaching velocity; its walls do not bounce). The free head
-// learned a push in proportion to the approach speed with a gain that bounces a lone particle off
-// the floor faster than it came (13 -> 17 m/s, then 25, 38: results/models/README.md).
-// Measured, it does not hold resting water: a share sigmoid(h) < 1 leaves each frame a part of the
-// load's approach, which accumulates, so a resting layer sinks (at 10,000 steps every drops and
-// funnels rollout left through the floor); it lacks the truth's position-level push (DFSPH's
-// density step moves a particle that is too close back out). An experiment, not a default.
+// With contact_step = kInelastic or kPassive the contacts act after the free step, one after
+// another in slot order, on y (m / frame^2):
+//   y_0   = S (offset + pair terms) + acc_mean                 the step without contacts
+//   w_a   = v . n_a                                            the normal velocity it came with (m / frame)
+//   u_a   = w_a + y_(a-1) . n_a                                the normal velocity it would leave with
+//   y_a   = y_(a-1) + p_a n_a,    out_i = S^-1 (y_last - acc_mean)
+// (w_a from the slot's v_n times contact_speed_scale; rho(x) = 0 for x <= 0, x^2 / (2 delta) up to
+// delta, x - delta / 2 beyond: C1, <= max(x, 0); delta = contact_softness.)
+// kInelastic: the head's scalar h_a is the logit of the share of the approach contact a cancels,
+//   p_a = t_a sigmoid(h_a) rho(-u_a): along its normal, at most the approach, never for a particle
+//   leaving. Measured, it does not hold resting water: a share sigmoid(h) < 1 leaves each frame a
+//   part of the load's approach, which accumulates, so a resting layer sinks (at 10,000 steps every
+//   drops and funnels rollout left through the floor). An experiment, not a default.
+// kPassive: the free head's push q_a = t_a s_a sigma (metres), bounded so that a contact adds no
+//   normal speed (a boundary does no work on the fluid; the truth's DFSPH walls remove approach
+//   speed and never bounce a particle faster than it came):
+//     a_a  = rho(w_a) + rho(-w_a)                              |w_a| (C1)
+//     hi_a = rho(a_a - u_a) + delta,   lo_a = -rho(a_a + u_a) - delta
+//     p_a  = q_a - rho(q_a - hi_a) + rho(lo_a - q_a)
+//   so |u_a + p_a| <= max(|w_a|, |u_a|) + 3 delta / 2: the push may stop an approach, reverse it at
+//   most elastically, carry the load of the step without contacts, and push a resting particle
+//   out by at most about delta per frame; where q_a lies within [lo_a, hi_a] the step is the free
+//   head's, bit for bit in value. It answers what the free head did with lone fast particles: a
+//   push in proportion to the approach with a gain that bounced a particle off the floor faster
+//   than it came (13 -> 17 m/s, then 25, 38: results/models/README.md), speeds no training scene
+//   holds, where the learned push extrapolates.
 // Every MLP has mlp_hidden_layers hidden layers of width L with ReLU; all but the decoder end in
 // LayerNorm. The edge MLP's first layer is evaluated split, W_0 = [W_e; W_r; W_s] (rows 0..L,
 // L..2L, 2L..3L of "processor/<m>/edge/linear_0/w"):
@@ -99,6 +108,12 @@ namespace surfsup::model {
 enum class ForwardMode { kInference, kTraining };
 std::string_view to_string(ForwardMode mode);  // "inference", "training"
 
+// How the contact head's pushes enter the step (GnnConfig::contact_step, above).
+enum class ContactStep { kFree, kInelastic, kPassive };
+std::string_view to_string(ContactStep step);  // "free", "inelastic", "passive"
+// Throws Error naming the accepted values.
+ContactStep parse_contact_step(std::string_view name);
+
 struct GnnConfig {
   ad::Index latent = 128;        // L
   int message_passing = 10;      // M
@@ -122,9 +137,9 @@ struct GnnConfig {
   // node feature columns (0: off; it replaces gate_column and contact_column). Set by the Model.
   ad::Index contact_slot_column = -1;
   ad::Index contact_slots = 0;
-  // The inelastic contact step above (stored in a checkpoint), and what it needs, set by the Model:
-  // v_n's scale (m per frame), delta (m per frame) and the output's mean (m per frame^2).
-  bool inelastic_contacts = false;
+  // The contact step above (stored in a checkpoint), and what kInelastic and kPassive need, set by
+  // the Model: v_n's scale (m per frame), delta (m per frame^2) and the output's mean (m per frame^2).
+  ContactStep contact_step = ContactStep::kFree;
   double contact_speed_scale = 1.0;
   double contact_softness = 0.0;
   std::array<double, 3> out_mean = {0.0, 0.0, 0.0};

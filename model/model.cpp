@@ -8,10 +8,10 @@ namespace surfsup::model {
 
 void ModelConfig::validate() const {
   features.validate();
-  // The inelastic contacts' fields are derived below (network_config) and checked with them when
-  // the network is built; here the rest of the network's config.
+  // The contact step's fields are derived below (network_config) and checked with them when the
+  // network is built; here the rest of the network's config.
   GnnConfig underived = gnn;
-  underived.inelastic_contacts = false;
+  underived.contact_step = ContactStep::kFree;
   underived.validate();
   const FeatureBuilder builder(features);
   if (gnn.node_in != builder.node_dim()) {
@@ -41,10 +41,11 @@ void ModelConfig::validate() const {
     fail("model config: contact_normals gates the pairwise decoder's node term, which is off");
   if (features.contact_head && !gnn.pairwise_decoder)
     fail("model config: contact_head is the pairwise decoder's node term, which is off");
-  if (gnn.inelastic_contacts && !features.contact_head)
-    fail("model config: inelastic_contacts is a way of the contact head's, which is off");
-  if (gnn.inelastic_contacts && !(gravity.norm() * dt * dt > 0))
-    fail("model config: inelastic_contacts takes its softness from gravity's speed per frame, |g| dt^2, which is 0");
+  if (gnn.contact_step != ContactStep::kFree && !features.contact_head)
+    fail("model config: contact_step {} is a way of the contact head's, which is off", to_string(gnn.contact_step));
+  if (gnn.contact_step != ContactStep::kFree && !(gravity.norm() * dt * dt > 0))
+    fail("model config: contact_step {} takes its softness from gravity's speed per frame, |g| dt^2, which is 0",
+         to_string(gnn.contact_step));
   if (!gravity.allFinite()) fail("model config: gravity must be finite");
   if (features.mode == FeatureMode::kGnsBaseline && surface_particles < 1) {
     fail("model config: surface_particles = {} must be at least 1 for the GNS baseline", surface_particles);
@@ -69,7 +70,7 @@ GnnConfig network_config(const ModelConfig& c) {
     g.contact_slot_column = layout.contact_slots;
     g.contact_slots = layout.num_contact_slots;
     g.out_scale = {c.acc_std[0], c.acc_std[1], c.acc_std[2]};
-    if (g.inelastic_contacts) {
+    if (g.contact_step != ContactStep::kFree) {
       // v_n is stored over mean(vel_std); the ramp rounds off below gravity's speed gain per frame.
       g.contact_speed_scale = c.features.vel_std.mean();
       g.contact_softness = c.gravity.norm() * c.dt * c.dt;

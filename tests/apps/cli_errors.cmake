@@ -54,7 +54,8 @@ foreach(bad "rollout_steps = 0|rollout_steps: value 0 is outside" "rollout_steps
   expect_bad_recipe("${bad}" training)
 endforeach()
 # The model's nearness onset out of range or without a model that uses the nearness, and the
-# contact normals or the contact head without the pairwise decoder, and the two at once.
-foreach(bad "relative_velocities = true\nnearness_onset = 1.0|nearness_onset: value 1 is outside" "nearness_onset = 0.5|nearness_onset: the nearness is used only with relative_velocities or pairwise_forces" "contact_normals = true|contact_normals: contact_normals needs pairwise_forces = true" "contact_head = true|contact_head: contact_head needs pairwise_forces = true" "pairwise_forces = true\ncontact_head = true\ncontact_normals = true|contact_head: contact_head and contact_normals both" "pairwise_forces = true\ninelastic_contacts = true|inelastic_contacts: inelastic_contacts needs contact_head = true")
+# contact normals or the contact head without the pairwise decoder, and the two at once; a contact
+# step without the head, and one that does not exist.
+foreach(bad "relative_velocities = true\nnearness_onset = 1.0|nearness_onset: value 1 is outside" "nearness_onset = 0.5|nearness_onset: the nearness is used only with relative_velocities or pairwise_forces" "contact_normals = true|contact_normals: contact_normals needs pairwise_forces = true" "contact_head = true|contact_head: contact_head needs pairwise_forces = true" "pairwise_forces = true\ncontact_head = true\ncontact_normals = true|contact_head: contact_head and contact_normals both" "pairwise_forces = true\ncontact_step = \"passive\"|contact_step: contact_step = \"passive\" needs contact_head = true" "pairwise_forces = true\ncontact_head = true\ncontact_step = \"bouncy\"|contact_step: contact step 'bouncy' is not one of free, inelastic, passive")
   expect_bad_recipe("${bad}" model)
 endforeach()

@@ -349,27 +349,27 @@ struct HeadCase {
     c.container_hi = Eigen::Vector3d::Constant(0.36);
     return c;
   }
-  // inelastic: v_n in units of 1 m per frame, a softness of 0.3, a made-up output mean.
-  static GnnConfig head_config(const FeatureBuilder& fb, bool envelope, bool inelastic = false) {
+  // A contact step: v_n in units of 1 m per frame, a softness of 0.3, a made-up output mean.
+  static GnnConfig head_config(const FeatureBuilder& fb, bool envelope, ContactStep step = ContactStep::kFree) {
     GnnConfig c = tiny_config(fb.node_dim(), 6, envelope, true);
     c.gate_column = -1;
     c.contact_slot_column = fb.layout().contact_slots;
     c.contact_slots = fb.layout().num_contact_slots;
     c.out_scale = {0.5, 1.0, 2.0};
-    if (inelastic) {
-      c.inelastic_contacts = true;
+    if (step != ContactStep::kFree) {
+      c.contact_step = step;
       c.contact_speed_scale = 1.0;
       c.contact_softness = 0.3;
       c.out_mean = {0.01, 0.02, -0.03};
     }
     return c;
   }
-  HeadCase(std::uint64_t seed, bool envelope, bool inelastic = false)
+  HeadCase(std::uint64_t seed, bool envelope, ContactStep step = ContactStep::kFree)
       : fb(head_features()),
         in(make_inputs(fb, test::random_history(16, 6, 0.1, 0.2, 2e-3, seed))),
         node_slice(at.add("node_feats", in.node.rows(), in.node.cols())),
         edge_slice(at.add("edge_feats", in.edge.rows(), in.edge.cols())),
-        gnn(at, head_config(fb, envelope, inelastic)) {
+        gnn(at, head_config(fb, envelope, step)) {
     std::mt19937_64 rng(seed);
     ad::test::fill_random(at, rng);
     for (Index i = 0; i < in.node.rows(); ++i)
@@ -397,16 +397,20 @@ struct HeadCase {
 // edge features) match central differences; with the pair terms off, each node's own term is
 // sum_a t_a s_a sigma S^-1 n_a: zero for a node out of reach (the output is the offset, exactly),
 // along the one normal for a node with one contact; a slot out of reach is never read.
-// With inelastic_contacts, a node with one contact leaves it with the normal velocity u' in
+// With the inelastic step, a node with one contact leaves it with the normal velocity u' in
 // [u, max(u, 0)]: the approach u < 0 reduced, never reversed, and nothing for a leaving node.
-void expect_contact_head_properties(bool inelastic) {
-  SCOPED_TRACE(inelastic ? "inelastic" : "free head");
+// With the passive step, |u'| <= max(|w|, |u|) + 3 delta / 2 (w = v . n, the speed it came with),
+// and the push is the free head's wherever that one adds no normal speed (|u + q| <= |w|) or is
+// within delta; some pushes are bounded, some are not.
+void expect_contact_head_properties(ContactStep step) {
+  SCOPED_TRACE(to_string(step));
+  const bool inelastic = step == ContactStep::kInelastic, passive = step == ContactStep::kPassive;
   std::uint64_t seed = 20;
   for (; seed < 200; ++seed) {
-    const HeadCase probe(seed, true, inelastic);
+    const HeadCase probe(seed, true, step);
     if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
   }
-  HeadCase c(seed, true, inelastic);
+  HeadCase c(seed, true, step);
   const Index slots = c.fb.layout().num_contact_slots, col0 = c.fb.layout().contact_slots;
   ASSERT_EQ(slots, 7);
   ASSERT_GE(c.contacts(), 6) << "too few contacts for the check to mean anything";
@@ -431,10 +435,13 @@ void expect_contact_head_properties(bool inelastic) {
   const ad::Mlp<double>& pd = *c.gnn.pair_decoder();
   own.view(pd.weight_slice(pd.num_layers() - 1)).setZero();
   own.view(pd.bias_slice(pd.num_layers() - 1)).setZero();
-  GnnWorkspace<double> wo;
+  GnnWorkspace<double> wo, wf;
   const Mat<double> out = c.forward(own, wo, ForwardMode::kInference);
+  const HeadCase free_head(seed, true);  // the same weights and inputs without a contact step
+  const Mat<double> out_free = free_head.forward(own, wf, ForwardMode::kInference);
   const Eigen::RowVector3d offset(0.1, -0.2, -0.35), S(0.5, 1.0, 2.0);
-  int lone = 0, single = 0;
+  const double delta = 0.3;
+  int lone = 0, single = 0, bounded = 0, unbounded = 0;
   for (Index i = 0; i < c.n(); ++i) {
     std::vector<Index> active;
     for (Index a = 0; a < slots; ++a)
@@ -454,6 +461,18 @@ void expect_contact_head_properties(bool inelastic) {
         EXPECT_GE(push, 0.0) << "node " << i;
         EXPECT_LE(u + push, std::max(u, 0.0) + 1e-12) << "node " << i;
         if (push > 1e-6) ++single;
+      } else if (passive) {
+        const Eigen::RowVector3d y0 = offset.cwiseProduct(S) + Eigen::RowVector3d(0.01, 0.02, -0.03);
+        const double w = slot[4], u = w + y0.dot(nrm), push = metres.dot(nrm) / nrm.squaredNorm();
+        const double q = (out_free.row(i) - offset).cwiseProduct(S).dot(nrm) / nrm.squaredNorm();
+        EXPECT_LE(std::abs(u + push), std::max(std::abs(w), std::abs(u)) + 1.5 * delta + 1e-12) << "node " << i;
+        if (std::abs(u + q) <= std::abs(w) || std::abs(q) <= delta) {
+          EXPECT_NEAR(push, q, 1e-12 * (1 + std::abs(q))) << "node " << i;
+          ++unbounded;
+        } else if (std::abs(push - q) > 1e-6) {
+          ++bounded;
+        }
+        ++single;
       } else {
         EXPECT_GT(metres.norm(), 1e-6);
         ++single;
@@ -462,6 +481,10 @@ void expect_contact_head_properties(bool inelastic) {
   }
   EXPECT_GT(lone, 0);
   EXPECT_GT(single, 0);
+  if (passive) {
+    EXPECT_GT(bounded, 0);
+    EXPECT_GT(unbounded, 0);
+  }
 
   // The head without the pairwise decoder, or with another gate, is refused.
   GnnConfig bad = HeadCase::head_config(c.fb, true);
@@ -474,17 +497,21 @@ void expect_contact_head_properties(bool inelastic) {
   bad.pairwise_decoder = false;
   bad.out_offset = {0, 0, 0};
   EXPECT_THROW(bad.validate(), Error);
-  bad = HeadCase::head_config(c.fb, true, true);
+  bad = HeadCase::head_config(c.fb, true, ContactStep::kPassive);
   bad.contact_softness = 0;
   EXPECT_THROW(bad.validate(), Error);
 }
 
 TEST(Gnn, ContactHeadGradientsMatchFiniteDifferencesAndItPushesAlongTheContactNormalsOnly) {
-  expect_contact_head_properties(false);
+  expect_contact_head_properties(ContactStep::kFree);
 }
 
 TEST(Gnn, InelasticContactsGradientsMatchFiniteDifferencesAndTheyNeverReverseAnApproach) {
-  expect_contact_head_properties(true);
+  expect_contact_head_properties(ContactStep::kInelastic);
+}
+
+TEST(Gnn, PassiveContactsGradientsMatchFiniteDifferencesAndTheyAddNoNormalSpeed) {
+  expect_contact_head_properties(ContactStep::kPassive);
 }
 
 TEST(Gnn, EnvelopeIsOneAtZeroAndVanishesSmoothlyAtTheRadius) {

@@ -181,10 +181,12 @@ TEST(Simulator, BaselineStepEqualsTheNetworkOverAllSurfaceParticles) {
 // so that the projection clamps some particles to it.
 void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false,
                                 bool envelope = false, bool relative = false, double theta_step = 1e-5,
-                                bool pairwise = false, bool contact = false, bool head = false, bool inelastic = false) {
+                                bool pairwise = false, bool contact = false, bool head = false,
+                                ContactStep step = ContactStep::kFree) {
   SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}, relative velocities {}, pairwise {}, "
-                           "contact normals {}, contact head {}",
-                           to_string(mode), project, container_hi_x, taper, envelope, relative, pairwise, contact, head));
+                           "contact normals {}, contact head {}, contact step {}",
+                           to_string(mode), project, container_hi_x, taper, envelope, relative, pairwise, contact, head,
+                           to_string(step)));
   ModelConfig config = small_config(mode);
   config.features.container_hi.x() = container_hi_x;
   config.features.sdf_gradient_taper = taper;
@@ -197,7 +199,7 @@ void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container
   config.gnn.edge_in = FeatureBuilder(config.features).edge_dim();
   config.gnn.edge_envelope = envelope;
   config.gnn.pairwise_decoder = pairwise;
-  config.gnn.inelastic_contacts = inelastic;
+  config.gnn.contact_step = step;
   Model<double> model(config);
   model.init(4);
   const sdf::SdfPtr surface = sphere();
@@ -474,24 +476,32 @@ TEST(Simulator, StepVjpWithTheContactHeadMatchesFiniteDifferences) {
 }
 
 TEST(Simulator, StepVjpWithInelasticContactsMatchesFiniteDifferences) {
-  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6, true, false, true, true);
-  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true, false, true, true);
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6, true, false, true, ContactStep::kInelastic);
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true, false, true,
+                             ContactStep::kInelastic);
 }
 
-// inelastic_contacts: a lone particle flying at a wall or the sphere at 1-20 m/s, under weights
-// made large at random, leaves the step with a normal speed between its free step's and 0: the
-// contact cancels some or all of the approach, never bounces it back. The free head, with the
-// same weights, bounces some of them (the learned free head did: 13 -> 17 m/s off the floor,
-// funnels test 00013).
-TEST(Simulator, InelasticContactsNeverBounceALoneParticle) {
-  for (const bool inelastic : {true, false}) {
-    SCOPED_TRACE(inelastic ? "inelastic" : "free head");
+TEST(Simulator, StepVjpWithPassiveContactsMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 0.57, true, true, true, 2e-6, true, false, true, ContactStep::kPassive);
+  expect_step_vjp_matches_fd(FeatureMode::kGnsBaseline, false, 0.57, false, true, true, 2e-6, true, false, true,
+                             ContactStep::kPassive);
+}
+
+// A lone particle flying at a wall or the sphere at 1-20 m/s, under weights made large at random.
+// The inelastic step: it leaves with a normal speed between its free step's and 0, the contact
+// cancels some or all of the approach and never bounces it back. The passive step: it may bounce,
+// but never faster than it came (|u'| <= max(|w|, |u_free|) + 3 |g| dt^2 / 2). The free head,
+// with the same weights, bounces some of them faster than they came (the learned free head did:
+// 13 -> 17 m/s off the floor, funnels test 00013).
+TEST(Simulator, InelasticAndPassiveContactsNeverBounceALoneParticleFasterThanItCame) {
+  for (const ContactStep step : {ContactStep::kInelastic, ContactStep::kPassive, ContactStep::kFree}) {
+    SCOPED_TRACE(to_string(step));
     ModelConfig c = small_config();
     c.features.relative_velocities = true;
     c.features.nearness_feature = true;
     c.features.contact_head = true;
     c.gnn.pairwise_decoder = true;
-    c.gnn.inelastic_contacts = inelastic;
+    c.gnn.contact_step = step;
     c.gravity = Eigen::Vector3d(0.0, 0.0, -9.81);
     c.features.container_lo = Eigen::Vector3d::Zero();
     c.features.container_hi = Eigen::Vector3d::Ones();
@@ -507,7 +517,7 @@ TEST(Simulator, InelasticContactsNeverBounceALoneParticle) {
                                        {{0.5, 0.5, 0.98}, -Eigen::Vector3d::UnitZ()},
                                        {{0.02, 0.5, 0.7}, Eigen::Vector3d::UnitX()},
                                        {{0.5, 0.52, 0.38}, n_sphere}};
-    int bounced = 0, pushed = 0;
+    int bounced = 0, pushed = 0, faster = 0;
     for (const std::uint64_t seed : {1, 2, 3}) {
       Model<double> model(c);
       model.init(seed);
@@ -525,9 +535,22 @@ TEST(Simulator, InelasticContactsNeverBounceALoneParticle) {
           sim.step(h, next);
           const double u_free = (v + (c.gravity * c.dt * c.dt).transpose()).dot(pr.n.transpose());
           const double u_after = (next - h.back()).row(0).dot(pr.n.transpose());
+          // Each contact within R (the floor probe is within R of the sphere too) may add 3 delta / 2.
+          Eigen::VectorXd F;
+          surface->values(h.back(), F);
+          int contacts = F[0] < c.features.radius ? 1 : 0;
+          for (int a = 0; a < 3; ++a)
+            contacts += (pr.x[a] - c.features.container_lo[a] < c.features.radius) +
+                        (c.features.container_hi[a] - pr.x[a] < c.features.radius);
+          const double w = v.dot(pr.n.transpose()), g_frame = c.gravity.norm() * c.dt * c.dt;
+          const double limit = std::max(std::abs(w), std::abs(u_free)) + 1.5 * g_frame * contacts;
           if (u_after > 1e-12) ++bounced;
           if (u_after > u_free + 1e-12) ++pushed;
-          if (inelastic) {
+          if (std::abs(u_after) > limit + 1e-12) ++faster;
+          if (step == ContactStep::kPassive) {
+            EXPECT_LE(std::abs(u_after), limit + 1e-12) << "seed " << seed << ", speed " << speed << ", at " << pr.x;
+          }
+          if (step == ContactStep::kInelastic) {
             EXPECT_LE(u_after, 1e-12) << "seed " << seed << ", speed " << speed << ", at " << pr.x;
             EXPECT_GE(u_after, u_free - 1e-12) << "seed " << seed << ", speed " << speed << ", at " << pr.x;
           }
@@ -535,8 +558,11 @@ TEST(Simulator, InelasticContactsNeverBounceALoneParticle) {
       }
     }
     EXPECT_GT(pushed, 0);  // the contacts act
-    if (!inelastic) {
+    if (step != ContactStep::kInelastic) {
       EXPECT_GT(bounced, 0);
+    }
+    if (step == ContactStep::kFree) {
+      EXPECT_GT(faster, 0);
     }
   }
 }

@@ -569,14 +569,16 @@ TEST(Checkpoint, PairwiseForcesRoundTripWithTheirGravity) {
   EXPECT_EQ(head.gnn().config().contact_slots, 7);
   EXPECT_EQ(head.gnn().config().gate_column, -1);
   EXPECT_EQ(head.params().values(), with_head.params().values());
-  EXPECT_FALSE(head.gnn().config().inelastic_contacts);
-  config.gnn.inelastic_contacts = true;
-  save_checkpoint(file, Model<float>(config));
-  const Model<float> inelastic = load_model(file);
-  EXPECT_TRUE(inelastic.gnn().config().inelastic_contacts);
-  EXPECT_EQ(inelastic.gnn().config().contact_speed_scale, config.features.vel_std.mean());
-  EXPECT_EQ(inelastic.gnn().config().contact_softness, config.gravity.norm() * config.dt * config.dt);
-  config.gnn.inelastic_contacts = false;
+  EXPECT_EQ(head.gnn().config().contact_step, ContactStep::kFree);
+  for (const ContactStep step : {ContactStep::kInelastic, ContactStep::kPassive}) {
+    config.gnn.contact_step = step;
+    save_checkpoint(file, Model<float>(config));
+    const Model<float> stepped = load_model(file);
+    EXPECT_EQ(stepped.gnn().config().contact_step, step);
+    EXPECT_EQ(stepped.gnn().config().contact_speed_scale, config.features.vel_std.mean());
+    EXPECT_EQ(stepped.gnn().config().contact_softness, config.gravity.norm() * config.dt * config.dt);
+  }
+  config.gnn.contact_step = ContactStep::kFree;
   config.features.contact_head = false;
   config.gnn.node_in = FeatureBuilder(config.features).node_dim();
   // A config that sets the derived fields itself is refused.
