@@ -2,6 +2,7 @@
 
 #include <optional>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -492,6 +493,10 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       Eigen::VectorXd fd(space.dim());
       const Eigen::VectorXd lo = space.theta_lower(), hi = space.theta_upper();
       bool ok = true;
+      // The central differences' own rounding, 4 eps (|J(a)| + |J(b)|) / (2 h) at most: the scale
+      // below which a gradient cannot be checked (an objective that is flat at the start, e.g. no
+      // water reached the target yet, has adjoint and differences both below it).
+      double resolution = 0;
       for (int i = 0; i < space.dim(); ++i) {
         const double h = 1e-6 * std::max(hi[i] - lo[i], 1e-12);
         Eigen::VectorXd a = s.theta_initial, b = s.theta_initial;
@@ -500,27 +505,41 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
         const EvaluatorResult fa = check.evaluate(a, false), fb = check.evaluate(b, false);
         ok = ok && fa.status == EvalStatus::kOk && fb.status == EvalStatus::kOk;
         fd[i] = (fa.value - fb.value) / (2 * h);
+        resolution = std::max(resolution, 4 * std::numeric_limits<double>::epsilon() *
+                                              (std::abs(fa.value) + std::abs(fb.value)) / (2 * h));
       }
-      const double err = ok ? (r0.grad - fd).cwiseAbs().maxCoeff() / std::max(fd.cwiseAbs().maxCoeff(), 1e-300) : kNaN;
+      const double scale = std::max({fd.cwiseAbs().maxCoeff(), resolution, 1e-300});
+      const bool flat = ok && fd.cwiseAbs().maxCoeff() <= resolution && r0.grad.cwiseAbs().maxCoeff() <= resolution;
+      const double err = ok ? (r0.grad - fd).cwiseAbs().maxCoeff() / scale : kNaN;
       gc["status"] = ok ? "ok" : "a finite-difference evaluation failed";
       gc["J_double"] = num(r0.value);
       gc["adjoint_double"] = to_std(r0.grad);
       gc["finite_differences_double"] = to_std(fd);
       gc["max_rel_error"] = num(err);
+      gc["resolution"] = num(resolution);
+      gc["flat"] = flat;
       gc["step"] = "central differences, h_i = 1e-6 (upper_i - lower_i), model cast to double";
       if (rf.status == EvalStatus::kOk) {
         gc["J_float"] = num(rf.value);
         gc["adjoint_float"] = to_std(rf.grad);
       }
       s.gradient_check_max_rel_error = err;
+      s.gradient_check_flat = flat;
       if (options.verbose) {
         fmt::print(stderr, "{}: gradient check at the start (double; J = {:.6g}):\n", options.log_prefix, r0.value);
         for (int i = 0; i < space.dim(); ++i)
           fmt::print(stderr, "  dJ/d{:<12} adjoint {:+.6e}   central differences {:+.6e}   (float adjoint {:+.6e})\n",
                      names[static_cast<std::size_t>(i)], r0.grad[i], fd[i],
                      rf.status == EvalStatus::kOk ? rf.grad[i] : kNaN);
-        fmt::print(stderr, "  max relative error {:.3g}\n", err);
+        fmt::print(stderr, "  max relative error {:.3g} (relative to the larger of the differences and their rounding, {:.2g})\n",
+                   err, resolution);
       }
+      if (flat)
+        fmt::print(stderr,
+                   "{}: warning: the objective is flat at the start (adjoint and central differences below {:.2g}): J "
+                   "does not depend on the parameters there, so the optimiser has no direction to follow; see the "
+                   "problem's frames and terms (has the water reached what the objective measures?)\n",
+                   options.log_prefix, resolution);
     }
     write_file_atomic(s.dir / "gradient_check.json", gc.dump(2) + "\n");
   }
@@ -734,6 +753,9 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       md += fmt::format("\nGradient check at the start: adjoint vs central differences, max relative error {:.3g} "
                         "(`gradient_check.json`).\n",
                         *s.gradient_check_max_rel_error);
+    if (s.gradient_check_flat)
+      md += "\n**The objective is flat at the start**: adjoint and central differences are both below the differences' "
+            "rounding, so J does not depend on the parameters there and the optimiser had no direction to follow.\n";
     md += family_md;
     md += "\n## Files\n\n- `final_design.toml` (surface tree), `final_design.stl` (open in CAD), the same for the "
           "initial design\n- `history.h5`, `history.csv`: every evaluation\n- `summary.json`\n";

@@ -80,6 +80,9 @@ struct RunSummary {
   int best_index = -1;
   SphCheck sph;
   std::optional<double> gradient_check_max_rel_error;
+  // The check found adjoint and central differences both below the differences' rounding: J does
+  // not depend on the parameters at the start (the optimiser has no direction).
+  bool gradient_check_flat = false;
   // [[output.metrics]] on the model's rollouts of the initial and final designs (full outputs).
   std::vector<std::pair<std::string, std::pair<double, double>>> model_metrics;
   double seconds = 0.0;

@@ -226,6 +226,7 @@ TEST(DesignRun, WritesEveryOutputFile) {
   const nlohmann::json g = nlohmann::json::parse(gin);
   EXPECT_EQ(g["status"], "ok");
   EXPECT_LT(g["max_rel_error"].get<double>(), 1e-4);
+  EXPECT_FALSE(g["flat"].get<bool>());
   ASSERT_TRUE(s.gradient_check_max_rel_error.has_value());
   EXPECT_TRUE(std::isfinite(s.sph.J_final));
   // The history on disk is the run's.
@@ -233,6 +234,34 @@ TEST(DesignRun, WritesEveryOutputFile) {
   ASSERT_EQ(h.records.size(), 3u);
   EXPECT_EQ(h.problem_text, p.text);
   EXPECT_TRUE(h.records[0].theta.isApprox(p.start()));
+  fs::remove_all(dir);
+}
+
+// Water that starts 0.5 m above the ground band (and far above the funnel) reaches neither in 4 steps:
+// J does not depend on r1 or r2 (the ground weight is e^-15 and less). The gradient check says the
+// start is flat (adjoint and differences below the differences' rounding) with a finite relative
+// error, not the quotient of two roundings (it printed 2.8e287 for the funnel at 75 steps), and
+// the report says why the optimiser did not move.
+TEST(DesignRun, AFlatStartIsReportedAsSuch) {
+  const fs::path dir = temp_dir("flat");
+  std::string text = run_problem(dir, "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 2\ngradient_check = true\n"
+                                      "[optimizer.options]\nxtol_rel = 1e-12\n");
+  text = test::edit(text, "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]\nvelocity = [0.0, 0.0, -1.0]",
+                    "min = [0.42, 0.42, 0.85]\nmax = [0.58, 0.58, 0.95]");
+  const Problem p = load_problem_text(text, "run.toml");
+  RunOptions o;
+  o.verbose = std::getenv("VERBOSE") != nullptr;
+  const RunSummary s = run_design(p, test::tiny_model<float>(), o);
+  std::ifstream gin(dir / "gradient_check.json");
+  const nlohmann::json g = nlohmann::json::parse(gin);
+  EXPECT_EQ(g["status"], "ok");
+  EXPECT_TRUE(g["flat"].get<bool>());
+  EXPECT_GT(g["resolution"].get<double>(), 0.0);
+  EXPECT_LE(g["max_rel_error"].get<double>(), 1.0);
+  EXPECT_TRUE(s.gradient_check_flat);
+  std::ifstream rin(dir / "report.md");
+  const std::string report((std::istreambuf_iterator<char>(rin)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find("The objective is flat at the start"), std::string::npos);
   fs::remove_all(dir);
 }
 
