@@ -62,10 +62,10 @@
 //   so |u_a + p_a| <= max(|w_a|, |u_a|) + 3 delta / 2: the push may stop an approach, reverse it at
 //   most elastically, carry the load of the step without contacts, and push a resting particle
 //   out by at most about delta per frame; where q_a lies within [lo_a, hi_a] the step is the free
-//   head's, bit for bit in value. It answers what the free head did with lone fast particles: a
-//   push in proportion to the approach with a gain that bounced a particle off the floor faster
-//   than it came (13 -> 17 m/s, then 25, 38: results/models/README.md), speeds no training scene
-//   holds, where the learned push extrapolates.
+//   head's (up to rounding: the sums run in another order). It answers what the free head did
+//   with lone fast particles: a push in proportion to the approach with a gain that bounced a
+//   particle off the floor faster than it came (13 -> 17 m/s, then 25, 38:
+//   results/models/README.md), speeds no training scene holds, where the learned push extrapolates.
 // Every MLP has mlp_hidden_layers hidden layers of width L with ReLU; all but the decoder end in
 // LayerNorm. The edge MLP's first layer is evaluated split, W_0 = [W_e; W_r; W_s] (rows 0..L,
 // L..2L, 2L..3L of "processor/<m>/edge/linear_0/w"):
