@@ -1,7 +1,5 @@
 #include "design/run.h"
 
-#include <optional>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>

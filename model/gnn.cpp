@@ -290,8 +290,8 @@ struct ContactSaved {
   ContactPush<T> push[8];
 };
 template <class T>
-void contact_step(const GnnConfig& c, ConstMatRef<T> node_feats, const GnnWorkspace<T>& ws, std::size_t k0, std::size_t k1,
-                  Eigen::Matrix<T, 3, 1>& y, ContactSaved<T>* saved) {
+void apply_contacts(const GnnConfig& c, ConstMatRef<T> node_feats, const GnnWorkspace<T>& ws, std::size_t k0, std::size_t k1,
+                    Eigen::Matrix<T, 3, 1>& y, ContactSaved<T>* saved) {
   const T speed = static_cast<T>(c.contact_speed_scale), delta = static_cast<T>(c.contact_softness);
   const T sigma = static_cast<T>(Eigen::Map<const Eigen::Vector3d>(c.out_scale.data()).mean());
   for (std::size_t k = k0; k < k1; ++k) {
@@ -755,7 +755,7 @@ void Gnn<T>::forward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feats
         for (k1 = k0; k1 < ws.contact_node.size() && ws.contact_node[k1] == i; ++k1) {}
         Eigen::Matrix<T, 3, 1> y;
         for (int a = 0; a < 3; ++a) y[a] = S[a] * out(i, a) + mean[a];
-        contact_step<T>(config_, node_feats, ws, k0, k1, y, nullptr);
+        apply_contacts<T>(config_, node_feats, ws, k0, k1, y, nullptr);
         for (int a = 0; a < 3; ++a) out(i, a) = (y[a] - mean[a]) / S[a];
       }
     }
@@ -807,7 +807,7 @@ void Gnn<T>::backward(const ad::ParamBuffer<T>& params, ConstMatRef<T> node_feat
         y[a] = S[a] * ws.pre_contact(i, a) + mean[a];
         gy[a] = dL_dout(i, a) / S[a];
       }
-      contact_step<T>(config_, node_feats, ws, k0, k1, y, &saved);
+      apply_contacts<T>(config_, node_feats, ws, k0, k1, y, &saved);
       // y_a = y_(a-1) + p n, p = p(h, t, w, u), u = w + y_(a-1) . n, w = v_n speed.
       for (std::size_t k = k1; k-- > k0;) {
         const std::size_t j = k - k0;

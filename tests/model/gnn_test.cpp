@@ -437,8 +437,8 @@ void expect_contact_head_properties(ContactStep step) {
   own.view(pd.bias_slice(pd.num_layers() - 1)).setZero();
   GnnWorkspace<double> wo, wf;
   const Mat<double> out = c.forward(own, wo, ForwardMode::kInference);
-  const HeadCase free_head(seed, true);  // the same weights and inputs without a contact step
-  const Mat<double> out_free = free_head.forward(own, wf, ForwardMode::kInference);
+  // The passive check's reference: the same weights and inputs without a contact step.
+  const Mat<double> out_free = passive ? HeadCase(seed, true).forward(own, wf, ForwardMode::kInference) : Mat<double>();
   const Eigen::RowVector3d offset(0.1, -0.2, -0.35), S(0.5, 1.0, 2.0);
   const double delta = 0.3;
   int lone = 0, single = 0, bounded = 0, unbounded = 0;
