@@ -156,7 +156,8 @@ void parse_scene(const TomlReader& root, Problem& p) {
   st.min_dt = std::min(st.min_dt, 0.5 * st.frame_dt);
   if (s.has("sph")) {
     const TomlReader g = s.sub("sph");
-    g.allow_only({"viscosity", "artificial_viscosity", "cfl", "max_density_error", "max_divergence_error", "gravity", "map_spacing"});
+    g.allow_only({"viscosity", "artificial_viscosity", "cfl", "max_density_error", "max_divergence_error", "gravity", "boundary",
+                  "map_spacing"});
     st.map_spacing = g.number_in("map_spacing", st.map_spacing, 0.0, 1.0);
     sph::read_solver_tolerances(g, st);
   }

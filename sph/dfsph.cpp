@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "sdf/primitives.h"
+#include "sph/sample_volume_map.h"
 
 namespace surfsup::sph {
 namespace {
@@ -20,6 +21,14 @@ const char* to_string(RunStatus s) {
     case RunStatus::kOk: return "ok";
     case RunStatus::kNonFinite: return "non_finite";
     case RunStatus::kTimeStepTooSmall: return "time_step_too_small";
+  }
+  return "?";
+}
+
+const char* to_string(BoundaryModel m) {
+  switch (m) {
+    case BoundaryModel::kIntegral: return "integral";
+    case BoundaryModel::kSample: return "sample";
   }
   return "?";
 }
@@ -108,12 +117,13 @@ Solver::Solver(const SolverSettings& settings, const sdf::Aabb& container, std::
       fail("solver: particle {} at ({}, {}, {}) is outside the container", i, x_(i, 0), x_(i, 1), x_(i, 2));
   const double spacing = settings_.map_spacing > 0.0 ? settings_.map_spacing : settings_.particle_radius;
   const CubicKernel bkernel(settings_.boundary_support * settings_.particle_radius);
-  maps_.push_back(
-      cached_volume_map(std::make_shared<sdf::Container>(container.lo, container.hi), container, bkernel, spacing,
-                        settings_.boundary_offset * settings_.particle_radius));
+  surfaces.insert(surfaces.begin(), std::make_shared<sdf::Container>(container.lo, container.hi));
   for (auto& s : surfaces) {
     if (!s) fail("solver: null surface");
-    maps_.push_back(cached_volume_map(s, container, bkernel, spacing, settings_.boundary_offset * settings_.particle_radius));
+    if (settings_.boundary_model == BoundaryModel::kSample)
+      maps_.push_back(cached_sample_volume_map(s, container, settings_.particle_radius, spacing));
+    else
+      maps_.push_back(cached_volume_map(s, container, bkernel, spacing, settings_.boundary_offset * settings_.particle_radius));
   }
   // Every particle starts on or outside every grown solid (1e-9 m of rounding allowed).
   const double grown = settings_.boundary_offset * settings_.particle_radius;
@@ -167,7 +177,7 @@ void Solver::prepare() {
     Eigen::Vector3d bg = Eigen::Vector3d::Zero();
     int bc = 0;
     for (const auto& map : maps_) {
-      VolumeMap::Sample s;
+      BoundarySample s;
       if (!map->sample(xi, s)) continue;
       bw += s.psi;
       bg += s.grad_psi;

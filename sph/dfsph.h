@@ -1,5 +1,6 @@
 #pragma once
-// DFSPH (Bender & Koschier 2015/2017, constants as in SPlisHSPlasH) with volume-map boundaries.
+// DFSPH (Bender & Koschier 2015/2017, constants as in SPlisHSPlasH) with volume-map boundaries
+// (sph/boundary_map.h).
 //
 // Per time step (SPlisHSPlasH's order): neighbour search; densities rho_i / rho0 =
 // V sum_j W_ij (self included) + sum_b psi_b(x_i) and the DFSPH factors; divergence-free solve
@@ -22,16 +23,16 @@
 //
 // Standoff (docs/architecture.md, "SPH standoff"): a fluid particle's centre keeps about one
 // particle diameter off every solid, container walls and surfaces alike, as in SPlisHSPlasH.
-//  - Densities and boundary forces: psi_b is the integral over the solid grown by boundary_offset =
-//    2r (VolumeMap's offset) of a cubic kernel with half the fluid's support, boundary_support =
-//    2r. psi rises from 0 to 1 over F in [4r, 0]: a particle of the first layer (half its support
-//    filled with fluid) needs psi = 1/2 and rests on the grown surface, F = 2r; a full layer rests at
-//    about 2.5 r, a lone particle at about 1.5 r. With the fluid's own kernel (4r) psi is half as
-//    steep: a lone particle came to 1.1 r and the push-out fired at a funnel's lips. The narrower
-//    kernel is what SPlisHSPlasH's single boundary sample at distance max(F, 2r) amounts to.
+//  - Densities and boundary forces (boundary_model): kSample (default), SPlisHSPlasH's volume map
+//    with one boundary sample per particle and solid (sph/sample_volume_map.h): a full first layer
+//    rests at about 2r, films and lone particles at 1.6-1.8 r. kIntegral (ground truth v2): psi_b is
+//    the integral over the solid grown by boundary_offset = 2r of a cubic kernel with half the
+//    fluid's support, boundary_support = 2r (sph/volume_map.h): psi rises from 0 to 1 over F in
+//    [4r, 0], a full layer rests at about 2.5 r, a lone particle at about 1.5 r; softer than the
+//    sample, it lands a falling block 20 ms late against SPlisHSPlasH (docs/architecture.md).
 //  - Push-out: after each step a particle whose exact F is below push_out_standoff = r for some
 //    boundary is moved along grad F to F = r and loses its velocity into the solid (counted per
-//    frame). With the grown boundary it does not fire in the tests; it is the safety net.
+//    frame). With either boundary model it does not fire in the tests; it is the safety net.
 // Viscosity: XSPH plus SPlisHSPlasH's standard SPH viscosity
 //   dv_i = dt 10 nu sum_j (V / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W_ij,
 // with nu an artificial (numerical) viscosity that scales with the resolution as Monaghan's does,
@@ -39,7 +40,7 @@
 // artificial_viscosity (m/s). The default 2 m/s gives nu = 0.01 m^2/s at r = 0.025 m, the value of
 // SPlisHSPlasH's example scenes, which damps drop_on_sphere's slosh to SPlisHSPlasH's centre of
 // mass at 0.7-1.0 s; at the dam break's r = 5 mm it is 0.002 m^2/s and the front stays within
-// 7.6 % of Martin & Moyce (a fixed 0.01 m^2/s, 10^4 times water's, slows it by 14.5 %;
+// 7.3 % of Martin & Moyce (a fixed 0.01 m^2/s, 10^4 times water's, slows it by 14.5 %;
 // results/sph/standoff.md). Explicit, so dt <= 0.125 (2r)^2 / nu (Morris et al. 1997).
 // Determinism: every parallel loop writes per-particle values only; all reductions are serial in
 // particle order, so results are bitwise identical for any OpenMP thread count. Particle i keeps
@@ -53,9 +54,15 @@
 #include "sdf/sdf.h"
 #include "sph/kernel.h"
 #include "sph/neighbor_search.h"
+#include "sph/boundary_map.h"
 #include "sph/volume_map.h"
 
 namespace surfsup::sph {
+
+// How solids enter densities and pressure forces: the kernel integral over the grown solid
+// (sph/volume_map.h) or SPlisHSPlasH's single boundary sample (sph/sample_volume_map.h).
+enum class BoundaryModel { kIntegral, kSample };
+const char* to_string(BoundaryModel m);
 
 struct SolverSettings {
   double particle_radius = 0.025;              // r (m)
@@ -75,9 +82,11 @@ struct SolverSettings {
   double artificial_viscosity = 2.0;           // alpha c (m/s): nu = alpha c 2r / 10 (0: off)
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};
   double map_spacing = 0.0;                    // volume-map node spacing (m); 0 = r
-  double boundary_offset = 2.0;                // solids grown by this many r for densities and forces
+  double boundary_offset = 2.0;                // particle centres start at least this many r off every solid;
+                                               // kIntegral: solids grown by it for densities and forces
   double push_out_standoff = 1.0;              // push-out: centres with F < this many r are moved to it
-  double boundary_support = 2.0;               // kernel support of the boundary integral (r)
+  double boundary_support = 2.0;               // kIntegral: kernel support of the boundary integral (r)
+  BoundaryModel boundary_model = BoundaryModel::kSample;
 
   double support() const { return 4.0 * particle_radius; }
   double particle_volume() const { return 0.8 * 8.0 * particle_radius * particle_radius * particle_radius; }
@@ -135,7 +144,7 @@ class Solver {
   RunStatus status() const { return status_; }
   const SolverSettings& settings() const { return settings_; }
   // Volume maps: [0] the container walls, then the surfaces in order.
-  const std::vector<std::shared_ptr<const VolumeMap>>& boundaries() const { return maps_; }
+  const std::vector<std::shared_ptr<const BoundaryMap>>& boundaries() const { return maps_; }
   // Smallest exact F over all particles for boundary b (for checks).
   double min_sdf(std::size_t b) const;
 
@@ -155,7 +164,7 @@ class Solver {
   SolverSettings settings_;
   CubicKernel kernel_;
   sdf::Aabb container_;
-  std::vector<std::shared_ptr<const VolumeMap>> maps_;
+  std::vector<std::shared_ptr<const BoundaryMap>> maps_;
   NeighborSearch search_;
   Positions x_, v_;
   bool prepared_ = false;

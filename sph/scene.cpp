@@ -66,6 +66,12 @@ void read_solver_tolerances(const TomlReader& t, SolverSettings& st) {
   st.max_density_error = t.number_in("max_density_error", st.max_density_error, 1e-7, 0.1);
   st.max_divergence_error = t.number_in("max_divergence_error", st.max_divergence_error, 1e-7, 0.1);
   if (t.has("gravity")) st.gravity = vec3(t, "gravity");
+  if (t.has("boundary")) {
+    const std::string b = t.string("boundary");
+    if (b == "sample") st.boundary_model = BoundaryModel::kSample;
+    else if (b == "integral") st.boundary_model = BoundaryModel::kIntegral;
+    else t.fail_at("boundary", fmt::format("unknown boundary model \"{}\" (sample or integral)", b));
+  }
 }
 
 void check_container_width(const TomlReader& c, const sdf::Aabb& container, const SolverSettings& st) {
@@ -108,7 +114,7 @@ Scene parse_scene(const toml::table& doc, const std::string& file) {
 
   const TomlReader sim = root.sub("simulation");
   sim.allow_only({"duration", "dt", "particle_radius", "viscosity", "artificial_viscosity", "cfl", "max_density_error", "max_divergence_error",
-                  "gravity", "seed"});
+                  "gravity", "boundary", "seed"});
   SolverSettings& st = s.settings;
   s.duration = sim.number("duration");
   sim.check_range("duration", s.duration, 0.0, 1e6);

@@ -89,7 +89,10 @@ void write_trajectory(const std::filesystem::path& path, const Trajectory& t) {
   file.set_attr("status", t.status);
   file.set_attr("software_version", t.software_version.empty() ? std::string(kVersion) : t.software_version);
   file.set_attr("solver", t.solver);
-  file.set_attr("boundary", std::string("volume maps: kernel-weighted solid volume from the SDF on a grid (sph/volume_map.h)"));
+  file.set_attr("boundary", std::string(s.boundary_model == BoundaryModel::kSample
+                                            ? "volume maps: one boundary sample per particle and solid, SPlisHSPlasH's (sph/sample_volume_map.h)"
+                                            : "volume maps: kernel-weighted solid volume from the SDF on a grid (sph/volume_map.h)"));
+  file.set_attr("boundary_model", std::string(to_string(s.boundary_model)));
   file.set_attr("cfl", s.cfl);
   file.set_attr("viscosity_xsph", s.xsph);
   file.set_attr("artificial_viscosity", s.artificial_viscosity);
@@ -135,6 +138,13 @@ Trajectory read_trajectory(const std::filesystem::path& path) {
   t.settings.push_out_standoff =
       (file.has_attr("push_out_standoff") ? file.get_attr<double>("push_out_standoff") : 0.01 * t.settings.particle_radius) /
       t.settings.particle_radius;
+  // Files written before the sample boundary lack "boundary_model": they used the integral.
+  t.settings.boundary_model = BoundaryModel::kIntegral;
+  if (file.has_attr("boundary_model")) {
+    const std::string b = file.get_attr<std::string>("boundary_model");
+    if (b == "sample") t.settings.boundary_model = BoundaryModel::kSample;
+    else if (b != "integral") fail("{}: unknown boundary_model \"{}\"", file.where(), b);
+  }
   t.settings.max_density_error = file.get_attr<double>("max_density_error");
   t.settings.max_divergence_error = file.get_attr<double>("max_divergence_error");
   t.container_min = as_v3(file.get_attr<std::vector<double>>("container_min"), file.where() + " container_min");

@@ -2,15 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
-#include <map>
-#include <mutex>
 #include <numbers>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
-#include "sdf/surface_toml.h"
 
 namespace surfsup::sph {
 namespace {
@@ -80,6 +76,7 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   origin_ = box.lo;
   for (int k = 0; k < 3; ++k)
     dims_(k) = std::max(4, static_cast<int>(std::ceil((box.hi(k) - box.lo(k)) / spacing)) + 1);
+  grid_ = GridSpline{origin_, spacing, dims_};
   const Eigen::Index n = static_cast<Eigen::Index>(dims_.x()) * dims_.y() * dims_.z();
   if (n > (Eigen::Index(1) << 28)) fail("volume map: {} nodes is too many (spacing {} m)", n, spacing);
   psi_.assign(static_cast<std::size_t>(n), 0.0);
@@ -223,86 +220,21 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   integrated_ = integrated;
 }
 
-namespace {
-// Catmull-Rom weights (and their derivatives in t) of nodes c-1, c, c+1, c+2 at c + t.
-void catmull_rom(double t, double w[4], double dw[4]) {
-  const double t2 = t * t, t3 = t2 * t;
-  w[0] = 0.5 * (-t3 + 2 * t2 - t);
-  w[1] = 0.5 * (3 * t3 - 5 * t2 + 2);
-  w[2] = 0.5 * (-3 * t3 + 4 * t2 + t);
-  w[3] = 0.5 * (t3 - t2);
-  dw[0] = 0.5 * (-3 * t2 + 4 * t - 1);
-  dw[1] = 0.5 * (9 * t2 - 10 * t);
-  dw[2] = 0.5 * (-9 * t2 + 8 * t + 1);
-  dw[3] = 0.5 * (3 * t2 - 2 * t);
-}
-}  // namespace
-
 bool VolumeMap::sample(const Eigen::Vector3d& x, Sample& s) const {
-  const Eigen::Vector3d u = (x - origin_) / spacing_;
-  int c[3];
-  double w[3][4], dw[3][4];
-  for (int k = 0; k < 3; ++k) {
-    // The stencil c-1 .. c+2 must lie inside the grid.
-    if (!(u(k) >= 1.0 && u(k) < dims_(k) - 2)) return false;
-    c[k] = static_cast<int>(u(k));
-    catmull_rom(u(k) - c[k], w[k], dw[k]);
-  }
-  const Eigen::Index sy = dims_.x(), sz = static_cast<Eigen::Index>(dims_.x()) * dims_.y();
-  double val = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+  double value;
+  Eigen::Vector3d grad;
   bool any = false;
-  for (int c2 = 0; c2 < 4; ++c2) {
-    for (int c1 = 0; c1 < 4; ++c1) {
-      const double* row = psi_.data() + (c[0] - 1) + (c[1] - 1 + c1) * sy + (c[2] - 1 + c2) * sz;
-      double rv = 0.0, rd = 0.0;
-      for (int c0 = 0; c0 < 4; ++c0) {
-        rv += w[0][c0] * row[c0];
-        rd += dw[0][c0] * row[c0];
-        any = any || row[c0] != 0.0;
-      }
-      val += w[1][c1] * w[2][c2] * rv;
-      gx += w[1][c1] * w[2][c2] * rd;
-      gy += dw[1][c1] * w[2][c2] * rv;
-      gz += w[1][c1] * dw[2][c2] * rv;
-    }
-  }
-  if (!any) return false;
-  s.psi = val;
-  s.grad_psi = Eigen::Vector3d(gx, gy, gz) / spacing_;
+  if (!grid_.eval(psi_, x, value, grad, &any) || !any) return false;
+  s.psi = value;
+  s.grad_psi = grad;
   return true;
 }
 
 std::shared_ptr<const VolumeMap> cached_volume_map(const sdf::SdfPtr& surface, const sdf::Aabb& domain,
                                                    const CubicKernel& kernel, double spacing, double offset) {
-  struct Entry {
-    std::shared_ptr<const VolumeMap> map;
-    std::uint64_t used = 0;  // tick of the last lookup
-  };
-  static std::mutex mutex;
-  static std::map<std::string, Entry> cache;
-  static std::uint64_t tick = 0;
-  constexpr std::size_t kCapacity = 16;
-  std::string key;
-  try {
-    key = fmt::format("{}|{} {} {}|{} {} {}|{}|{}|{}", sdf::surface_to_toml(*surface), domain.lo.x(), domain.lo.y(),
-                      domain.lo.z(), domain.hi.x(), domain.hi.y(), domain.hi.z(), kernel.support(), spacing, offset);
-  } catch (const Error&) {
-    return std::make_shared<VolumeMap>(surface, domain, kernel, spacing, offset);
-  }
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    if (auto it = cache.find(key); it != cache.end()) {
-      it->second.used = ++tick;
-      return it->second.map;
-    }
-  }
-  auto map = std::make_shared<const VolumeMap>(surface, domain, kernel, spacing, offset);
-  std::lock_guard<std::mutex> lock(mutex);
-  if (auto it = cache.find(key); it != cache.end()) return it->second.map;  // built meanwhile by another thread
-  // Least recently used out: a dataset's container map, looked up by every scene, stays.
-  if (cache.size() >= kCapacity)
-    cache.erase(std::min_element(cache.begin(), cache.end(), [](const auto& a, const auto& b) { return a.second.used < b.second.used; }));
-  return cache.emplace(key, Entry{map, ++tick}).first->second.map;
+  const std::string key = boundary_map_key("integral", *surface, domain, {kernel.support(), spacing, offset});
+  return std::static_pointer_cast<const VolumeMap>(
+      cached_boundary_map(key, [&] { return std::make_shared<const VolumeMap>(surface, domain, kernel, spacing, offset); }));
 }
 
 }  // namespace surfsup::sph

@@ -35,6 +35,8 @@
 #include <vector>
 
 #include "sdf/sdf.h"
+#include "sph/boundary_map.h"
+#include "sph/grid_spline.h"
 #include "sph/kernel.h"
 
 namespace surfsup::sph {
@@ -52,9 +54,9 @@ class PlaneIntegral {
   std::vector<double> psi_, area_;  // at d_k = -h + k step
 };
 
-class VolumeMap {
+class VolumeMap : public BoundaryMap {
  public:
-  enum class Quadrature { kShared, kDirect };
+  using Quadrature = MapQuadrature;
 
   // Map of `surface` for particles inside `domain` (bounded: the container box). `kernel`: the
   // kernel of the integral (the solver passes one of half the fluid's support, sph/dfsph.h).
@@ -66,15 +68,12 @@ class VolumeMap {
   VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKernel& kernel, double spacing,
             double offset = 0.0, Quadrature quadrature = Quadrature::kShared);
 
-  struct Sample {
-    double psi = 0.0;                                    // boundary density contribution
-    Eigen::Vector3d grad_psi = Eigen::Vector3d::Zero();  // its gradient (points into the solid)
-  };
-  // Fills `s` and returns true if the solid contributes at x (psi > 0 at some interpolation node);
-  // returns false (psi = 0) otherwise, also outside the grid (farther than h from the solid).
-  bool sample(const Eigen::Vector3d& x, Sample& s) const;
+  using Sample = BoundarySample;  // grad_psi: the exact gradient of the interpolated psi
+  // True if the solid contributes at x (psi > 0 at some interpolation node); false (psi = 0)
+  // otherwise, also outside the grid (farther than h from the solid).
+  bool sample(const Eigen::Vector3d& x, Sample& s) const override;
 
-  const sdf::Sdf& surface() const { return *surface_; }
+  const sdf::Sdf& surface() const override { return *surface_; }
   double support() const { return h_; }
   int integrated_nodes() const { return integrated_; }
   // Whether the shared fine lattice was used (kShared with a spacing that allows it), and how many
@@ -90,15 +89,15 @@ class VolumeMap {
   double spacing_;
   Eigen::Vector3d origin_;
   Eigen::Vector3i dims_;
+  GridSpline grid_;
   std::vector<double> psi_;  // per node, x fastest
   int integrated_ = 0;
   bool shared_ = false;
   long long evaluations_ = 0;
 };
 
-// The map for (surface, domain, kernel support, spacing), built once and kept in an in-memory
-// cache keyed by the surface's TOML text and the numbers (thread-safe) that keeps the 16 most
-// recently used maps. Surfaces whose TOML form cannot be written (an unsaved grid) are not cached.
+// The map for (surface, domain, kernel support, spacing, offset), built once and cached
+// (cached_boundary_map, sph/boundary_map.h).
 std::shared_ptr<const VolumeMap> cached_volume_map(const sdf::SdfPtr& surface, const sdf::Aabb& domain,
                                                    const CubicKernel& kernel, double spacing, double offset);
 

@@ -17,21 +17,27 @@ int main(int argc, char** argv) {
     if (k == "offset") st.boundary_offset = v; else if (k == "support") st.boundary_support = v;
     else if (k == "xsph") st.xsph = v; else if (k == "av") st.artificial_viscosity = v; else if (k == "cfl") st.cfl = v;
     else if (k == "dens") st.max_density_error = v; else if (k == "div") st.max_divergence_error = v;
+    else if (k == "model") st.boundary_model = v != 0.0 ? sph::BoundaryModel::kSample : sph::BoundaryModel::kIntegral;
+    else if (k == "push") st.push_out_standoff = v;
   }
   sph::Positions x, v;
   sc.initial_state(x, v);
   sph::Solver s(st, sc.container, sc.surfaces, x, v);
   std::printf("COM z:");
-  double floor_min = 1e9, sphere_min = 1e9;
+  double floor_min = 1e9, sphere_min = 1e9, xmax = -1e9;
+  int pushed = 0;
+  std::vector<double> lows;
   for (int f = 1; f <= 200; ++f) {
-    s.step_frame();
-    if (f % 20 == 0 && f >= 60) std::printf(" %.1f:%.3f", f * 0.005, s.positions().col(2).mean());
+    pushed += s.step_frame().pushed_out;
+    if (f % 20 == 0) std::printf(" %.1f:%.3f", f * 0.005, s.positions().col(2).mean());
     if (f >= 100) floor_min = std::min(floor_min, s.positions().col(2).minCoeff());
+    if (f >= 60) xmax = std::max(xmax, s.positions().col(0).maxCoeff());
     if (f >= 60) {
       Eigen::VectorXd F; sdf::Points G;
       sc.surfaces[0]->values_and_gradients(s.positions(), F, G);
       sphere_min = std::min(sphere_min, F.minCoeff());
     }
   }
-  std::printf(" | floor min after 0.5 s %.4f, sphere min F after 0.3 s %.4f\n", floor_min, sphere_min);
+  std::printf(" | floor min after 0.5 s %.4f, sphere min F after 0.3 s %.4f, largest x %.4f, push-outs %d, steps %lld\n",
+              floor_min, sphere_min, xmax, pushed, static_cast<long long>(s.total_steps()));
 }

@@ -39,10 +39,11 @@ TEST(DamBreak, FrontFollowsMartinMoyceWithinTenPercent) {
   s.particle_radius = 0.005;
   const double a = 0.2, depth = 0.1, g = 9.81;
   const sdf::Aabb box{Eigen::Vector3d::Zero(), Eigen::Vector3d(5 * a, depth, 2 * a)};
-  // The column at rest density (lattice spacing V^(1/3)), one radius clear of the grown walls (the
-  // solver's boundary offset): a rest-density lattice laid on the grown walls starts 10 % compressed
-  // there, which the pressure solve cannot absorb in its first step.
-  const double sp = std::cbrt(s.particle_volume()), r = s.particle_radius, start = (s.boundary_offset + 1.0) * r;
+  // The column at rest density (lattice spacing V^(1/3)), its first layers where the walls hold a
+  // settled column's (2.25 r: Dfsph.HydrostaticColumnSettles' lowest centre is 2.2 r), so that it
+  // starts at rest on the floor as the experiment's does. (Started 3 r off, a radius above the
+  // boundary's reach, it first falls onto the floor and the front lags: 10.4 %.)
+  const double sp = std::cbrt(s.particle_volume()), r = s.particle_radius, start = 2.25 * r;
   const int nx = static_cast<int>((a - start - r) / sp) + 1, ny = static_cast<int>((depth - 2 * start) / sp) + 1;
   Positions x(static_cast<Eigen::Index>(nx) * ny * nx, 3);
   Eigen::Index q = 0;

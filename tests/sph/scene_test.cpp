@@ -64,6 +64,15 @@ TEST(Scene, ErrorsNameTheKey) {
   EXPECT_EQ(error_of(bad).rfind("scene.toml:", 0), 0u);
 }
 
+TEST(Scene, BoundaryModelIsReadAndABadOneNamed) {
+  EXPECT_EQ(parse_scene(parse_toml(kScene, "scene.toml"), "scene.toml").settings.boundary_model, BoundaryModel::kSample);
+  const std::string text = std::string(kScene) + "boundary = \"integral\"\n";
+  EXPECT_EQ(parse_scene(parse_toml(text, "scene.toml"), "scene.toml").settings.boundary_model, BoundaryModel::kIntegral);
+  const std::string e = error_of(std::string(kScene) + "boundary = \"grown\"\n");
+  EXPECT_EQ(e.rfind("scene.toml:15:", 0), 0u) << e;
+  EXPECT_NE(e.find("simulation.boundary: unknown boundary model \"grown\" (sample or integral)"), std::string::npos) << e;
+}
+
 TEST(Scene, ShippedScenesLoad) {
   int n = 0;
   for (const auto& e : fs::directory_iterator("problems/scenes")) {
@@ -94,6 +103,7 @@ TEST(Trajectory, RoundTripsThroughHdf5) {
   EXPECT_EQ(r.seed, 42);
   EXPECT_EQ(r.surface_toml, t.surface_toml);
   EXPECT_DOUBLE_EQ(r.settings.particle_radius, 0.025);
+  EXPECT_EQ(r.settings.boundary_model, s.settings.boundary_model);
   // The stored surface rebuilds the same SDF.
   toml::table doc = parse_toml(r.surface_toml, "stored");
   sdf::SdfPtr rebuilt = sdf::parse_surface(TomlReader(doc, "stored", "").sub("surface"));
