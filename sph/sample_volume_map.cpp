@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "core/error.h"
+#include "sph/fine_lattice.h"
 
 namespace surfsup::sph {
 namespace {
@@ -105,31 +106,7 @@ SampleVolumeMap::SampleVolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, d
         fine_offset.push_back(i + j * fy + k * fz);
       }
   std::vector<double> fine_gamma;
-  if (shared_) {
-    fine_gamma.resize(static_cast<std::size_t>(fine_count));
-    const auto fine_point = [&](Eigen::Index a, Eigen::Index b, Eigen::Index c) {
-      return Eigen::Vector3d(box.lo + delta * Eigen::Vector3d(static_cast<double>(a - kHalf), static_cast<double>(b - kHalf),
-                                                              static_cast<double>(c - kHalf)));
-    };
-    if (f.prefers_batches()) {
-      sdf::Points slab(fz, 3);
-      Eigen::VectorXd Fv;
-      for (Eigen::Index c = 0; c < fine_dims.z(); ++c) {
-        for (Eigen::Index b = 0; b < fine_dims.y(); ++b)
-          for (Eigen::Index a = 0; a < fine_dims.x(); ++a) slab.row(a + b * fy) = fine_point(a, b, c).transpose();
-        f.values(slab, Fv);  // parallel inside
-        for (Eigen::Index q = 0; q < fz; ++q) fine_gamma[static_cast<std::size_t>(q + c * fz)] = gamma(Fv[q]);
-      }
-    } else {
-#pragma omp parallel for schedule(static)
-      for (Eigen::Index c = 0; c < fine_dims.z(); ++c)
-        for (Eigen::Index b = 0; b < fine_dims.y(); ++b)
-          for (Eigen::Index a = 0; a < fine_dims.x(); ++a) {
-            const Eigen::Vector3d y = fine_point(a, b, c);
-            fine_gamma[static_cast<std::size_t>(a + b * fy + c * fz)] = gamma(f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1));
-          }
-    }
-  }
+  if (shared_) fine_gamma = tabulate_on_lattice<double>(f, box.lo, delta, kHalf, fine_dims, gamma);
   // A sample at x (0 < F(x) < h) reads nodes within 2 sqrt(3) spacings of x, whose F lies in
   // (-2 sqrt(3) spacing, h + 2 sqrt(3) spacing) (F is 1-Lipschitz): those are integrated, the others
   // get the plane value.

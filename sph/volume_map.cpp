@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "sph/fine_lattice.h"
 
 namespace surfsup::sph {
 namespace {
@@ -124,34 +126,13 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   std::vector<double> fine_value;  // F - offset at every fine point (batched surfaces only)
   if (shared_) {
     const double saturated = 0.5 * delta + 1e-4 * delta;
-    fine.resize(static_cast<std::size_t>(fine_count));
-    const auto fine_point = [&](Eigen::Index a, Eigen::Index b, Eigen::Index c) {
-      return Eigen::Vector3d(origin_ + delta * Eigen::Vector3d(static_cast<double>(a - kHalf), static_cast<double>(b - kHalf),
-                                                               static_cast<double>(c - kHalf)));
-    };
     const auto flag = [&](double value) -> std::uint8_t { return value >= saturated ? 1 : (value <= -saturated ? 2 : 0); };
     if (batched) {
-      fine_value.resize(static_cast<std::size_t>(fine_count));
-      sdf::Points slab(fz, 3);
-      Eigen::VectorXd F;
-      for (Eigen::Index c = 0; c < fine_dims.z(); ++c) {
-        for (Eigen::Index b = 0; b < fine_dims.y(); ++b)
-          for (Eigen::Index a = 0; a < fine_dims.x(); ++a) slab.row(a + b * fy) = fine_point(a, b, c).transpose();
-        f.values(slab, F);  // parallel inside
-        for (Eigen::Index q = 0; q < fz; ++q) {
-          const auto at = static_cast<std::size_t>(q + c * fz);
-          fine_value[at] = F[q] - offset;
-          fine[at] = flag(fine_value[at]);
-        }
-      }
+      fine_value = tabulate_on_lattice<double>(f, origin_, delta, kHalf, fine_dims, [&](double F) { return F - offset; });
+      fine.resize(fine_value.size());
+      for (std::size_t at = 0; at < fine.size(); ++at) fine[at] = flag(fine_value[at]);
     } else {
-#pragma omp parallel for schedule(static)
-      for (Eigen::Index c = 0; c < fine_dims.z(); ++c)
-        for (Eigen::Index b = 0; b < fine_dims.y(); ++b)
-          for (Eigen::Index a = 0; a < fine_dims.x(); ++a) {
-            const Eigen::Vector3d y = fine_point(a, b, c);
-            fine[static_cast<std::size_t>(a + b * fy + c * fz)] = flag(f.eval(sdf::Vec3<double>(y.x(), y.y(), y.z()), -1) - offset);
-          }
+      fine = tabulate_on_lattice<std::uint8_t>(f, origin_, delta, kHalf, fine_dims, [&](double F) { return flag(F - offset); });
     }
   }
   // Batched surfaces: F and grad F at every node at once.
