@@ -92,8 +92,10 @@ SampleVolumeMap::SampleVolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, d
   const Eigen::Vector3i fine_dims = (dims.array() - 1) * m + 2 * kHalf + 1;
   const double fine_count = static_cast<double>(fine_dims.x()) * fine_dims.y() * fine_dims.z();
   // Where the node spacing is a whole multiple of delta the balls of all nodes sample one fine
-  // lattice, whose gamma is tabulated once (the same values as direct evaluation, bit for bit).
-  shared_ = quadrature == MapQuadrature::kShared && m >= 1 && std::abs(ratio - m) <= 1e-12 * ratio && fine_count <= static_cast<double>(Eigen::Index(1) << 25);
+  // lattice, whose gamma is tabulated once (the direct quadrature's values up to the rounding of the
+  // points' coordinates).
+  shared_ = quadrature == MapQuadrature::kShared && m >= 1 && std::abs(ratio - m) <= 1e-12 * ratio &&
+            fine_count <= static_cast<double>(Eigen::Index(1) << 25);
   const Eigen::Index fy = fine_dims.x(), fz = static_cast<Eigen::Index>(fine_dims.x()) * fine_dims.y();
   std::vector<Eigen::Vector3d> offs;
   std::vector<Eigen::Index> fine_offset;

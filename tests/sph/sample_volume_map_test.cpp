@@ -1,17 +1,20 @@
 // SPlisHSPlasH's volume map (one boundary sample): the plane volume equals a brute-force ball
 // integral; nodes and samples follow the plane profile for a tilted wall, psi = 0 inside the
 // solid and beyond the support; a flat wall holds a full first layer about 1.9 r off; the shared
-// fine lattice gives the direct quadrature's map; a container edge counts both walls; the cache
+// fine lattice gives the direct quadrature's map, a neural SDF's batches the point-wise map; a
+// container edge counts both walls; the cache
 // keeps one map per surface and model.
 #include <gtest/gtest.h>
 
 #include <numbers>
 #include <random>
 
+#include "sdf/neural_sdf.h"
 #include "sdf/primitives.h"
 #include "sdf/transform.h"
 #include "sph/sample_volume_map.h"
 #include "sph/volume_map.h"
+#include "tests/sph/point_by_point.h"
 
 namespace surfsup::sph {
 namespace {
@@ -113,6 +116,34 @@ TEST(SampleVolumeMap, SharedLatticeMatchesTheDirectQuadrature) {
     const Eigen::Vector3d x(u(rng), u(rng), u(rng));
     EXPECT_NEAR(shared.volume(x), direct.volume(x), 1e-12 * full_volume());  // the same points up to rounding
   }
+}
+
+TEST(SampleVolumeMap, NeuralSurfacesAreMappedFromBatchesWithTheSameValues) {
+  sdf::SirenNetwork net = sdf::SirenNetwork::random(16, 2, 4, 5.0, 5.0);
+  net.scale = 0.3;
+  net.b.back()[0] += 0.05;  // some solid and some fluid side inside the box
+  auto neural = std::make_shared<sdf::NeuralSdf>(net);
+  neural->set_float_kernels(false);  // double: the same values as the per-point path up to rounding
+  ASSERT_TRUE(neural->prefers_batches());
+  const auto slow = std::make_shared<PointByPoint>(neural);
+  const SampleVolumeMap a(neural, kDomain, kR, kR), b(slow, kDomain, kR, kR);
+  ASSERT_TRUE(a.shared_lattice());
+  EXPECT_EQ(a.integrated_nodes(), b.integrated_nodes());
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  int hits = 0;
+  for (int t = 0; t < 400; ++t) {
+    const Eigen::Vector3d x(u(rng), u(rng), u(rng));
+    EXPECT_NEAR(a.volume(x), b.volume(x), 1e-9 * full_volume());
+    BoundarySample sa, sb;
+    const bool ha = a.sample(x, sa), hb = b.sample(x, sb);
+    ASSERT_EQ(ha, hb);
+    if (!ha) continue;
+    ++hits;
+    EXPECT_NEAR(sa.psi, sb.psi, 1e-9);
+    EXPECT_LT((sa.grad_psi - sb.grad_psi).norm(), 1e-7);
+  }
+  EXPECT_GT(hits, 20);
 }
 
 TEST(SampleVolumeMap, ContainerEdgeCountsBothWalls) {

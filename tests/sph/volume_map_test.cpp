@@ -12,6 +12,7 @@
 #include "sdf/primitives.h"
 #include "sdf/transform.h"
 #include "sph/volume_map.h"
+#include "tests/sph/point_by_point.h"
 
 namespace surfsup::sph {
 namespace {
@@ -170,24 +171,6 @@ TEST(VolumeMap, SharedLatticeGivesBitwiseTheDirectQuadrature) {
     EXPECT_LT(shared.quadrature_evaluations(), direct.quadrature_evaluations() / 4) << t.name;
   }
 }
-
-// A neural SDF seen point by point: the same function without prefers_batches().
-class PointByPoint final : public sdf::SdfNode<PointByPoint> {
- public:
-  explicit PointByPoint(std::shared_ptr<sdf::NeuralSdf> n) : n_(std::move(n)) {}
-  template <class T>
-  T f(const sdf::Vec3<T>& p, int seed) const { return n_->f<T>(p, seed); }
-  std::string type() const override { return "point_by_point"; }
-  sdf::Exactness exactness() const override { return sdf::Exactness::kBound; }
-  toml::table to_toml() const override { return {}; }
-  sdf::Aabb bounds() const override { return n_->bounds(); }
-
- private:
-  std::shared_ptr<sdf::NeuralSdf> n_;
-};
-template double PointByPoint::f<double>(const sdf::Vec3<double>&, int) const;
-template sdf::Jet3 PointByPoint::f<sdf::Jet3>(const sdf::Vec3<sdf::Jet3>&, int) const;
-template sdf::Jet13 PointByPoint::f<sdf::Jet13>(const sdf::Vec3<sdf::Jet13>&, int) const;
 
 TEST(VolumeMap, NeuralSurfacesAreIntegratedFromBatchesWithTheSameMap) {
   const CubicKernel k(0.1);
