@@ -391,7 +391,9 @@ TEST(Problem, ShippedProblemsLoad) {
   for (const char* f : {"problems/funnel.toml", "problems/bowl.toml", "problems/funnel_sweep.toml"}) {
     SCOPED_TRACE(f);
     const Problem p = load_problem(f);
-    EXPECT_EQ(p.checkpoint, std::filesystem::path("results/models/surfsup-small-step52665.h5"));
+    EXPECT_EQ(p.checkpoint, std::filesystem::path(std::string(f) == "problems/bowl.toml"
+                                                      ? "results/models/experiments/surfsup-v3-passive.ema.h5"
+                                                      : "results/models/surfsup-small-step52665.h5"));
     EXPECT_TRUE(std::filesystem::exists(p.checkpoint));  // shipped beside the problems
     EXPECT_EQ(p.scene.container.hi.z(), 2.0);
   }
