@@ -1,6 +1,6 @@
 #pragma once
-// Test helper: a neural SDF seen point by point, the same function without prefers_batches(), to
-// compare the volume maps' batched paths with their point-wise ones.
+// Test helpers: a neural SDF seen point by point, the same function without prefers_batches(), to
+// compare the volume maps' batched paths with their point-wise ones, and a small neural SDF.
 #include <memory>
 #include <string>
 
@@ -22,5 +22,16 @@ class PointByPoint final : public sdf::SdfNode<PointByPoint> {
  private:
   std::shared_ptr<sdf::NeuralSdf> n_;
 };
+
+// A small random SIREN with solid and fluid sides inside the maps' test box [-0.5, 0.5]^3, evaluated
+// in double (the same values as the per-point path up to rounding).
+inline std::shared_ptr<sdf::NeuralSdf> small_neural_sdf() {
+  sdf::SirenNetwork net = sdf::SirenNetwork::random(16, 2, 4, 5.0, 5.0);
+  net.scale = 0.3;
+  net.b.back()[0] += 0.05;
+  auto neural = std::make_shared<sdf::NeuralSdf>(net);
+  neural->set_float_kernels(false);
+  return neural;
+}
 
 }  // namespace surfsup::sph

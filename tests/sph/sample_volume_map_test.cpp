@@ -119,11 +119,7 @@ TEST(SampleVolumeMap, SharedLatticeMatchesTheDirectQuadrature) {
 }
 
 TEST(SampleVolumeMap, NeuralSurfacesAreMappedFromBatchesWithTheSameValues) {
-  sdf::SirenNetwork net = sdf::SirenNetwork::random(16, 2, 4, 5.0, 5.0);
-  net.scale = 0.3;
-  net.b.back()[0] += 0.05;  // some solid and some fluid side inside the box
-  auto neural = std::make_shared<sdf::NeuralSdf>(net);
-  neural->set_float_kernels(false);  // double: the same values as the per-point path up to rounding
+  const auto neural = small_neural_sdf();
   ASSERT_TRUE(neural->prefers_batches());
   const auto slow = std::make_shared<PointByPoint>(neural);
   const SampleVolumeMap a(neural, kDomain, kR, kR), b(slow, kDomain, kR, kR);

@@ -174,11 +174,7 @@ TEST(VolumeMap, SharedLatticeGivesBitwiseTheDirectQuadrature) {
 
 TEST(VolumeMap, NeuralSurfacesAreIntegratedFromBatchesWithTheSameMap) {
   const CubicKernel k(0.1);
-  sdf::SirenNetwork net = sdf::SirenNetwork::random(16, 2, 4, 5.0, 5.0);
-  net.scale = 0.3;
-  net.b.back()[0] += 0.05;  // some solid and some fluid side inside the box
-  auto neural = std::make_shared<sdf::NeuralSdf>(net);
-  neural->set_float_kernels(false);  // double: the same values as the per-point path up to rounding
+  const auto neural = small_neural_sdf();
   ASSERT_TRUE(neural->prefers_batches());
   const sdf::SdfPtr placed_neural = placed(neural, Eigen::Vector3d(0.02, 0.0, -0.01));
   ASSERT_TRUE(placed_neural->prefers_batches());  // through the transform
