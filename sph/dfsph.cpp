@@ -33,6 +33,12 @@ const char* to_string(BoundaryModel m) {
   return "?";
 }
 
+std::optional<BoundaryModel> boundary_model_from_string(std::string_view name) {
+  for (BoundaryModel m : {BoundaryModel::kIntegral, BoundaryModel::kSample})
+    if (name == to_string(m)) return m;
+  return std::nullopt;
+}
+
 void SolverSettings::validate() const {
   auto positive = [](const char* name, double v) {
     if (!(v > 0.0) || !std::isfinite(v)) fail("solver setting {} = {} must be positive and finite", name, v);

@@ -48,7 +48,9 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sdf/sdf.h"
@@ -62,7 +64,8 @@ namespace surfsup::sph {
 // How solids enter densities and pressure forces: the kernel integral over the grown solid
 // (sph/volume_map.h) or SPlisHSPlasH's single boundary sample (sph/sample_volume_map.h).
 enum class BoundaryModel { kIntegral, kSample };
-const char* to_string(BoundaryModel m);
+const char* to_string(BoundaryModel m);                                   // "integral", "sample"
+std::optional<BoundaryModel> boundary_model_from_string(std::string_view name);  // nullopt if unknown
 
 struct SolverSettings {
   double particle_radius = 0.025;              // r (m)

@@ -1,5 +1,10 @@
 #include "sph/grid_spline.h"
 
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
 namespace surfsup::sph {
 namespace {
 // Catmull-Rom weights (and their derivatives in t) of nodes c-1, c, c+1, c+2 at c + t.
@@ -16,7 +21,14 @@ void catmull_rom(double t, double w[4], double dw[4]) {
 }
 }  // namespace
 
-bool GridSpline::eval(const std::vector<double>& values, const Eigen::Vector3d& x, double& value, Eigen::Vector3d& grad,
+GridSpline GridSpline::covering(const sdf::Aabb& box, double spacing) {
+  GridSpline g{box.lo, spacing, Eigen::Vector3i::Zero()};
+  for (int k = 0; k < 3; ++k) g.dims(k) = std::max(4, static_cast<int>(std::ceil((box.hi(k) - box.lo(k)) / spacing)) + 1);
+  if (g.size() > (Eigen::Index(1) << 28)) fail("volume map: {} nodes is too many (spacing {} m)", g.size(), spacing);
+  return g;
+}
+
+bool GridSpline::eval(const std::vector<double>& values, const Eigen::Vector3d& x, double& value, Eigen::Vector3d* grad,
                       bool* any_nonzero) const {
   const Eigen::Vector3d u = (x - origin) / spacing;
   int c[3];
@@ -40,13 +52,14 @@ bool GridSpline::eval(const std::vector<double>& values, const Eigen::Vector3d& 
         any = any || row[c0] != 0.0;
       }
       val += w[1][c1] * w[2][c2] * rv;
+      if (!grad) continue;
       gx += w[1][c1] * w[2][c2] * rd;
       gy += dw[1][c1] * w[2][c2] * rv;
       gz += w[1][c1] * dw[2][c2] * rv;
     }
   }
   value = val;
-  grad = Eigen::Vector3d(gx, gy, gz) / spacing;
+  if (grad) *grad = Eigen::Vector3d(gx, gy, gz) / spacing;
   if (any_nonzero) *any_nonzero = any;
   return true;
 }

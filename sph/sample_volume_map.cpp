@@ -50,22 +50,16 @@ SampleVolumeMap::SampleVolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, d
     box.lo = box.lo.cwiseMax(sb.lo - g2);
     box.hi = box.hi.cwiseMin(sb.hi + g2);
   }
-  Eigen::Vector3i dims;
-  for (int k = 0; k < 3; ++k) dims(k) = std::max(4, static_cast<int>(std::ceil((box.hi(k) - box.lo(k)) / spacing)) + 1);
-  grid_ = GridSpline{box.lo, spacing, dims};
-  const Eigen::Index n = static_cast<Eigen::Index>(dims.x()) * dims.y() * dims.z();
-  if (n > (Eigen::Index(1) << 28)) fail("volume map: {} nodes is too many (spacing {} m)", n, spacing);
+  grid_ = GridSpline::covering(box, spacing);
+  const Eigen::Vector3i& dims = grid_.dims;
+  const Eigen::Index n = grid_.size();
   F_.assign(static_cast<std::size_t>(n), 0.0);
   V_.assign(static_cast<std::size_t>(n), 0.0);
   std::vector<Eigen::Vector3d> normal(static_cast<std::size_t>(n), Eigen::Vector3d::UnitZ());
-  auto node = [&](Eigen::Index idx) {
-    const Eigen::Index i = idx % dims.x(), j = (idx / dims.x()) % dims.y(), k = idx / (static_cast<Eigen::Index>(dims.x()) * dims.y());
-    return Eigen::Vector3d(box.lo + spacing * Eigen::Vector3d(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
-  };
   const sdf::Sdf& f = *surface_;
   if (f.prefers_batches()) {
     sdf::Points nodes(n, 3);
-    for (Eigen::Index idx = 0; idx < n; ++idx) nodes.row(idx) = node(idx).transpose();
+    for (Eigen::Index idx = 0; idx < n; ++idx) nodes.row(idx) = grid_.node(idx).transpose();
     Eigen::VectorXd Fv;
     sdf::Points G;
     f.values_and_gradients(nodes, Fv, G);
@@ -76,7 +70,7 @@ SampleVolumeMap::SampleVolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, d
   } else {
 #pragma omp parallel for schedule(static)
     for (Eigen::Index idx = 0; idx < n; ++idx) {
-      const Eigen::Vector3d x = node(idx);
+      const Eigen::Vector3d x = grid_.node(idx);
       sdf::Vec3<sdf::Jet3> q;
       for (int a = 0; a < 3; ++a) q(a) = sdf::Jet3(x(a), a);
       const sdf::Jet3 J = f.eval(q, -1);
@@ -108,7 +102,7 @@ SampleVolumeMap::SampleVolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, d
         fine_offset.push_back(i + j * fy + k * fz);
       }
   std::vector<double> fine_gamma;
-  if (shared_) fine_gamma = tabulate_on_lattice<double>(f, box.lo, delta, kHalf, fine_dims, gamma);
+  if (shared_) fine_gamma = tabulate_on_lattice<double>(f, grid_.origin, delta, kHalf, fine_dims, gamma);
   // A sample at x (0 < F(x) < h) reads nodes within 2 sqrt(3) spacings of x, whose F lies in
   // (-2 sqrt(3) spacing, h + 2 sqrt(3) spacing) (F is 1-Lipschitz): those are integrated, the others
   // get the plane value.
@@ -123,9 +117,9 @@ SampleVolumeMap::SampleVolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, d
     Eigen::Vector3d nrm = normal[static_cast<std::size_t>(idx)];
     const double len = nrm.norm();
     nrm = len > 0 ? Eigen::Vector3d(nrm / len) : Eigen::Vector3d::UnitZ();
-    const Eigen::Index i = idx % dims.x(), j = (idx / dims.x()) % dims.y(), k = idx / (static_cast<Eigen::Index>(dims.x()) * dims.y());
-    const Eigen::Index centre = (m * i + kHalf) + (m * j + kHalf) * fy + (m * k + kHalf) * fz;
-    const Eigen::Vector3d x = node(idx);
+    const Eigen::Vector3i c = grid_.index(idx);
+    const Eigen::Index centre = (m * c.x() + kHalf) + (m * c.y() + kHalf) * fy + (m * c.z() + kHalf) * fz;
+    const Eigen::Vector3d x = grid_.node(idx);
     double diff = 0.0;
     for (std::size_t q = 0; q < offs.size(); ++q) {
       double solid;
@@ -155,19 +149,18 @@ double SampleVolumeMap::plane_volume(double phi) const {
 
 double SampleVolumeMap::volume(const Eigen::Vector3d& x) const {
   double v;
-  Eigen::Vector3d g;
-  return grid_.eval(V_, x, v, g) ? v : 0.0;
+  return grid_.eval(V_, x, v, nullptr) ? v : 0.0;
 }
 
 bool SampleVolumeMap::sample(const Eigen::Vector3d& x, BoundarySample& s) const {
   const double h = kernel_.support();
   double F, V;
-  Eigen::Vector3d gF, gV;
-  if (!grid_.eval(F_, x, F, gF)) return false;
+  Eigen::Vector3d gF;
+  if (!grid_.eval(F_, x, F, &gF)) return false;
   if (!(F > 0.0 && F < h)) return false;
   const double len = gF.norm();
   if (!(len > 1e-9)) return false;
-  if (!grid_.eval(V_, x, V, gV) || !(V > 0.0)) return false;
+  if (!grid_.eval(V_, x, V, nullptr) || !(V > 0.0)) return false;  // V W'(d) n: no dV/dx
   const double d = std::max(F + 0.5 * r_, 2.0 * r_);
   s.psi = V * kernel_.w(d);
   if (!(s.psi > 0.0)) return false;

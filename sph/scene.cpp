@@ -68,9 +68,9 @@ void read_solver_tolerances(const TomlReader& t, SolverSettings& st) {
   if (t.has("gravity")) st.gravity = vec3(t, "gravity");
   if (t.has("boundary")) {
     const std::string b = t.string("boundary");
-    if (b == "sample") st.boundary_model = BoundaryModel::kSample;
-    else if (b == "integral") st.boundary_model = BoundaryModel::kIntegral;
-    else t.fail_at("boundary", fmt::format("unknown boundary model \"{}\" (sample or integral)", b));
+    const auto m = boundary_model_from_string(b);
+    if (!m) t.fail_at("boundary", fmt::format("unknown boundary model \"{}\" (sample or integral)", b));
+    st.boundary_model = *m;
   }
 }
 

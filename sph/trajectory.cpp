@@ -142,8 +142,9 @@ Trajectory read_trajectory(const std::filesystem::path& path) {
   t.settings.boundary_model = BoundaryModel::kIntegral;
   if (file.has_attr("boundary_model")) {
     const std::string b = file.get_attr<std::string>("boundary_model");
-    if (b == "sample") t.settings.boundary_model = BoundaryModel::kSample;
-    else if (b != "integral") fail("{}: unknown boundary_model \"{}\"", file.where(), b);
+    const auto m = boundary_model_from_string(b);
+    if (!m) fail("{}: unknown boundary_model \"{}\"", file.where(), b);
+    t.settings.boundary_model = *m;
   }
   t.settings.max_density_error = file.get_attr<double>("max_density_error");
   t.settings.max_divergence_error = file.get_attr<double>("max_divergence_error");

@@ -61,7 +61,7 @@ double PlaneIntegral::dpsi(double d) const {
 
 VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKernel& kernel, double spacing,
                      double offset, Quadrature quadrature)
-    : surface_(std::move(surface)), h_(kernel.support()), spacing_(spacing) {
+    : surface_(std::move(surface)), h_(kernel.support()) {
   if (!surface_) fail("volume map: null surface");
   if (!domain.bounded()) fail("volume map: the domain must be bounded");
   if (!(spacing > 0.0) || !std::isfinite(spacing)) fail("volume map: spacing {} must be positive", spacing);
@@ -75,12 +75,8 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
     box.lo = box.lo.cwiseMax(sb.lo - grow);
     box.hi = box.hi.cwiseMin(sb.hi + grow);
   }
-  origin_ = box.lo;
-  for (int k = 0; k < 3; ++k)
-    dims_(k) = std::max(4, static_cast<int>(std::ceil((box.hi(k) - box.lo(k)) / spacing)) + 1);
-  grid_ = GridSpline{origin_, spacing, dims_};
-  const Eigen::Index n = static_cast<Eigen::Index>(dims_.x()) * dims_.y() * dims_.z();
-  if (n > (Eigen::Index(1) << 28)) fail("volume map: {} nodes is too many (spacing {} m)", n, spacing);
+  grid_ = GridSpline::covering(box, spacing);
+  const Eigen::Index n = grid_.size();
   psi_.assign(static_cast<std::size_t>(n), 0.0);
 
   // The shared fine lattice (header): node (i, j, k) sits at fine point m (i, j, k) + kHalf, and its
@@ -89,7 +85,7 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   const double delta = h_ / kHalf;
   const double ratio = spacing / delta;
   const int m = static_cast<int>(std::lround(ratio));
-  const Eigen::Vector3i fine_dims = (dims_.array() - 1) * m + 2 * kHalf + 1;
+  const Eigen::Vector3i fine_dims = (grid_.dims.array() - 1) * m + 2 * kHalf + 1;
   const double fine_count = static_cast<double>(fine_dims.x()) * fine_dims.y() * fine_dims.z();
   shared_ = quadrature == Quadrature::kShared && m >= 1 && std::abs(ratio - m) <= 1e-12 * ratio &&
             fine_count <= static_cast<double>(Eigen::Index(1) << 25);  // 256 MiB
@@ -128,11 +124,11 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
     const double saturated = 0.5 * delta + 1e-4 * delta;
     const auto flag = [&](double value) -> std::uint8_t { return value >= saturated ? 1 : (value <= -saturated ? 2 : 0); };
     if (batched) {
-      fine_value = tabulate_on_lattice<double>(f, origin_, delta, kHalf, fine_dims, [&](double F) { return F - offset; });
+      fine_value = tabulate_on_lattice<double>(f, grid_.origin, delta, kHalf, fine_dims, [&](double F) { return F - offset; });
       fine.resize(fine_value.size());
       for (std::size_t at = 0; at < fine.size(); ++at) fine[at] = flag(fine_value[at]);
     } else {
-      fine = tabulate_on_lattice<std::uint8_t>(f, origin_, delta, kHalf, fine_dims, [&](double F) { return flag(F - offset); });
+      fine = tabulate_on_lattice<std::uint8_t>(f, grid_.origin, delta, kHalf, fine_dims, [&](double F) { return flag(F - offset); });
     }
   }
   // Batched surfaces: F and grad F at every node at once.
@@ -140,22 +136,16 @@ VolumeMap::VolumeMap(sdf::SdfPtr surface, const sdf::Aabb& domain, const CubicKe
   sdf::Points node_grad;
   if (batched) {
     sdf::Points nodes(n, 3);
-    for (Eigen::Index idx = 0; idx < n; ++idx) {
-      const int i = static_cast<int>(idx % dims_.x());
-      const int j = static_cast<int>((idx / dims_.x()) % dims_.y());
-      const int k = static_cast<int>(idx / (static_cast<Eigen::Index>(dims_.x()) * dims_.y()));
-      nodes.row(idx) = (origin_ + spacing * Eigen::Vector3d(i, j, k)).transpose();
-    }
+    for (Eigen::Index idx = 0; idx < n; ++idx) nodes.row(idx) = grid_.node(idx).transpose();
     f.values_and_gradients(nodes, node_F, node_grad);
   }
   int integrated = 0;
   long long evaluations = 0;
 #pragma omp parallel for schedule(dynamic, 64) reduction(+ : integrated, evaluations)
   for (Eigen::Index idx = 0; idx < n; ++idx) {
-    const int i = static_cast<int>(idx % dims_.x());
-    const int j = static_cast<int>((idx / dims_.x()) % dims_.y());
-    const int k = static_cast<int>(idx / (static_cast<Eigen::Index>(dims_.x()) * dims_.y()));
-    const Eigen::Vector3d x = origin_ + spacing * Eigen::Vector3d(i, j, k);
+    const Eigen::Vector3i c = grid_.index(idx);
+    const int i = c.x(), j = c.y(), k = c.z();
+    const Eigen::Vector3d x = grid_.node(idx);
     sdf::Jet3 J;
     if (batched) {
       J.a = node_F[idx];
@@ -205,7 +195,7 @@ bool VolumeMap::sample(const Eigen::Vector3d& x, Sample& s) const {
   double value;
   Eigen::Vector3d grad;
   bool any = false;
-  if (!grid_.eval(psi_, x, value, grad, &any) || !any) return false;
+  if (!grid_.eval(psi_, x, value, &grad, &any) || !any) return false;
   s.psi = value;
   s.grad_psi = grad;
   return true;

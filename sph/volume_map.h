@@ -86,9 +86,6 @@ class VolumeMap : public BoundaryMap {
  private:
   sdf::SdfPtr surface_;
   double h_;
-  double spacing_;
-  Eigen::Vector3d origin_;
-  Eigen::Vector3i dims_;
   GridSpline grid_;
   std::vector<double> psi_;  // per node, x fastest
   int integrated_ = 0;
