@@ -52,11 +52,11 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
          a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&
          a.surface_particles == b.surface_particles;
 }
-// A resumed run must also keep its nearness onset and contact step; a fine-tune may change them
+// A resumed run must also keep its nearness onset and contact step (and restitution); a fine-tune may change them
 // (the weights' shapes do not depend on them).
 bool same_run(const model::ModelConfig& a, const model::ModelConfig& b) {
   return same_structure(a, b) && a.features.nearness_onset == b.features.nearness_onset &&
-         a.gnn.contact_step == b.gnn.contact_step;
+         a.gnn.contact_step == b.gnn.contact_step && a.gnn.contact_restitution == b.gnn.contact_restitution;
 }
 
 void write_curves(const fs::path& path, const model::TrainingState& st, const std::string& title) {
@@ -138,6 +138,7 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     model::ModelConfig tuned = init.model.config();
     tuned.features.nearness_onset = config.features.nearness_onset;
     tuned.gnn.contact_step = config.gnn.contact_step;
+    tuned.gnn.contact_restitution = config.gnn.contact_restitution;
     if (tuned.features.nearness_onset != init.model.config().features.nearness_onset)
       fmt::print("fine-tuning with nearness_onset {} (initial_weights were trained with {})\n",
                  tuned.features.nearness_onset, init.model.config().features.nearness_onset);

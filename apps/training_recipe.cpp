@@ -23,7 +23,8 @@ Recipe parse_recipe(const fs::path& path) {
   const TomlReader m = root.sub("model");
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
                 "sdf_gradient_taper", "smooth_clip", "history_accelerations", "relative_velocities", "edge_envelope", "pairwise_forces",
-                "nearness_onset", "contact_normals", "contact_head", "contact_step", "surface_particles"});
+                "nearness_onset", "contact_normals", "contact_head", "contact_step", "contact_restitution",
+                "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
   } catch (const Error& e) {
@@ -75,6 +76,12 @@ Recipe parse_recipe(const fs::path& path) {
   r.gnn.edge_envelope = m.boolean_or("edge_envelope", false);
   r.gnn.pairwise_decoder = pairwise;
   r.gnn.contact_step = contact_step;
+  if (m.has("contact_restitution")) {
+    if (contact_step != model::ContactStep::kPassive)
+      m.fail_at("contact_restitution", "contact_restitution bounds contact_step = \"passive\" only");
+    r.gnn.contact_restitution = m.number("contact_restitution");
+    m.check_range("contact_restitution", r.gnn.contact_restitution, 0.0, 1.0);
+  }
   r.surface_particles = static_cast<int>(m.integer_or("surface_particles", r.mode == model::FeatureMode::kGnsBaseline ? 2000 : 0));
   if (r.mode == model::FeatureMode::kGnsBaseline) m.check_range("surface_particles", r.surface_particles, 1, 1000000);
   else if (m.has("surface_particles")) m.fail_at("surface_particles", "only the gns_baseline kind has surface particles");

@@ -29,6 +29,7 @@
 //   contact_step = "free"              # contact_head: "passive" bounds each push so that a contact
 //                                      #   adds no normal speed; "inelastic" cancels a learned share
 //                                      #   of the approach (an experiment that sinks; model/gnn.h)
+//   contact_restitution = 1.0          # passive: the largest share of an approach a contact sends back
 //   nearness_onset = 0.0               # the nearness is 1 up to this fraction of R (model/features.h)
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]

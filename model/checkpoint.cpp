@@ -51,6 +51,7 @@ void write_config(io::Group& g, const ModelConfig& c) {
   if (c.features.contact_normals) g.set_attr("contact_normals", 1);                            // written when on
   if (c.features.contact_head) g.set_attr("contact_head", 1);                                  // written when on
   if (c.gnn.contact_step != ContactStep::kFree) g.set_attr("contact_step", std::string(to_string(c.gnn.contact_step)));  // when not free
+  if (c.gnn.contact_restitution != 1.0) g.set_attr("contact_restitution", c.gnn.contact_restitution);  // when not 1
 }
 
 ModelConfig read_config(const io::Group& g, const std::string& file) {
@@ -97,6 +98,8 @@ ModelConfig read_config(const io::Group& g, const std::string& file) {
   // absent: the free head, and every file before session 22 (session 21's inelastic runs, which
   // wrote an int "inelastic_contacts", were not kept)
   if (g.has_attr("contact_step")) c.gnn.contact_step = parse_contact_step(g.get_attr<std::string>("contact_step"));
+  // absent: 1 (elastic), every file before session 24
+  if (g.has_attr("contact_restitution")) c.gnn.contact_restitution = g.get_attr<double>("contact_restitution");
   return c;
 }
 

@@ -221,6 +221,11 @@ void GnnConfig::validate() const {
     for (const double v : out_mean)
       if (!std::isfinite(v)) fail("GnnConfig: out_mean entries must be finite");
   }
+  if (!(contact_restitution >= 0 && contact_restitution <= 1))
+    fail("GnnConfig: contact_restitution {} must lie in [0, 1]", contact_restitution);
+  if (contact_restitution != 1 && contact_step != ContactStep::kPassive)
+    fail("GnnConfig: contact_restitution {} bounds the passive contact step, which is off ({})", contact_restitution,
+         to_string(contact_step));
 }
 
 namespace {
@@ -264,22 +269,22 @@ struct ContactPush {
   T p, dp_dh, dp_dt, dp_dw, dp_du;
 };
 template <class T>
-ContactPush<T> contact_push(ContactStep step, T t, T h, T w, T u, T sigma, T delta) {
+ContactPush<T> contact_push(ContactStep step, T t, T h, T w, T u, T sigma, T delta, T restitution) {
   if (step == ContactStep::kInelastic) {
     const T sig = T(1) / (T(1) + std::exp(-h)), r = soft_ramp(-u, delta);
     return {t * sig * r, t * r * sig * (T(1) - sig), sig * r, T(0), -t * sig * soft_ramp_slope(-u, delta)};
   }
   // kPassive: p = q - rho(q - hi) + rho(lo - q), q = t h sigma, hi = rho(a - u) + delta,
-  // lo = -rho(a + u) - delta, a = rho(w) + rho(-w).
+  // lo = -rho(a + u) - delta, a = e (rho(w) + rho(-w)).
   const T q = t * h * sigma;
-  const T a = soft_ramp(w, delta) + soft_ramp(-w, delta);
+  const T a = restitution * (soft_ramp(w, delta) + soft_ramp(-w, delta));
   const T hi = soft_ramp(a - u, delta) + delta, lo = -soft_ramp(a + u, delta) - delta;
   const T dp_dhi = soft_ramp_slope(q - hi, delta), dp_dlo = soft_ramp_slope(lo - q, delta);
   const T dp_dq = T(1) - dp_dhi - dp_dlo;
   const T s_hi = soft_ramp_slope(a - u, delta), s_lo = soft_ramp_slope(a + u, delta);
   const T dp_da = dp_dhi * s_hi - dp_dlo * s_lo;
   return {q - soft_ramp(q - hi, delta) + soft_ramp(lo - q, delta), dp_dq * t * sigma, dp_dq * h * sigma,
-          dp_da * (soft_ramp_slope(w, delta) - soft_ramp_slope(-w, delta)), -dp_dhi * s_hi - dp_dlo * s_lo};
+          dp_da * restitution * (soft_ramp_slope(w, delta) - soft_ramp_slope(-w, delta)), -dp_dhi * s_hi - dp_dlo * s_lo};
 }
 
 // One node's contact step, contacts [k0, k1) of the workspace's list: y (m / frame^2) enters as
@@ -299,7 +304,8 @@ void apply_contacts(const GnnConfig& c, ConstMatRef<T> node_feats, const GnnWork
     const Eigen::Matrix<T, 3, 1> n(slot[1], slot[2], slot[3]);
     const T w = slot[4] * speed;
     const ContactPush<T> push =
-        contact_push(c.contact_step, slot[0], ws.node_out(static_cast<Index>(k), 0), w, w + y.dot(n), sigma, delta);
+        contact_push(c.contact_step, slot[0], ws.node_out(static_cast<Index>(k), 0), w, w + y.dot(n), sigma, delta,
+                     static_cast<T>(c.contact_restitution));
     if (saved) {
       saved->y_prev[k - k0] = y;
       saved->push[k - k0] = push;

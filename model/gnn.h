@@ -56,11 +56,11 @@
 // kPassive: the free head's push q_a = t_a s_a sigma (metres), bounded so that a contact adds no
 //   normal speed (a boundary does no work on the fluid; the truth's DFSPH walls remove approach
 //   speed and never bounce a particle faster than it came):
-//     a_a  = rho(w_a) + rho(-w_a)                              |w_a| (C1)
+//     a_a  = e (rho(w_a) + rho(-w_a))                          e |w_a| (C1), e = contact_restitution
 //     hi_a = rho(a_a - u_a) + delta,   lo_a = -rho(a_a + u_a) - delta
 //     p_a  = q_a - rho(q_a - hi_a) + rho(lo_a - q_a)
-//   so |u_a + p_a| <= max(|w_a|, |u_a|) + 3 delta / 2: the push may stop an approach, reverse it at
-//   most elastically, carry the load of the step without contacts, and push a resting particle
+//   so |u_a + p_a| <= max(e |w_a|, |u_a|) + 3 delta / 2: the push may stop an approach, reverse it
+//   with at most the restitution e (1: elastically), carry the load of the step without contacts, and push a resting particle
 //   out by at most about delta per frame; where q_a lies within [lo_a, hi_a] the step is the free
 //   head's (up to rounding: the sums run in another order). It answers what the free head did
 //   with lone fast particles: a push in proportion to the approach with a gain that bounced a
@@ -140,6 +140,9 @@ struct GnnConfig {
   // The contact step above (stored in a checkpoint), and what kInelastic and kPassive need, set by
   // the Model: v_n's scale (m per frame), delta (m per frame^2) and the output's mean (m per frame^2).
   ContactStep contact_step = ContactStep::kFree;
+  // kPassive's restitution e in [0, 1] (stored in a checkpoint when not 1): the largest share of an
+  // approach a contact may send back. 1 is the bound as it was first trained (elastic).
+  double contact_restitution = 1.0;
   double contact_speed_scale = 1.0;
   double contact_softness = 0.0;
   std::array<double, 3> out_mean = {0.0, 0.0, 0.0};

@@ -12,6 +12,7 @@ void ModelConfig::validate() const {
   // network is built; here the rest of the network's config.
   GnnConfig underived = gnn;
   underived.contact_step = ContactStep::kFree;
+  underived.contact_restitution = 1.0;
   underived.validate();
   const FeatureBuilder builder(features);
   if (gnn.node_in != builder.node_dim()) {

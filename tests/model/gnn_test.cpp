@@ -350,7 +350,8 @@ struct HeadCase {
     return c;
   }
   // A contact step: v_n in units of 1 m per frame, a softness of 0.3, a made-up output mean.
-  static GnnConfig head_config(const FeatureBuilder& fb, bool envelope, ContactStep step = ContactStep::kFree) {
+  static GnnConfig head_config(const FeatureBuilder& fb, bool envelope, ContactStep step = ContactStep::kFree,
+                               double restitution = 1.0) {
     GnnConfig c = tiny_config(fb.node_dim(), 6, envelope, true);
     c.gate_column = -1;
     c.contact_slot_column = fb.layout().contact_slots;
@@ -362,14 +363,15 @@ struct HeadCase {
       c.contact_softness = 0.3;
       c.out_mean = {0.01, 0.02, -0.03};
     }
+    c.contact_restitution = restitution;
     return c;
   }
-  HeadCase(std::uint64_t seed, bool envelope, ContactStep step = ContactStep::kFree)
+  HeadCase(std::uint64_t seed, bool envelope, ContactStep step = ContactStep::kFree, double restitution = 1.0)
       : fb(head_features()),
         in(make_inputs(fb, test::random_history(16, 6, 0.1, 0.2, 2e-3, seed))),
         node_slice(at.add("node_feats", in.node.rows(), in.node.cols())),
         edge_slice(at.add("edge_feats", in.edge.rows(), in.edge.cols())),
-        gnn(at, head_config(fb, envelope, step)) {
+        gnn(at, head_config(fb, envelope, step, restitution)) {
     std::mt19937_64 rng(seed);
     ad::test::fill_random(at, rng);
     for (Index i = 0; i < in.node.rows(); ++i)
@@ -402,15 +404,16 @@ struct HeadCase {
 // With the passive step, |u'| <= max(|w|, |u|) + 3 delta / 2 (w = v . n, the speed it came with),
 // and the push is the free head's wherever that one adds no normal speed (|u + q| <= |w|) or is
 // within delta; some pushes are bounded, some are not.
-void expect_contact_head_properties(ContactStep step) {
-  SCOPED_TRACE(to_string(step));
+// restitution: the passive step's e (GnnConfig::contact_restitution).
+void expect_contact_head_properties(ContactStep step, double restitution = 1.0) {
+  SCOPED_TRACE(std::string(to_string(step)) + " restitution " + std::to_string(restitution));
   const bool inelastic = step == ContactStep::kInelastic, passive = step == ContactStep::kPassive;
   std::uint64_t seed = 20;
   for (; seed < 200; ++seed) {
-    const HeadCase probe(seed, true, step);
+    const HeadCase probe(seed, true, step, restitution);
     if (reference_forward(probe.gnn, probe.at, probe.in.node, probe.in.edge, probe.in.graph).min_abs_preactivation > 1e-3) break;
   }
-  HeadCase c(seed, true, step);
+  HeadCase c(seed, true, step, restitution);
   const Index slots = c.fb.layout().num_contact_slots, col0 = c.fb.layout().contact_slots;
   ASSERT_EQ(slots, 7);
   ASSERT_GE(c.contacts(), 6) << "too few contacts for the check to mean anything";
@@ -439,6 +442,13 @@ void expect_contact_head_properties(ContactStep step) {
   const Mat<double> out = c.forward(own, wo, ForwardMode::kInference);
   // The passive check's reference: the same weights and inputs without a contact step.
   const Mat<double> out_free = passive ? HeadCase(seed, true).forward(own, wf, ForwardMode::kInference) : Mat<double>();
+  // With a restitution below 1, the elastic bound's output for the same weights: some contact must
+  // leave with a smaller normal speed than there (the restitution acts), none with a larger one.
+  GnnWorkspace<double> we;
+  const bool restituted = passive && restitution < 1;
+  const Mat<double> out_elastic =
+      restituted ? HeadCase(seed, true, step).forward(own, we, ForwardMode::kInference) : Mat<double>();
+  int held_back = 0;
   const Eigen::RowVector3d offset(0.1, -0.2, -0.35), S(0.5, 1.0, 2.0);
   const double delta = 0.3;
   int lone = 0, single = 0, bounded = 0, unbounded = 0;
@@ -465,8 +475,15 @@ void expect_contact_head_properties(ContactStep step) {
         const Eigen::RowVector3d y0 = offset.cwiseProduct(S) + Eigen::RowVector3d(0.01, 0.02, -0.03);
         const double w = slot[4], u = w + y0.dot(nrm), push = metres.dot(nrm) / nrm.squaredNorm();
         const double q = (out_free.row(i) - offset).cwiseProduct(S).dot(nrm) / nrm.squaredNorm();
-        EXPECT_LE(std::abs(u + push), std::max(std::abs(w), std::abs(u)) + 1.5 * delta + 1e-12) << "node " << i;
-        if (std::abs(u + q) <= std::abs(w) || std::abs(q) <= delta) {
+        const double e = restitution;
+        EXPECT_LE(std::abs(u + push), std::max(e * std::abs(w), std::abs(u)) + 1.5 * delta + 1e-12) << "node " << i;
+        if (restituted) {
+          const double elastic = (out_elastic.row(i) - offset).cwiseProduct(S).dot(nrm) / nrm.squaredNorm();
+          // Both bounds close in on 0, so the normal velocity it leaves with is nearer 0.
+          EXPECT_LE(std::abs(u + push), std::abs(u + elastic) + 1e-12) << "node " << i;
+          if (std::abs(u + push) < std::abs(u + elastic) - 1e-6) ++held_back;
+        }
+        if (std::abs(u + q) <= e * std::abs(w) || std::abs(q) <= delta) {
           EXPECT_NEAR(push, q, 1e-12 * (1 + std::abs(q))) << "node " << i;
           ++unbounded;
         } else if (std::abs(push - q) > 1e-6) {
@@ -485,6 +502,7 @@ void expect_contact_head_properties(ContactStep step) {
     EXPECT_GT(bounded, 0);
     EXPECT_GT(unbounded, 0);
   }
+  if (restituted) EXPECT_GT(held_back, 0);
 
   // The head without the pairwise decoder, or with another gate, is refused.
   GnnConfig bad = HeadCase::head_config(c.fb, true);
@@ -500,6 +518,13 @@ void expect_contact_head_properties(ContactStep step) {
   bad = HeadCase::head_config(c.fb, true, ContactStep::kPassive);
   bad.contact_softness = 0;
   EXPECT_THROW(bad.validate(), Error);
+  // A restitution outside [0, 1], or on a step that has no bound, is refused.
+  bad = HeadCase::head_config(c.fb, true, ContactStep::kPassive, 1.01);
+  EXPECT_THROW(bad.validate(), Error);
+  bad = HeadCase::head_config(c.fb, true, ContactStep::kPassive, -0.1);
+  EXPECT_THROW(bad.validate(), Error);
+  bad = HeadCase::head_config(c.fb, true, ContactStep::kFree, 0.5);
+  EXPECT_THROW(bad.validate(), Error);
 }
 
 TEST(Gnn, ContactHeadGradientsMatchFiniteDifferencesAndItPushesAlongTheContactNormalsOnly) {
@@ -512,6 +537,13 @@ TEST(Gnn, InelasticContactsGradientsMatchFiniteDifferencesAndTheyNeverReverseAnA
 
 TEST(Gnn, PassiveContactsGradientsMatchFiniteDifferencesAndTheyAddNoNormalSpeed) {
   expect_contact_head_properties(ContactStep::kPassive);
+}
+
+// contact_restitution = e: a contact sends back at most e of an approach (e = 0: none, e = 0.5:
+// half), and the step's gradients still match central differences.
+TEST(Gnn, PassiveContactsWithARestitutionSendBackAtMostThatShareOfAnApproach) {
+  expect_contact_head_properties(ContactStep::kPassive, 0.0);
+  expect_contact_head_properties(ContactStep::kPassive, 0.5);
 }
 
 TEST(Gnn, EnvelopeIsOneAtZeroAndVanishesSmoothlyAtTheRadius) {

@@ -577,7 +577,18 @@ TEST(Checkpoint, PairwiseForcesRoundTripWithTheirGravity) {
     EXPECT_EQ(stepped.gnn().config().contact_step, step);
     EXPECT_EQ(stepped.gnn().config().contact_speed_scale, config.features.vel_std.mean());
     EXPECT_EQ(stepped.gnn().config().contact_softness, config.gravity.norm() * config.dt * config.dt);
+    EXPECT_EQ(stepped.gnn().config().contact_restitution, 1.0);  // absent: elastic
   }
+  // The passive step's restitution round-trips; on another step it is refused.
+  config.gnn.contact_restitution = 0.25;
+  save_checkpoint(file, Model<float>(config));
+  EXPECT_EQ(load_model(file).gnn().config().contact_restitution, 0.25);
+  config.gnn.contact_step = ContactStep::kInelastic;
+  EXPECT_THROW(Model<float>{config}, Error);
+  config.gnn.contact_step = ContactStep::kPassive;
+  config.gnn.contact_restitution = 1.5;
+  EXPECT_THROW(Model<float>{config}, Error);
+  config.gnn.contact_restitution = 1.0;
   config.gnn.contact_step = ContactStep::kFree;
   config.features.contact_head = false;
   config.gnn.node_in = FeatureBuilder(config.features).node_dim();
