@@ -145,6 +145,9 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     if (tuned.gnn.contact_step != init.model.config().gnn.contact_step)
       fmt::print("fine-tuning with contact_step {} (initial_weights were trained with {})\n",
                  model::to_string(tuned.gnn.contact_step), model::to_string(init.model.config().gnn.contact_step));
+    if (tuned.gnn.contact_restitution != init.model.config().gnn.contact_restitution)
+      fmt::print("fine-tuning with contact_restitution {} (initial_weights were trained with {})\n",
+                 tuned.gnn.contact_restitution, init.model.config().gnn.contact_restitution);
     net = model::Model<float>(tuned);
     net.params() = init.model.params();
     state.recipe = r.text;

@@ -492,16 +492,20 @@ TEST(Simulator, StepVjpWithPassiveContactsMatchesFiniteDifferences) {
 // cancels some or all of the approach and never bounces it back. The passive step: it may bounce,
 // but never faster than it came (|u'| <= max(|w|, |u_free|) + 3 |g| dt^2 / 2). The free head,
 // with the same weights, bounces some of them faster than they came (the learned free head did:
-// 13 -> 17 m/s off the floor, funnels test 00013).
+// 13 -> 17 m/s off the floor, funnels test 00013). The passive step with restitution 0 does not
+// bounce it at all: it leaves with at most 3 |g| dt^2 / 2 per contact of outward normal speed.
 TEST(Simulator, InelasticAndPassiveContactsNeverBounceALoneParticleFasterThanItCame) {
-  for (const ContactStep step : {ContactStep::kInelastic, ContactStep::kPassive, ContactStep::kFree}) {
-    SCOPED_TRACE(to_string(step));
+  const std::pair<ContactStep, double> cases[] = {
+      {ContactStep::kInelastic, 1.0}, {ContactStep::kPassive, 1.0}, {ContactStep::kPassive, 0.0}, {ContactStep::kFree, 1.0}};
+  for (const auto& [step, restitution] : cases) {
+    SCOPED_TRACE(std::string(to_string(step)) + " restitution " + std::to_string(restitution));
     ModelConfig c = small_config();
     c.features.relative_velocities = true;
     c.features.nearness_feature = true;
     c.features.contact_head = true;
     c.gnn.pairwise_decoder = true;
     c.gnn.contact_step = step;
+    c.gnn.contact_restitution = restitution;
     c.gravity = Eigen::Vector3d(0.0, 0.0, -9.81);
     c.features.container_lo = Eigen::Vector3d::Zero();
     c.features.container_hi = Eigen::Vector3d::Ones();
@@ -549,6 +553,9 @@ TEST(Simulator, InelasticAndPassiveContactsNeverBounceALoneParticleFasterThanItC
           if (std::abs(u_after) > limit + 1e-12) ++faster;
           if (step == ContactStep::kPassive) {
             EXPECT_LE(std::abs(u_after), limit + 1e-12) << "seed " << seed << ", speed " << speed << ", at " << pr.x;
+            if (restitution == 0.0) {
+              EXPECT_LE(u_after, 1.5 * g_frame * contacts + 1e-12) << "seed " << seed << ", speed " << speed << ", at " << pr.x;
+            }
           }
           if (step == ContactStep::kInelastic) {
             EXPECT_LE(u_after, 1e-12) << "seed " << seed << ", speed " << speed << ", at " << pr.x;
@@ -558,7 +565,7 @@ TEST(Simulator, InelasticAndPassiveContactsNeverBounceALoneParticleFasterThanItC
       }
     }
     EXPECT_GT(pushed, 0);  // the contacts act
-    if (step != ContactStep::kInelastic) {
+    if (step != ContactStep::kInelastic && restitution == 1.0) {
       EXPECT_GT(bounced, 0);
     }
     if (step == ContactStep::kFree) {
