@@ -392,7 +392,7 @@ TEST(Problem, ShippedProblemsLoad) {
     SCOPED_TRACE(f);
     const Problem p = load_problem(f);
     EXPECT_EQ(p.checkpoint, std::filesystem::path(std::string(f) == "problems/bowl.toml"
-                                                      ? "results/models/experiments/surfsup-v3-passive.ema.h5"
+                                                      ? "results/models/surfsup-v3.h5"
                                                       : "results/models/surfsup-small-step52665.h5"));
     EXPECT_TRUE(std::filesystem::exists(p.checkpoint));  // shipped beside the problems
     EXPECT_EQ(p.scene.container.hi.z(), 2.0);
