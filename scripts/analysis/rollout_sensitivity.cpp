@@ -67,6 +67,17 @@ int main(int argc, char** argv) {
       last_ax = A - 2 * Eigen::Matrix3d::Identity() - last_av;
       return Eigen::EigenSolver<Eigen::Matrix<double, 6, 6>>(J, false).eigenvalues().cwiseAbs().maxCoeff();
     };
+    // SURFSUP_TRACK=i: particle i's track in both rollouts (frame, position, F, |x_b - x_a|).
+    if (const char* tr = std::getenv("SURFSUP_TRACK")) {
+      const Eigen::Index i = std::atoi(tr);
+      const sdf::SdfPtr moved_surface = ev.surface_at(moved);
+      for (std::size_t t = 0; t < std::min(a.frames.size(), b.frames.size()); ++t) {
+        const Eigen::Vector3d pa = a.frames[t].row(i).transpose(), pb = b.frames[t].row(i).transpose();
+        std::printf("track %zu: x %.6f %.6f %.6f  F %.6f | moved: F %.6f | |dx| %.3e\n", t, pa[0], pa[1], pa[2],
+                    surface->eval(sdf::Vec3<double>(pa[0], pa[1], pa[2]), -1),
+                    moved_surface->eval(sdf::Vec3<double>(pb[0], pb[1], pb[2]), -1), (pb - pa).norm());
+      }
+    }
     double last = 0;
     const std::size_t frames = std::min(a.frames.size(), b.frames.size());
     for (std::size_t t = 1; t < frames; ++t) {
