@@ -42,12 +42,19 @@ int main(int argc, char** argv) {
     const sdf::SdfPtr surface = ev.surface_at(theta);
     const double R = m.config().features.radius, dt = m.config().dt;
     std::printf("| frame | max |dx/dtheta| | particle | speed (m/s) | F (m) | neighbours | growth per frame | own growth, no projection | own growth |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-    Eigen::Matrix3d last_av, last_ax;
-    // The largest |eigenvalue| of particle i's own two-frame step map at frame t.
-    auto own_growth = [&](std::size_t t, Eigen::Index i, bool project) {
-      model::SimulatorOptions so;
-      so.project = project;
-      model::Simulator<double> sim(m, surface.get(), nullptr, so);
+    // Particle i's own step at frame t as a linear map of its two frames (the others held):
+    // x_(t+1) = 2 x_t - x_(t-1) + a(x_t, v_t), v_t = x_t - x_(t-1), so with A = d x_(t+1) / d x_t and
+    // B = d x_(t+1) / d x_(t-1): a_v = -(B + I), a_x = A - 2 I - a_v.
+    struct OwnMap {
+      double growth;  // the largest |eigenvalue| of [[A, B], [I, 0]]
+      Eigen::Matrix3d a_v, a_x;
+    };
+    model::SimulatorOptions with_projection, without_projection;
+    with_projection.project = true;
+    without_projection.project = false;
+    model::Simulator<double> sim_on(m, surface.get(), nullptr, with_projection);
+    model::Simulator<double> sim_off(m, surface.get(), nullptr, without_projection);
+    auto own_map = [&](model::Simulator<double>& sim, std::size_t t, Eigen::Index i) {
       Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
       const double h = 1e-7;
       for (int k = 0; k < 2; ++k)
@@ -61,11 +68,12 @@ int main(int argc, char** argv) {
           J.block<3, 1>(0, 3 * k + c) = (np.row(i) - nm.row(i)).transpose() / (2 * h);
         }
       J.block<3, 3>(3, 0).setIdentity();
-      // x_(t+1) = 2 x_t - x_(t-1) + a(x_t, v_t), v_t = x_t - x_(t-1): a_v = -(B + I), a_x = A - 2 I - a_v.
       const Eigen::Matrix3d A = J.block<3, 3>(0, 0), B = J.block<3, 3>(0, 3);
-      last_av = -(B + Eigen::Matrix3d::Identity());
-      last_ax = A - 2 * Eigen::Matrix3d::Identity() - last_av;
-      return Eigen::EigenSolver<Eigen::Matrix<double, 6, 6>>(J, false).eigenvalues().cwiseAbs().maxCoeff();
+      OwnMap o;
+      o.growth = Eigen::EigenSolver<Eigen::Matrix<double, 6, 6>>(J, false).eigenvalues().cwiseAbs().maxCoeff();
+      o.a_v = -(B + Eigen::Matrix3d::Identity());
+      o.a_x = A - 2 * Eigen::Matrix3d::Identity() - o.a_v;
+      return o;
     };
     // SURFSUP_TRACK=i: particle i's track in both rollouts (frame, position, F, |x_b - x_a|).
     if (const char* tr = std::getenv("SURFSUP_TRACK")) {
@@ -90,38 +98,31 @@ int main(int argc, char** argv) {
       int nb = 0;
       for (Eigen::Index j = 0; j < a.frames[t].rows(); ++j)
         nb += j != i && (a.frames[t].row(j) - a.frames[t].row(i)).norm() < R;
+      const OwnMap off = own_map(sim_off, t, i), on = own_map(sim_on, t, i);
       std::printf("| %zu | %.3g | %lld | %.2f | %.4f | %d | %.3f | %.3f | %.3f |\n", t, s, static_cast<long long>(i), speed, F,
-                  nb, last > 0 ? s / last : 0.0, own_growth(t, i, false), own_growth(t, i, true));
-      double Fg[4];
-      {
-        const sdf::Vec3<sdf::Jet3> q(sdf::Jet3(p[0], 0), sdf::Jet3(p[1], 1), sdf::Jet3(p[2], 2));
-        const sdf::Jet3 f = surface->eval(q, -1);
-        for (int c = 0; c < 3; ++c) Fg[c] = f.v[c];
-      }
-      const Eigen::Vector3d n = Eigen::Vector3d(Fg[0], Fg[1], Fg[2]).normalized();
-      const Eigen::Matrix3d sv = 0.5 * (last_av + last_av.transpose()), sx = 0.5 * (last_ax + last_ax.transpose());
-      // The surface's largest curvature at the particle (Hess F by central differences of grad F,
-      // projected on the tangent plane) and the step's acceleration along n (m per frame^2): a push
-      // a_n along a normal that turns by kappa per metre gives a tangential a_n kappa per metre.
-      auto grad = [&](const Eigen::Vector3d& x) {
-        const sdf::Vec3<sdf::Jet3> q(sdf::Jet3(x[0], 0), sdf::Jet3(x[1], 1), sdf::Jet3(x[2], 2));
-        const sdf::Jet3 f = surface->eval(q, -1);
-        return Eigen::Vector3d(f.v[0], f.v[1], f.v[2]);
-      };
+                  nb, last > 0 ? s / last : 0.0, off.growth, on.growth);
+      // The surface's largest curvature at the particle (Hess F projected on the tangent plane) and
+      // the step's acceleration along n (m per frame^2): a push a_n along a normal that turns by
+      // kappa per metre gives a tangential a_n kappa per metre.
+      const sdf::Points at = p.transpose();
+      Eigen::VectorXd Fv;
+      sdf::Points g, Hu;
+      surface->values_and_gradients(at, Fv, g);
+      const Eigen::Vector3d n = g.row(0).transpose().normalized();
       Eigen::Matrix3d H;
       for (int c = 0; c < 3; ++c) {
-        Eigen::Vector3d e = Eigen::Vector3d::Zero();
-        e[c] = 1e-6;
-        H.col(c) = (grad(p + e) - grad(p - e)) / 2e-6;
+        surface->hessian_times(at, sdf::Points(Eigen::RowVector3d::Unit(c)), Hu);
+        H.col(c) = Hu.row(0).transpose();
       }
       const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - n * n.transpose();
-      const Eigen::Matrix3d Ht = P * (0.5 * (H + H.transpose())) * P;
-      const double kappa = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(Ht).eigenvalues().maxCoeff();
-      const Eigen::Vector3d acc = (b.frames.size() > t + 1 ? a.frames[t + 1] - 2 * a.frames[t] + a.frames[t - 1]
-                                                            : model::Positions(a.frames[t])).row(i).transpose();
-      const Eigen::Matrix3d axt = P * sx * P;
+      const double kappa =
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(P * (0.5 * (H + H.transpose())) * P).eigenvalues().maxCoeff();
+      const Eigen::Vector3d acc = t + 1 < a.frames.size()
+                                      ? Eigen::Vector3d((a.frames[t + 1] - 2 * a.frames[t] + a.frames[t - 1]).row(i).transpose())
+                                      : Eigen::Vector3d::Zero();
+      const Eigen::Matrix3d axt = P * (0.5 * (on.a_x + on.a_x.transpose())) * P;
       std::printf("    | n.a_v.n %.3f | n.a_x.n %.3f | tangential max eig a_x %.3f | kappa %.1f /m | a.n %.2e m/frame^2 | a.n kappa %.3f |\n",
-                  n.dot(last_av * n), n.dot(last_ax * n), Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(axt).eigenvalues().maxCoeff(),
+                  n.dot(on.a_v * n), n.dot(on.a_x * n), Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(axt).eigenvalues().maxCoeff(),
                   kappa, acc.dot(n), acc.dot(n) * kappa);
       last = s;
     }
