@@ -11,6 +11,7 @@
 #include "io/mesh_stats.h"
 #include "io/png.h"
 #include "sdf/csg.h"
+#include "sdf/grid_sdf.h"
 #include "sdf/marching_cubes.h"
 #include "sdf/primitives.h"
 #include "sdf/render.h"
@@ -78,7 +79,7 @@ void run_mesh(const MeshArgs& a) {
     ro.width = a.size[0];
     ro.height = a.size[1];
     ro.frame = box;
-    io::write_png(png, sdf::render(*shown, ro));
+    io::write_png(png, sdf::render(*sdf::sampled_if_costly(shown, box, a.resolution), ro));
     fmt::print("wrote {} ({}x{})\n", png.string(), ro.width, ro.height);
   }
 }

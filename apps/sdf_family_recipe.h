@@ -21,6 +21,7 @@
 //   near_sigma = 0.005                 # m
 //   far_sigma = 0.05                   # m
 //   padding = 0.05                     # m
+//   min_thickness = 0.015              # m: thinner parts are thickened to it (0, the default: none)
 //   seed = 1
 //   [network]                          # the DeepSDF family (sdf/deep_sdf.h), `surfsup train-sdf`
 //   width = 128
@@ -42,6 +43,8 @@
 //   [output]
 //   family = "results/sdf/chairs/chairs.h5"   # the trained family (with its optimiser state)
 //   report = "results/sdf/chairs"             # README.md, report.json and pictures
+//   report_resolution = 96                    # marching-cubes cells along the family's box for
+//                                             #   the reconstructions' Chamfer distances
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -68,6 +71,7 @@ struct SdfFamilyRecipe {
   int reconstruction_steps = 800;
   double reconstruction_lr = 5e-3;
   std::filesystem::path family_file, report_dir;  // empty: [output] absent (train-sdf refuses)
+  int report_resolution = 96;
 };
 
 // Throws Error naming file:line:column and the key for an unknown or missing key, or a value out

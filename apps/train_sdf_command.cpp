@@ -3,7 +3,8 @@
 // shapes. Progress on stderr; the family and its optimiser state are saved to [output] family every
 // checkpoint_every steps and on Ctrl-C, and --resume continues from there bitwise. The report
 // ([output] report): README.md and report.json — per shape, the Chamfer distance between the
-// decoded shape's surface (marching cubes, 96 cells along the family's box) and the placed mesh,
+// decoded shape's surface (marching cubes, [output] report_resolution cells along the family's box)
+// and the placed mesh as it is (not thickened: sdf/signed_samples.h),
 // in mm and in % of the mesh's bounding-box diagonal; training shapes at their learned codes,
 // held-out shapes at codes fitted with the weights fixed — and pictures: training.png (decoded
 // training shapes), held_out.png (held-out reconstructions), interpolation.png (the codes between
@@ -153,7 +154,7 @@ void add_train_sdf_command(CLI::App& app) {
                                   r.fit.seed + 17, &fit_loss);
       }
       const sdf::NeuralSdf decoded(family.decode(z));
-      const io::TriangleMesh mesh = sdf::mesh_sdf(decoded, box.lo, box.hi, 96);
+      const io::TriangleMesh mesh = sdf::mesh_sdf(decoded, box.lo, box.hi, r.report_resolution);
       const Eigen::RowVector3d lo = truth.vertices.colwise().minCoeff(), hi = truth.vertices.colwise().maxCoeff();
       const double diagonal = (hi - lo).norm();
       double chamfer = std::nan("");
@@ -198,6 +199,8 @@ void add_train_sdf_command(CLI::App& app) {
     const nlohmann::json report = {{"recipe", a->recipe},
                                    {"family", out.string()},
                                    {"settings", r.fit.to_string()},
+                                   {"sampling", r.sampling.to_string()},
+                                   {"report_resolution", r.report_resolution},
                                    {"steps", fit.steps_done()},
                                    {"train_seconds_this_run", train_seconds},
                                    {"code_sigma", family.code_sigma},
@@ -207,8 +210,8 @@ void add_train_sdf_command(CLI::App& app) {
     write_file_atomic(dir / "report.json", report.dump(2) + "\n");
     const std::string md = fmt::format(
         "# The {} shape family (DeepSDF)\n\n`surfsup train-sdf {}` ({} steps; {}). The family file: `{}`.\n\n"
-        "Reconstruction, as the Chamfer distance between the decoded surface (marching cubes, 96 cells along the "
-        "family's box) and the placed mesh, mean of both directions over 20,000 points each:\n\n"
+        "Reconstruction, as the Chamfer distance between the decoded surface (marching cubes, {} cells along the "
+        "family's box) and the placed mesh{}, mean of both directions over 20,000 points each:\n\n"
         "| | shapes | mean | worst | target |\n|---|---:|---:|---:|---:|\n"
         "| training shapes (their learned codes) | {} | {:.2f} % | {:.2f} % | 1 % |\n"
         "| held-out shapes (codes fitted in {} steps, weights fixed) | {} | {:.2f} % | {:.2f} % | 2 % |\n\n"
@@ -216,7 +219,12 @@ void add_train_sdf_command(CLI::App& app) {
         "(code_sigma, the prior a design problem puts on them).\n\n"
         "![training shapes](training.png)\n\nHeld-out reconstructions:\n\n![held out](held_out.png)\n\n"
         "{}![loss](curves.png)\n\n{}\n",
-        r.name, a->recipe, fit.steps_done(), r.fit.to_string(), out.string(), train_n, 100 * train_mean, 100 * train_worst,
+        r.name, a->recipe, fit.steps_done(), r.fit.to_string(), out.string(), r.report_resolution,
+        r.sampling.min_thickness > 0
+            ? fmt::format(" as it is (the samples thicken parts thinner than {:g} cm to that: the offset counts here)",
+                          100 * r.sampling.min_thickness)
+            : std::string(),
+        train_n, 100 * train_mean, 100 * train_worst,
         r.reconstruction_steps, held_n, 100 * held_mean, 100 * held_worst, family.code_sigma,
         family.codes.rows() >= 2 ? "Between the first two training shapes' codes:\n\n![interpolation](interpolation.png)\n\n" : "",
         table);

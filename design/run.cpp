@@ -28,7 +28,6 @@
 #include "sdf/grid_sdf.h"
 #include "sdf/marching_cubes.h"
 #include "sdf/render.h"
-#include "sdf/scalar_grid.h"
 #include "sdf/surface_toml.h"
 #include "sph/dfsph.h"
 
@@ -293,21 +292,6 @@ std::vector<int> picture_frames(int steps, int count) {
   return out;
 }
 
-// What a picture sphere-traces: the solid, or, where the solid is costly per point (a neural or
-// DeepSDF surface: prefers_batches), its values sampled in one batched pass on a grid over its
-// bounds within the picture box, mesh_resolution cells along the longest side (as the STL's). A
-// 480 x 360 picture of a DeepSDF chair (4 x 128 sine layers) took 2.5 min on 2 cores tracing the
-// network ray step by ray step.
-sdf::SdfPtr picture_solid(const Problem& p, const sdf::SdfPtr& solid, const sdf::Aabb& box) {
-  if (!solid->prefers_batches()) return solid;
-  sdf::Aabb b = solid->bounds();
-  if (!b.bounded()) b = box;
-  b.lo = b.lo.cwiseMax(box.lo);
-  b.hi = b.hi.cwiseMin(box.hi);
-  if ((b.hi.array() <= b.lo.array()).any()) return solid;
-  return std::make_shared<sdf::GridSdf>(sdf::sample_grid(*solid, b.lo, b.hi, p.output.mesh_resolution));
-}
-
 // The region worth picturing: the surfaces and the fluid blocks down to the floor, padded.
 sdf::Aabb picture_box(const Problem& p, const sdf::Sdf& solid) {
   sdf::Aabb b = solid.bounds();
@@ -348,7 +332,7 @@ void write_rollout_files(const fs::path& dir, const std::string& tag, const std:
   if (p.output.png) {
     fs::create_directories(dir / "png");
     const sdf::Aabb box = picture_box(p, *solid);
-    const sdf::SdfPtr pictured = picture_solid(p, solid, box);
+    const sdf::SdfPtr pictured = sdf::sampled_if_costly(solid, box, p.output.mesh_resolution);
     for (int f : picture_frames(static_cast<int>(frames.size()) - 1, p.output.png_frames)) {
       sdf::RenderOptions ro;
       ro.width = 480;
@@ -422,7 +406,7 @@ bool write_design_sequence(const fs::path& path, const Problem& p, RolloutEvalua
     ro_opts.shadows = false;
     ro_opts.particles = &ro.frames.back();
     ro_opts.particle_radius = p.scene.particle_radius;
-    const io::Image img = sdf::render(*picture_solid(p, solid, ro_opts.frame), ro_opts);
+    const io::Image img = sdf::render(*sdf::sampled_if_costly(solid, ro_opts.frame, p.output.mesh_resolution), ro_opts);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) out.set(static_cast<int>(k) * w + x, y, img.at(x, y));
     io::draw::text(out, static_cast<int>(k) * w + 8, 8, designs[k].first, {20, 20, 20}, 2);

@@ -1,6 +1,7 @@
 #include "sdf/grid_sdf.h"
 
 #include <algorithm>
+#include <memory>
 
 #include "core/error.h"
 #include "io/hdf5.h"
@@ -97,6 +98,16 @@ toml::table GridSdf::to_toml() const {
   if (!name().empty()) t.insert("name", name());
   t.insert("file", file_);
   return t;
+}
+
+SdfPtr sampled_if_costly(const SdfPtr& solid, const Aabb& box, int resolution) {
+  if (!solid->prefers_batches()) return solid;
+  Aabb b = solid->bounds();
+  if (!b.bounded()) b = box;
+  b.lo = b.lo.cwiseMax(box.lo);
+  b.hi = b.hi.cwiseMin(box.hi);
+  if ((b.hi.array() <= b.lo.array()).any()) return solid;
+  return std::make_shared<GridSdf>(sample_grid(*solid, b.lo, b.hi, resolution));
 }
 
 }  // namespace surfsup::sdf

@@ -77,6 +77,15 @@ class GridSdf : public SdfNode<GridSdf> {
   Aabb bounds_;
 };
 
+// What a picture sphere-traces: `solid` itself, or, where it is costly per point (prefers_batches:
+// neural and DeepSDF surfaces, also under transforms and CSG), a GridSdf of its values sampled in
+// one batched pass over its bounds within `box` (the whole box if unbounded), `resolution` cells
+// along the longest side. Tracing a 4 x 128 sine network ray step by ray step took 2.5 min for a
+// 480 x 360 picture (design) and 5.5 min for `surfsup mesh`'s 800 x 600; the grid's trilinear
+// interpolant is a picture of the surface at the resolution of its mesh. Returns solid if the
+// bounds miss the box.
+SdfPtr sampled_if_costly(const SdfPtr& solid, const Aabb& box, int resolution);
+
 template <class T>
 T GridSdf::f(const Vec3<T>& p, int /*seed*/) const {
   const ScalarGrid& g = grid_;

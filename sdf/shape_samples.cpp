@@ -1,5 +1,7 @@
 #include "sdf/shape_samples.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include "core/error.h"
@@ -18,11 +20,15 @@ void ShapeSampleSettings::validate() const {
   if (!(near_sigma > 0)) fail("samples: near_sigma = {}: must be positive (m)", near_sigma);
   if (!(far_sigma > 0)) fail("samples: far_sigma = {}: must be positive (m)", far_sigma);
   if (!(padding > 0)) fail("samples: padding = {}: must be positive (m)", padding);
+  if (!(min_thickness >= 0) || !std::isfinite(min_thickness))
+    fail("samples: min_thickness = {}: must be >= 0 and finite (m)", min_thickness);
 }
 
 std::string ShapeSampleSettings::to_string() const {
-  return fmt::format("near={} volume={} surface={} near_sigma={} far_sigma={} padding={} seed={}", near, volume, surface,
-                     near_sigma, far_sigma, padding, seed);
+  // min_thickness only when set, so samples made before it existed keep their settings string.
+  return fmt::format("near={} volume={} surface={} near_sigma={} far_sigma={} padding={}{} seed={}", near, volume,
+                     surface, near_sigma, far_sigma, padding,
+                     min_thickness > 0 ? fmt::format(" min_thickness={}", min_thickness) : std::string(), seed);
 }
 
 ShapeSamples sample_shape(const io::TriangleMesh& mesh, const ShapeSampleSettings& settings, std::string name,
@@ -43,7 +49,7 @@ ShapeSamples sample_shape(const io::TriangleMesh& mesh, const ShapeSampleSetting
   s.near = settings.near;
   s.points.resize(near.rows() + vol.rows(), 3);
   s.points << near, vol;
-  s.sdf = signed_distances(md, s.points);
+  s.sdf = signed_distances(md, s.points, settings.min_thickness);
   const SurfaceSamples surf = sample_surface_with_normals(mesh, settings.surface, mix_seed(seed, 4));
   s.surface = surf.points;
   s.normals = surf.normals;

@@ -6,7 +6,9 @@
 //
 // Near points are surface points moved by N(0, sigma^2) per axis, half with sigma = near_sigma
 // and half with far_sigma (DeepSDF: 0.0025 and 0.025 of a unit sphere); volume points are uniform
-// in the mesh's bounding box grown by `padding` on every side.
+// in the mesh's bounding box grown by `padding` on every side. With min_thickness > 0 the signed
+// distances are those of the mesh with its thin parts thickened (sdf/signed_samples.h); the
+// surface points and normals stay those of the mesh.
 //
 // Files (HDF5, schema "surfsup.shape_samples" version 1): datasets points (N x 3, float64, m),
 // sdf (N), surface (S x 3), normals (S x 3); root attributes name, source (where the mesh came
@@ -27,8 +29,11 @@ struct ShapeSampleSettings {
   int near = 40000, volume = 10000, surface = 10000;
   double near_sigma = 0.005, far_sigma = 0.05;  // m
   double padding = 0.05;                        // m
+  // Parts thinner than this are thickened to it (sdf/signed_samples.h); 0: the mesh as it is. m.
+  double min_thickness = 0.0;
   std::uint64_t seed = 1;
-  // Throws Error naming the field (counts >= 0 and near + volume > 0, sigmas and padding > 0).
+  // Throws Error naming the field (counts >= 0 and near + volume > 0, sigmas and padding > 0,
+  // min_thickness >= 0).
   void validate() const;
   // The settings as one line of text (what ShapeSamples::settings records).
   std::string to_string() const;

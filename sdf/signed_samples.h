@@ -23,7 +23,21 @@ namespace surfsup::sdf {
 class MeshDistance;
 
 // Signed distances of the rows of p (N x 3) to md's mesh, as above.
-Eigen::VectorXd signed_distances(const MeshDistance& md, const Points& p);
+//
+// min_thickness t > 0 (m) makes every part at least about t thick: a face is thin where the
+// solid does not reach t behind it (the point its centroid - t n is not inside, by the winding
+// number; faces of zero area are skipped), and the solid is united with the shell of half-width
+// t / 2 around the thin faces: sdf = min(sdf, d_thin - t / 2), d_thin the unsigned distance to
+// them. An open sheet (zero thickness) becomes a plate t thick, a board 2 mm thick one of
+// 2 mm + t; faces with the solid t behind them, and so every part thicker than t, are unchanged.
+// Why (results/sdf/chairs/README.md): a sine network of the family's size rounds the V of a thin
+// part's distance and loses parts a few mm thick (86 % of the beach chair's inside samples came
+// out outside), and water of 2.5 cm particles does not resolve them either. t = 0: the mesh as it is.
+Eigen::VectorXd signed_distances(const MeshDistance& md, const Points& p, double min_thickness = 0.0);
+
+// The faces of `mesh` that are thin for min_thickness t > 0, as above (the same vertices, a subset
+// of the faces; possibly none).
+io::TriangleMesh thin_faces(const io::TriangleMesh& mesh, double min_thickness);
 
 // n points uniform in the box [lo, hi], deterministic for the seed.
 Points uniform_box(int n, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, std::uint64_t seed);

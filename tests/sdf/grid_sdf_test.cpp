@@ -12,6 +12,8 @@
 #include "core/error.h"
 #include "io/hdf5.h"
 #include "sdf/marching_cubes.h"
+#include "sdf/neural_sdf.h"
+#include "sdf/transform.h"
 #include "tests/sdf/sdf_checks.h"
 
 namespace surfsup::sdf {
@@ -254,6 +256,37 @@ TEST(GridSdf, BoundsContainTheSolid) {
   EXPECT_NEAR(s.bounds().lo.x(), -0.5, 1e-15);
   EXPECT_NEAR(s.bounds().hi.x(), 1.5, 1e-15);
   EXPECT_NEAR(s.bounds().lo.y(), -0.5, 1e-15);
+}
+
+// A picture's stand-in: an analytic solid is traced as it is; a neural one (also under a
+// transform) becomes a grid of its values over its bounds within the box, at the resolution asked.
+TEST(GridSdf, CostlySurfacesArePicturedFromAGridOfTheirValues) {
+  const SdfPtr sphere = std::make_shared<TestSphere>();
+  const Aabb box{Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(1)};
+  EXPECT_EQ(sampled_if_costly(sphere, box, 32), sphere);
+
+  SirenNetwork n = SirenNetwork::random(16, 2, 5, 10.0, 10.0);
+  n.scale = 0.3;
+  const auto net = std::make_shared<NeuralSdf>(std::move(n));
+  const SdfPtr moved = std::make_shared<Transform>(net, Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d::UnitZ(), 0.0, 1.0);
+  for (const SdfPtr& f : {SdfPtr(net), moved}) {
+    const SdfPtr g = sampled_if_costly(f, box, 24);
+    ASSERT_NE(g, f);
+    const auto* grid = dynamic_cast<const GridSdf*>(g.get());
+    ASSERT_NE(grid, nullptr);
+    const ScalarGrid& sg = grid->grid();
+    EXPECT_NEAR(sg.spacing, 0.6 / 24, 1e-12);  // 24 cells along the network's box (0.6 m across)
+    Points nodes(3, 3);
+    nodes << sg.origin.transpose(), (sg.origin + sg.spacing * Eigen::Vector3d(3, 5, 7)).transpose(),
+        (sg.origin + sg.spacing * (sg.dims - Eigen::Vector3i::Ones()).cast<double>()).transpose();
+    Eigen::VectorXd at_net, at_grid;
+    f->values(nodes, at_net);
+    g->values(nodes, at_grid);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(at_grid[i], at_net[i], 1e-5) << i;  // the network's float kernels
+  }
+  // Bounds that miss the box: nothing to sample, the solid itself.
+  const Aabb far{Eigen::Vector3d::Constant(5), Eigen::Vector3d::Constant(6)};
+  EXPECT_EQ(sampled_if_costly(net, far, 24), SdfPtr(net));
 }
 
 TEST(GridSdf, RejectsBadGrids) {

@@ -8,17 +8,19 @@
 #include "core/error.h"
 #include "io/hdf5.h"
 #include "sdf/marching_cubes.h"
+#include "sdf/mesh_distance.h"
 #include "sdf/primitives.h"
+#include "sdf/signed_samples.h"
 
 namespace surfsup::sdf {
 namespace {
 namespace fs = std::filesystem;
 
-// A closed box mesh [-0.2, 0.2] x [-0.1, 0.1] x [0, 0.3] (12 triangles, outward).
-io::TriangleMesh box_mesh() {
+// A closed box mesh [lo, hi] (12 triangles, outward); by default [-0.2, 0.2] x [-0.1, 0.1] x [0, 0.3].
+io::TriangleMesh box_mesh(const Eigen::Vector3d& lo = {-0.2, -0.1, 0.0}, const Eigen::Vector3d& hi = {0.2, 0.1, 0.3}) {
   io::TriangleMesh m;
   m.vertices.resize(8, 3);
-  for (int i = 0; i < 8; ++i) m.vertices.row(i) << (i & 1 ? 0.2 : -0.2), (i >> 1 & 1 ? 0.1 : -0.1), (i >> 2 & 1 ? 0.3 : 0.0);
+  for (int i = 0; i < 8; ++i) m.vertices.row(i) << (i & 1 ? hi : lo)[0], (i >> 1 & 1 ? hi : lo)[1], (i >> 2 & 1 ? hi : lo)[2];
   m.faces.resize(12, 3);
   m.faces << 0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4, 2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5;
   return m;
@@ -133,6 +135,55 @@ TEST(ShapeSamples, InsideOutPartsAreSolid) {
   EXPECT_GT(expect_signs_of(s, box_sdf), 1000);
 }
 
+// A minimum thickness leaves a part thicker than it exactly as it was.
+TEST(ShapeSamples, AMinimumThicknessLeavesThickPartsAsTheyAre) {
+  EXPECT_EQ(thin_faces(box_mesh(), 0.02).faces.rows(), 0);
+  ShapeSampleSettings thick = small();
+  thick.min_thickness = 0.02;
+  const ShapeSamples a = sample_shape(box_mesh(), small(), "box", "test"), b = sample_shape(box_mesh(), thick, "box", "test");
+  EXPECT_EQ(a.sdf, b.sdf);
+  EXPECT_NE(a.settings, b.settings);  // samples made with another thickness are not reused
+}
+
+// An open square sheet (zero thickness, two triangles at z = 0.1) with t = 1 cm is a plate 1 cm
+// thick: inside within 5 mm of the sheet, its distance minus 5 mm outside; a 2 mm closed plate
+// beside a thick box is thickened the same way (2 mm + t) while the box keeps its distances.
+TEST(ShapeSamples, AMinimumThicknessMakesThinPartsAtLeastThatThick) {
+  const double t = 0.01;
+  io::TriangleMesh sheet;
+  sheet.vertices.resize(4, 3);
+  sheet.vertices << -0.1, -0.1, 0.1, 0.1, -0.1, 0.1, 0.1, 0.1, 0.1, -0.1, 0.1, 0.1;
+  sheet.faces.resize(2, 3);
+  sheet.faces << 0, 1, 2, 0, 2, 3;
+  Points p(5, 3);
+  p << 0, 0, 0.104, 0.02, -0.03, 0.096, 0, 0, 0.106, 0.05, 0.05, 0.09, 0.13, 0, 0.1;
+  const Eigen::VectorXd d0 = signed_distances(MeshDistance(sheet, false), p);
+  const Eigen::VectorXd d = signed_distances(MeshDistance(sheet, false), p, t);
+  EXPECT_EQ(thin_faces(sheet, t).faces.rows(), 2);
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(d[i], std::abs(d0[i]) - t / 2, 1e-12) << i;
+  EXPECT_LT(d[0], 0);
+  EXPECT_LT(d[1], 0);
+  EXPECT_GT(d[2], 0);
+
+  // A thick box and, apart from it, a closed plate 2 mm thick (top at z = 0.502).
+  const io::TriangleMesh box = box_mesh(), plate = box_mesh({-0.1, -0.1, 0.5}, {0.1, 0.1, 0.502});
+  io::TriangleMesh both;
+  both.vertices.resize(16, 3);
+  both.vertices << box.vertices, plate.vertices;
+  both.faces.resize(24, 3);
+  both.faces << box.faces, (plate.faces.array() + 8).matrix();
+  // The plate's top and bottom (4 triangles): behind its rim lies the plate's 20 cm, none of the box's.
+  EXPECT_EQ(thin_faces(both, t).faces.rows(), 4);
+  Points q(4, 3);
+  q << 0, 0, 0.506, 0, 0, 0.508, 0, 0, 0.31, 0.1, 0, 0.15;  // above the plate: 4 and 6 mm; by the box
+  const Eigen::VectorXd e0 = signed_distances(MeshDistance(both, false), q);
+  const Eigen::VectorXd e = signed_distances(MeshDistance(both, false), q, t);
+  EXPECT_LT(e[0], 0);
+  EXPECT_NEAR(e[1], 0.006 - t / 2, 1e-12);
+  EXPECT_EQ(e[2], e0[2]);
+  EXPECT_EQ(e[3], e0[3]);
+}
+
 TEST(ShapeSamples, SaveLoadRoundTripsAndChecksTheSchema) {
   const fs::path dir = fs::temp_directory_path() / "surfsup_shape_samples_test";
   fs::create_directories(dir);
@@ -165,6 +216,9 @@ TEST(ShapeSamples, SettingsAreValidated) {
   EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
   s = small();
   s.padding = -1;
+  EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
+  s = small();
+  s.min_thickness = -0.01;
   EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
   io::TriangleMesh empty;
   EXPECT_THROW(sample_shape(empty, small(), "x", ""), Error);
