@@ -13,6 +13,7 @@
 #include "io/vtk.h"
 #include "model/checkpoint.h"
 #include "model/particle_track.h"
+#include "sdf/grid_sdf.h"
 #include "sdf/primitives.h"
 #include "sdf/render.h"
 
@@ -144,7 +145,9 @@ void run(const Args& a) {
   }
   if (!a.png.empty()) {
     fs::create_directories(a.png);
-    const sdf::SdfPtr shown = r.surface ? r.surface : std::make_shared<sdf::Plane>(Eigen::Vector3d::UnitZ(), lo.z() - 1e-3);
+    // A neural surface is pictured from a grid of its values, 128 cells along the container.
+    const sdf::SdfPtr shown = r.surface ? sdf::sampled_if_costly(r.surface, {lo, hi}, 128)
+                                        : std::make_shared<sdf::Plane>(Eigen::Vector3d::UnitZ(), lo.z() - 1e-3);
     sdf::RenderOptions ro;
     ro.width = 480;
     ro.height = 400;

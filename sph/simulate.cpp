@@ -7,6 +7,7 @@
 #include "core/progress.h"
 #include "io/png.h"
 #include "io/vtk.h"
+#include "sdf/grid_sdf.h"
 #include "sdf/primitives.h"
 #include "sdf/render.h"
 #include "sph/scene.h"
@@ -29,9 +30,11 @@ SimulateResult run_simulate(const fs::path& scene_path, const fs::path& out_h5, 
   const sdf::SdfPtr surface = scene.surface_union();
 
   std::vector<std::pair<double, std::string>> vtk_frames;
-  // The picture shows the surfaces (or, if none, the floor) with the particles.
-  const sdf::SdfPtr shown =
-      surface ? surface : std::make_shared<sdf::Plane>(Eigen::Vector3d::UnitZ(), scene.container.lo.z() - 1e-3);
+  // The picture shows the surfaces (or, if none, the floor) with the particles; a neural surface
+  // from a grid of its values, 128 cells along the container (sampled only if pictures are asked for).
+  const sdf::SdfPtr shown = !png_dir ? nullptr
+                            : surface ? sdf::sampled_if_costly(surface, scene.container, 128)
+                                      : std::make_shared<sdf::Plane>(Eigen::Vector3d::UnitZ(), scene.container.lo.z() - 1e-3);
   auto write_outputs = [&](int frame) {
     if (vtk_dir && frame % scene.output.vtk_every == 0) {
       const std::string name = fmt::format("frame_{:05d}.vtp", frame);
