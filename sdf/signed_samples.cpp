@@ -35,6 +35,7 @@ Points jitter(const Points& p, double sigma_a, double sigma_b, std::uint64_t see
 io::TriangleMesh thin_faces(const io::TriangleMesh& mesh, double min_thickness) {
   if (!(min_thickness > 0) || !std::isfinite(min_thickness))
     fail("thin_faces: min_thickness = {}: must be positive and finite (m)", min_thickness);
+  const WindingNumberTree tree(mesh);  // Error for a face index out of range, before one is read
   const Eigen::Index nf = mesh.faces.rows();
   Points behind(nf, 3);
   std::vector<char> has_normal(static_cast<std::size_t>(nf), 0);
@@ -47,7 +48,7 @@ io::TriangleMesh thin_faces(const io::TriangleMesh& mesh, double min_thickness) 
     behind.row(f) = ((a + b + c) / 3.0 - (len > 0 ? min_thickness / len : 0.0) * n).transpose();
   }
   Eigen::VectorXd w;
-  WindingNumberTree(mesh).evaluate(behind, w);
+  tree.evaluate(behind, w);
   io::TriangleMesh thin;
   thin.vertices = mesh.vertices;
   std::vector<Eigen::Index> keep;

@@ -30,9 +30,9 @@ class MeshDistance;
 // t / 2 around the thin faces: sdf = min(sdf, d_thin - t / 2), d_thin the unsigned distance to
 // them. An open sheet (zero thickness) becomes a plate t thick, a board 2 mm thick one of
 // 2 mm + t; faces with the solid t behind them, and so every part thicker than t, are unchanged.
-// Why (results/sdf/chairs/README.md): a sine network of the family's size rounds the V of a thin
-// part's distance and loses parts a few mm thick (86 % of the beach chair's inside samples came
-// out outside), and water of 2.5 cm particles does not resolve them either. t = 0: the mesh as it is.
+// Why (problems/sdf/chairs.toml): a DeepSDF family, one network shared by many shapes, lost parts
+// a few mm thick (86 % of the beach chair's inside samples decoded as outside), and water of
+// 2.5 cm particles does not resolve them either. t = 0: the mesh as it is.
 Eigen::VectorXd signed_distances(const MeshDistance& md, const Points& p, double min_thickness = 0.0);
 
 // The faces of `mesh` that are thin for min_thickness t > 0, as above (the same vertices, a subset
