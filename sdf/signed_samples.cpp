@@ -32,10 +32,10 @@ Points jitter(const Points& p, double sigma_a, double sigma_b, std::uint64_t see
   return out;
 }
 
-io::TriangleMesh thin_faces(const io::TriangleMesh& mesh, double min_thickness) {
-  if (!(min_thickness > 0) || !std::isfinite(min_thickness))
-    fail("thin_faces: min_thickness = {}: must be positive and finite (m)", min_thickness);
-  const WindingNumberTree tree(mesh);  // Error for a face index out of range, before one is read
+namespace {
+
+// thin_faces with the mesh's winding-number tree already built (which checked the face indices).
+io::TriangleMesh thin_faces_of(const io::TriangleMesh& mesh, const WindingNumberTree& tree, double min_thickness) {
   const Eigen::Index nf = mesh.faces.rows();
   Points behind(nf, 3);
   std::vector<char> has_normal(static_cast<std::size_t>(nf), 0);
@@ -59,15 +59,24 @@ io::TriangleMesh thin_faces(const io::TriangleMesh& mesh, double min_thickness) 
   return thin;
 }
 
+}  // namespace
+
+io::TriangleMesh thin_faces(const io::TriangleMesh& mesh, double min_thickness) {
+  if (!(min_thickness > 0) || !std::isfinite(min_thickness))
+    fail("thin_faces: min_thickness = {}: must be positive and finite (m)", min_thickness);
+  return thin_faces_of(mesh, WindingNumberTree(mesh), min_thickness);  // the tree checks the face indices first
+}
+
 Eigen::VectorXd signed_distances(const MeshDistance& md, const Points& p, double min_thickness) {
   if (!(min_thickness >= 0) || !std::isfinite(min_thickness))
     fail("signed_distances: min_thickness = {}: must be >= 0 and finite (m)", min_thickness);
   Eigen::VectorXd d, w;
   md.signed_distances(p, d);
-  WindingNumberTree(md.mesh()).evaluate(p, w);
+  const WindingNumberTree tree(md.mesh());
+  tree.evaluate(p, w);
   for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = std::abs(w[i]) > 0.5 ? -std::abs(d[i]) : std::abs(d[i]);
   if (min_thickness > 0) {
-    io::TriangleMesh thin = thin_faces(md.mesh(), min_thickness);
+    io::TriangleMesh thin = thin_faces_of(md.mesh(), tree, min_thickness);
     if (thin.faces.rows() > 0) {
       Eigen::VectorXd u;
       MeshDistance(std::move(thin), false).signed_distances(p, u);  // open: the unsigned distance
