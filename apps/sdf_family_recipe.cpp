@@ -55,7 +55,7 @@ SdfFamilyRecipe parse_sdf_family_recipe(const std::filesystem::path& path) {
   }
   if (root.has("samples")) {
     const TomlReader s = root.sub("samples");
-    s.allow_only({"near", "volume", "surface", "near_sigma", "far_sigma", "padding", "min_thickness", "seed"});
+    s.allow_only({"near", "volume", "surface", "near_sigma", "far_sigma", "padding", "min_thickness", "domain", "seed"});
     sdf::ShapeSampleSettings& o = r.sampling;
     o.near = static_cast<int>(s.integer_in("near", o.near, 0, 1e7));
     o.volume = static_cast<int>(s.integer_in("volume", o.volume, 0, 1e7));
@@ -64,6 +64,7 @@ SdfFamilyRecipe parse_sdf_family_recipe(const std::filesystem::path& path) {
     o.far_sigma = s.number_in("far_sigma", o.far_sigma, 1e-6, 10);
     o.padding = s.number_in("padding", o.padding, 1e-6, 10);
     o.min_thickness = s.number_in("min_thickness", o.min_thickness, 0, 1);
+    o.domain = static_cast<int>(s.integer_in("domain", o.domain, 0, 1e7));
     o.seed = static_cast<std::uint64_t>(s.integer_in("seed", static_cast<std::int64_t>(o.seed), 0, 9.0e15));
     if (o.near + o.volume == 0) s.fail_at("near", "near + volume must be positive");
   }

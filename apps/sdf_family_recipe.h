@@ -22,6 +22,8 @@
 //   far_sigma = 0.05                   # m
 //   padding = 0.05                     # m
 //   min_thickness = 0.015              # m: thinner parts are thickened to it (0, the default: none)
+//   domain = 10000                     # points uniform in the family's cube (the network's box:
+//                                      #   family_cube of all placed pieces; 0, the default: none)
 //   seed = 1
 //   [network]                          # the DeepSDF family (sdf/deep_sdf.h), `surfsup train-sdf`
 //   width = 128

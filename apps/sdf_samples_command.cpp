@@ -5,7 +5,8 @@
 //   <shape>.h5    the samples (schema surfsup.shape_samples)
 //   <shape>.obj   the placed mesh (what the samples were taken from; for reconstruction errors)
 //   family.json   the shapes in order: name, split (train | held_out), source piece, creator,
-//                 library, licence, size (m), scale, faces, seconds
+//                 library, licence, size (m), scale, faces, seconds; with domain points, the
+//                 family's cube they were drawn in (domain_lo, domain_hi, m)
 //   ATTRIBUTION.md  who made each model and under which licence
 // Resumes: a shape whose samples exist with the same source and settings is not sampled again.
 // Ctrl-C stops after the current shape. --list prints the selection and writes nothing.
@@ -95,8 +96,25 @@ void add_sdf_samples_command(CLI::App& app) {
       fmt::print("{}: {} pieces ({} for training, {} held out)\n", r.name, shapes.size(), shapes.size() - held, held);
       return;
     }
+    // Every piece placed first: the domain points of each shape are drawn in the cube around all
+    // of them (the network's box), which needs every box before the first shape is sampled.
+    std::vector<io::TriangleMesh> meshes(shapes.size());
+    std::vector<double> scales(shapes.size());
+    std::vector<Eigen::Vector3d> extents(shapes.size());  // as the library gives them, before scaling
+    Eigen::Vector3d all_lo = Eigen::Vector3d::Constant(1e300), all_hi = -all_lo;
+    for (std::size_t k = 0; k < shapes.size(); ++k) {
+      io::TriangleMesh& mesh = meshes[k];
+      mesh = io::furniture_mesh(archives[shapes[k].library], shapes[k].piece);
+      extents[k] = (mesh.vertices.colwise().maxCoeff() - mesh.vertices.colwise().minCoeff()).transpose();
+      scales[k] = std::min(1.0, r.max_size.cwiseQuotient(extents[k]).minCoeff());
+      mesh.vertices *= scales[k];  // about the footprint's centre on the floor: still centred, still on the floor
+      all_lo = all_lo.cwiseMin(mesh.vertices.colwise().minCoeff().transpose());
+      all_hi = all_hi.cwiseMax(mesh.vertices.colwise().maxCoeff().transpose());
+    }
+    sdf::ShapeSampleSettings sampling = r.sampling;
+    if (sampling.domain > 0) sampling.domain_box = sdf::family_cube(all_lo, all_hi, r.fit.padding);
     fs::create_directories(r.samples);
-    const std::string settings = r.sampling.to_string();
+    const std::string settings = sampling.to_string();
     const SigintScope sigint;
     Progress progress("sdf-samples " + r.name, static_cast<std::int64_t>(shapes.size()));
     nlohmann::json list = nlohmann::json::array();
@@ -112,10 +130,9 @@ void add_sdf_samples_command(CLI::App& app) {
       const io::ZipArchive& zip = archives[s.library];
       const std::string source = fmt::format("{}:{}", zip.path().string(), s.piece.model);
       const fs::path h5 = r.samples / (s.name + ".h5"), obj = r.samples / (s.name + ".obj");
-      io::TriangleMesh mesh = io::furniture_mesh(zip, s.piece);
-      const Eigen::Vector3d extent = (mesh.vertices.colwise().maxCoeff() - mesh.vertices.colwise().minCoeff()).transpose();
-      const double scale = std::min(1.0, r.max_size.cwiseQuotient(extent).minCoeff());
-      mesh.vertices *= scale;  // about the footprint's centre on the floor: still centred, still on the floor
+      const io::TriangleMesh& mesh = meshes[k];
+      const double scale = scales[k];
+      const Eigen::Vector3d& extent = extents[k];
       const auto t0 = std::chrono::steady_clock::now();
       bool reuse = false;
       if (fs::exists(h5) && fs::exists(obj)) {
@@ -129,7 +146,7 @@ void add_sdf_samples_command(CLI::App& app) {
       if (!reuse) {
         sdf::ShapeSamples samples;
         try {
-          samples = sdf::sample_shape(mesh, r.sampling, s.name, source);
+          samples = sdf::sample_shape(mesh, sampling, s.name, source);
         } catch (const std::exception& e) {
           rethrow_with_context(source, e);
         }
@@ -160,8 +177,13 @@ void add_sdf_samples_command(CLI::App& app) {
       fmt::print("interrupted after {} of {} shapes; run again to continue (finished shapes are kept)\n", list.size(), shapes.size());
       return;
     }
-    const nlohmann::json family = {{"schema", "surfsup.sdf_family_samples"}, {"version", 1},     {"name", r.name},
-                                   {"recipe", a->recipe},                    {"settings", settings}, {"shapes", list}};
+    nlohmann::json family = {{"schema", "surfsup.sdf_family_samples"}, {"version", 1},     {"name", r.name},
+                             {"recipe", a->recipe},                    {"settings", settings}, {"shapes", list}};
+    if (sampling.domain > 0) {
+      const sdf::Aabb& b = sampling.domain_box;
+      family["domain_lo"] = {b.lo[0], b.lo[1], b.lo[2]};
+      family["domain_hi"] = {b.hi[0], b.hi[1], b.hi[2]};
+    }
     write_file_atomic(r.samples / "family.json", family.dump(2) + "\n");
     write_file_atomic(r.samples / "ATTRIBUTION.md", attribution);
     fmt::print("{}: {} shapes ({} for training, {} held out): {} sampled, {} already there; {}\n", r.name, shapes.size(),

@@ -84,6 +84,16 @@ void add_train_sdf_command(CLI::App& app) {
     } catch (const nlohmann::json::exception& e) {
       fail("{}: {}", manifest.string(), e.what());
     }
+    // The domain's box comes from the placed pieces, which sdf-samples measured; the rest of the
+    // settings must be the recipe's.
+    if (r.sampling.domain > 0 && fam_json.contains("domain_lo") && fam_json.contains("domain_hi")) {
+      try {
+        const auto lo = fam_json["domain_lo"].get<std::vector<double>>(), hi = fam_json["domain_hi"].get<std::vector<double>>();
+        if (lo.size() == 3 && hi.size() == 3) r.sampling.domain_box = {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
+      } catch (const nlohmann::json::exception& e) {
+        fail("{}: domain_lo / domain_hi: {}", manifest.string(), e.what());
+      }
+    }
     if (fam_json.value("settings", std::string()) != r.sampling.to_string())
       fail("{}: the samples were taken with other settings ({}); run `surfsup sdf-samples {}` again", manifest.string(),
            fam_json.value("settings", std::string("?")), a->recipe);

@@ -152,8 +152,21 @@ DeepSdfFitter::DeepSdfFitter(std::vector<ShapeSamples> shapes, const DeepSdfFitS
     lo = lo.cwiseMin(s.lo);
     hi = hi.cwiseMax(s.hi);
   }
-  centre_ = 0.5 * (lo + hi);
-  scale_ = 0.5 * (hi - lo).maxCoeff() * (1.0 + settings_.padding);
+  // The network's box: the cube the samples' domain points were drawn in, so that every point of
+  // it is constrained for every shape; samples without domain points: the cube around the shapes.
+  const ShapeSamples& first = shapes_.front();
+  for (const ShapeSamples& s : shapes_)
+    if (s.domain.bounded() != first.domain.bounded() ||
+        (s.domain.bounded() && (s.domain.lo != first.domain.lo || s.domain.hi != first.domain.hi)))
+      fail("train-sdf: shapes '{}' and '{}' were sampled in different domains; sample them again with one recipe",
+           first.name, s.name);
+  if (first.domain.bounded()) {
+    centre_ = 0.5 * (first.domain.lo + first.domain.hi);
+    scale_ = 0.5 * (first.domain.hi - first.domain.lo).maxCoeff();
+  } else {  // family_cube's centre and half side, computed as before it existed (bitwise)
+    centre_ = 0.5 * (lo + hi);
+    scale_ = 0.5 * (hi - lo).maxCoeff() * (1.0 + settings_.padding);
+  }
   if (!(scale_ > 0)) fail("train-sdf: the shapes have no extent");
   const Layout lay(settings_, num_shapes());
   params_.setZero(lay.size);

@@ -5,8 +5,9 @@
 //   L = (1 / B) sum_points | clamp(f(x, z_s), d) - clamp(t, d) | + code_reg (1 / S) sum_shapes |z_s|^2
 // over a batch of S shapes with B points in all (points_per_shape from each shape's near and
 // volume samples), in the family's normalised units (f and t = sdf / scale; d = clamp / scale).
-// The frame is the shapes' common box: centre its middle, scale half its longest side times
-// (1 + padding). Codes start from N(0, code_init_std^2). Adam (ad/adam.h) on weights and codes
+// The frame is the shapes' common box: the domain their samples' domain points were drawn in
+// (ShapeSamples::domain, the same for every shape), else the cube around the shapes' boxes
+// (family_cube with `padding`); centre its middle, scale half its longest side. Codes start from N(0, code_init_std^2). Adam (ad/adam.h) on weights and codes
 // with the GNS schedule. The batch of step k is drawn by an RNG seeded by (seed, k), and the
 // shapes of a batch are evaluated in parallel and summed in order: a resumed fit retraces an
 // uninterrupted one bitwise, for any thread count.
@@ -34,7 +35,7 @@ struct DeepSdfFitSettings {
   double clamp = 0.1;          // m
   double code_reg = 1e-4;
   double code_init_std = 0.01;
-  double padding = 0.1;        // of the half longest side
+  double padding = 0.1;        // of the half longest side; samples with a domain bring their own box
   double lr_initial = 5e-4, lr_final = 1e-5, lr_decay = 0.1;  // decay over `steps`
   std::uint64_t seed = 1;
   // Throws Error naming the field.

@@ -22,13 +22,28 @@ void ShapeSampleSettings::validate() const {
   if (!(padding > 0)) fail("samples: padding = {}: must be positive (m)", padding);
   if (!(min_thickness >= 0) || !std::isfinite(min_thickness))
     fail("samples: min_thickness = {}: must be >= 0 and finite (m)", min_thickness);
+  if (domain < 0) fail("samples: domain = {}: must be >= 0", domain);
+  if (domain > 0 && !(domain_box.bounded() && (domain_box.hi.array() > domain_box.lo.array()).all()))
+    fail("samples: domain = {} needs a bounded, non-empty domain box", domain);
 }
 
 std::string ShapeSampleSettings::to_string() const {
-  // min_thickness only when set, so samples made before it existed keep their settings string.
-  return fmt::format("near={} volume={} surface={} near_sigma={} far_sigma={} padding={}{} seed={}", near, volume,
+  // min_thickness and domain only when set, so samples made before they existed keep their
+  // settings string; the domain's box is part of it (a changed family box samples again).
+  const Aabb& b = domain_box;
+  return fmt::format("near={} volume={} surface={} near_sigma={} far_sigma={} padding={}{}{} seed={}", near, volume,
                      surface, near_sigma, far_sigma, padding,
-                     min_thickness > 0 ? fmt::format(" min_thickness={}", min_thickness) : std::string(), seed);
+                     min_thickness > 0 ? fmt::format(" min_thickness={}", min_thickness) : std::string(),
+                     domain > 0 ? fmt::format(" domain={} in [{:.17g} {:.17g} {:.17g}, {:.17g} {:.17g} {:.17g}]", domain, b.lo[0],
+                                              b.lo[1], b.lo[2], b.hi[0], b.hi[1], b.hi[2])
+                                : std::string(),
+                     seed);
+}
+
+Aabb family_cube(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double padding) {
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
+  const double half = 0.5 * (hi - lo).maxCoeff() * (1.0 + padding);
+  return {centre.array() - half, centre.array() + half};
 }
 
 ShapeSamples sample_shape(const io::TriangleMesh& mesh, const ShapeSampleSettings& settings, std::string name,
@@ -46,9 +61,14 @@ ShapeSamples sample_shape(const io::TriangleMesh& mesh, const ShapeSampleSetting
   const Points near = jitter(base, settings.near_sigma, settings.far_sigma, mix_seed(seed, 2));
   const Eigen::Vector3d pad = Eigen::Vector3d::Constant(settings.padding);
   const Points vol = uniform_box(settings.volume, s.lo - pad, s.hi + pad, mix_seed(seed, 3));
+  Points dom(0, 3);
+  if (settings.domain > 0) {
+    dom = uniform_box(settings.domain, settings.domain_box.lo, settings.domain_box.hi, mix_seed(seed, 5));
+    s.domain = settings.domain_box;
+  }
   s.near = settings.near;
-  s.points.resize(near.rows() + vol.rows(), 3);
-  s.points << near, vol;
+  s.points.resize(near.rows() + vol.rows() + dom.rows(), 3);
+  s.points << near, vol, dom;
   s.sdf = signed_distances(md, s.points, settings.min_thickness);
   const SurfaceSamples surf = sample_surface_with_normals(mesh, settings.surface, mix_seed(seed, 4));
   s.surface = surf.points;
@@ -69,6 +89,10 @@ void ShapeSamples::save(const std::filesystem::path& path) const {
   f.set_attr("near", near);
   f.set_attr("bounds_lo", std::vector<double>(lo.data(), lo.data() + 3));
   f.set_attr("bounds_hi", std::vector<double>(hi.data(), hi.data() + 3));
+  if (domain.bounded()) {
+    f.set_attr("domain_lo", std::vector<double>(domain.lo.data(), domain.lo.data() + 3));
+    f.set_attr("domain_hi", std::vector<double>(domain.hi.data(), domain.hi.data() + 3));
+  }
   f.write("points", points, io::Compression::kGzip);
   f.write("sdf", sdf, io::Compression::kGzip);
   f.write("surface", surface, io::Compression::kGzip);
@@ -87,6 +111,13 @@ ShapeSamples ShapeSamples::load(const std::filesystem::path& path) {
   if (lo.size() != 3 || hi.size() != 3) fail("{}: bounds_lo and bounds_hi must hold 3 numbers", path.string());
   s.lo = Eigen::Vector3d(lo[0], lo[1], lo[2]);
   s.hi = Eigen::Vector3d(hi[0], hi[1], hi[2]);
+  if (f.has_attr("domain_lo") || f.has_attr("domain_hi")) {
+    const std::vector<double> dl = f.get_attr<std::vector<double>>("domain_lo"), dh = f.get_attr<std::vector<double>>("domain_hi");
+    if (dl.size() != 3 || dh.size() != 3) fail("{}: domain_lo and domain_hi must hold 3 numbers", path.string());
+    s.domain = {Eigen::Vector3d(dl[0], dl[1], dl[2]), Eigen::Vector3d(dh[0], dh[1], dh[2])};
+    if (!s.domain.bounded() || !(s.domain.hi.array() > s.domain.lo.array()).all())
+      fail("{}: domain_lo and domain_hi do not make a non-empty box", path.string());
+  }
   s.points = f.read<Points>("points");
   s.sdf = f.read<Eigen::VectorXd>("sdf");
   s.surface = f.read<Points>("surface");

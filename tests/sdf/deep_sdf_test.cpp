@@ -13,9 +13,12 @@ namespace surfsup::sdf {
 namespace {
 namespace fs = std::filesystem;
 
-ShapeSamples samples_of(const Sdf& shape, const std::string& name, int near = 600, int volume = 300) {
+ShapeSamples samples_of(const Sdf& shape, const std::string& name, int near = 600, int volume = 300, int domain = 0,
+                        const Aabb& domain_box = {}) {
   const io::TriangleMesh mesh = mesh_sdf(shape, Eigen::Vector3d::Constant(-0.4), Eigen::Vector3d::Constant(0.4), 24);
   ShapeSampleSettings s;
+  s.domain = domain;
+  s.domain_box = domain_box;
   s.near = near;
   s.volume = volume;
   s.surface = 50;
@@ -154,6 +157,61 @@ TEST(DeepSdfFit, LearnsShapesApartAndReconstructsOne) {
   EXPECT_LT(l_fit, loss_with(Eigen::VectorXd::Zero(3)));
   EXPECT_LT(l_fit, loss_with(fam.code_of("sphere")));
   EXPECT_LT(l_fit, loss_with(fam.code_of("small_sphere")));
+}
+
+// With domain points the network's box is the samples' domain, and a small shape decodes with no
+// solid anywhere in that box away from it (where its own padded box has no samples). Shapes
+// sampled in different domains are refused.
+TEST(DeepSdfFit, DomainPointsAreTheNetworksBoxAndLeaveNoSolidAwayFromAShape) {
+  const Aabb cube = family_cube(Eigen::Vector3d(-0.25, -0.15, -0.2), Eigen::Vector3d(0.25, 0.15, 0.2), 0.1);
+  const auto shapes = [&](int domain) {
+    return std::vector<ShapeSamples>{samples_of(Sphere(0.2), "sphere", 600, 300, domain, cube),
+                                     samples_of(Box(Eigen::Vector3d(0.5, 0.3, 0.2)), "box", 600, 300, domain, cube),
+                                     samples_of(Sphere(0.05), "tiny_sphere", 600, 300, domain, cube)};
+  };
+  DeepSdfFitSettings s = tiny(600);
+  s.width = 32;
+  // The families' frequency: with the same fit but no domain points (shapes(0)), 1877 of the 8896
+  // points checked below decode as solid; at omega = 5 none do, so the check needs 30 to mean anything.
+  s.first_omega = 30;
+  s.hidden_omega = 30;
+  s.clamp = 0.1;
+  s.code_reg = 1e-4;
+  s.code_init_std = 0.01;
+  s.points_per_shape = 256;
+  s.shapes_per_batch = 3;
+  s.lr_initial = 3e-3;
+  s.lr_final = 3e-4;
+  DeepSdfFitter fit(shapes(600), s, "test");
+  for (int k = 0; k < s.steps; ++k) fit.step();
+  const DeepSdfFamily fam = fit.family();
+  EXPECT_EQ(fam.net.centre, 0.5 * (cube.lo + cube.hi));
+  EXPECT_DOUBLE_EQ(fam.net.scale, 0.5 * (cube.hi - cube.lo).maxCoeff());
+  // The tiny sphere's padded box (the default padding 0.05) reaches 0.1 m from its centre; the
+  // network's box 0.275 m. Every grid point of the box farther than 0.12 m from the centre is outside.
+  NeuralSdf tiny_sphere(fam.decode(fam.code_of("tiny_sphere")));
+  std::vector<Eigen::RowVector3d> far;
+  for (int i = 0; i <= 20; ++i)
+    for (int j = 0; j <= 20; ++j)
+      for (int k = 0; k <= 20; ++k) {
+        const Eigen::RowVector3d p = (cube.lo + (cube.hi - cube.lo).cwiseProduct(Eigen::Vector3d(i, j, k) / 20.0)).transpose();
+        if (p.norm() > 0.12) far.push_back(p);
+      }
+  Points P(static_cast<Eigen::Index>(far.size()), 3);
+  for (std::size_t i = 0; i < far.size(); ++i) P.row(static_cast<Eigen::Index>(i)) = far[i];
+  Eigen::VectorXd F;
+  tiny_sphere.values(P, F);
+  EXPECT_GT(F.minCoeff(), 0.0) << "decoded solid " << (F.array() <= 0).count() << " of " << F.size() << " points";
+  tiny_sphere.values(Points(Eigen::RowVector3d::Zero()), F);
+  EXPECT_LT(F[0], 0.0);
+  // Mixed and different domains are refused.
+  std::vector<ShapeSamples> mixed = shapes(50);
+  mixed[1] = samples_of(Box(Eigen::Vector3d(0.5, 0.3, 0.2)), "box");
+  EXPECT_THROW(DeepSdfFitter(mixed, tiny(), "x"), Error);
+  Aabb other = cube;
+  other.hi[0] += 0.1;
+  mixed[1] = samples_of(Box(Eigen::Vector3d(0.5, 0.3, 0.2)), "box", 600, 300, 50, other);
+  EXPECT_THROW(DeepSdfFitter(mixed, tiny(), "x"), Error);
 }
 
 TEST(DeepSdfFit, ResumeRetracesAnUninterruptedFitBitwise) {

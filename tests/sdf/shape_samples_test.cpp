@@ -184,6 +184,52 @@ TEST(ShapeSamples, AMinimumThicknessMakesThinPartsAtLeastThatThick) {
   EXPECT_EQ(e[3], e0[3]);
 }
 
+// Domain points are uniform in the family's cube, after the volume points, with the mesh's signed
+// distance; the box travels with the samples and is part of their settings.
+TEST(ShapeSamples, DomainPointsCoverTheFamilysCubeBeyondTheShapesOwnBox) {
+  ShapeSampleSettings set = small();
+  set.domain = 2000;
+  set.domain_box = family_cube(Eigen::Vector3d(-0.5, -0.5, 0.0), Eigen::Vector3d(0.5, 0.5, 1.2), 0.1);
+  EXPECT_NEAR(set.domain_box.lo[2], 0.6 - 0.66, 1e-12);
+  EXPECT_NEAR(set.domain_box.hi[0], 0.66, 1e-12);
+  const ShapeSamples s = sample_shape(box_mesh(), set, "box", "test");
+  ASSERT_EQ(s.points.rows(), 5000);
+  const ShapeSamples plain = sample_shape(box_mesh(), small(), "box", "test");
+  EXPECT_EQ(s.points.topRows(3000), plain.points);  // near and volume points unchanged
+  const Points dom = s.points.bottomRows(2000);
+  int beyond = 0;  // outside the box's own padded box [-0.25, 0.25] x [-0.15, 0.15] x [-0.05, 0.35]
+  for (Eigen::Index i = 0; i < dom.rows(); ++i) {
+    const Eigen::Array3d p = dom.row(i).transpose();
+    EXPECT_TRUE((p >= set.domain_box.lo.array()).all() && (p <= set.domain_box.hi.array()).all()) << i;
+    EXPECT_NEAR(s.sdf[3000 + i], box_sdf(dom.row(i)), 1e-12) << i;
+    beyond += (p.abs() > Eigen::Array3d(0.25, 0.15, 10)).any() || p[2] > 0.35 || p[2] < -0.05;
+  }
+  // The cube is 1.32 m across, the padded box 0.5 x 0.3 x 0.4 m: nearly every point is beyond it.
+  EXPECT_GT(beyond, 1900);
+  for (int d = 0; d < 3; ++d) {  // uniform: each half of the cube holds about half the points
+    const double mid = 0.5 * (set.domain_box.lo[d] + set.domain_box.hi[d]);
+    EXPECT_NEAR((dom.col(d).array() < mid).count(), 1000, 120) << d;
+  }
+  EXPECT_EQ(s.domain.lo, set.domain_box.lo);
+  EXPECT_EQ(s.domain.hi, set.domain_box.hi);
+  EXPECT_FALSE(plain.domain.bounded());
+  EXPECT_NE(set.to_string(), small().to_string());
+  ShapeSampleSettings moved = set;
+  moved.domain_box.hi[2] += 0.01;
+  EXPECT_NE(moved.to_string(), set.to_string());  // a changed family box samples again
+
+  const fs::path dir = fs::temp_directory_path() / "surfsup_shape_samples_domain_test";
+  fs::create_directories(dir);
+  s.save(dir / "box.h5");
+  plain.save(dir / "plain.h5");
+  const ShapeSamples r = ShapeSamples::load(dir / "box.h5");
+  EXPECT_EQ(r.domain.lo, s.domain.lo);
+  EXPECT_EQ(r.domain.hi, s.domain.hi);
+  EXPECT_EQ(r.points, s.points);
+  EXPECT_FALSE(ShapeSamples::load(dir / "plain.h5").domain.bounded());
+  fs::remove_all(dir);
+}
+
 TEST(ShapeSamples, SaveLoadRoundTripsAndChecksTheSchema) {
   const fs::path dir = fs::temp_directory_path() / "surfsup_shape_samples_test";
   fs::create_directories(dir);
@@ -219,6 +265,14 @@ TEST(ShapeSamples, SettingsAreValidated) {
   EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
   s = small();
   s.min_thickness = -0.01;
+  EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
+  s = small();
+  s.domain = 10;  // without a box
+  EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
+  s.domain_box = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 1)};  // empty
+  EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
+  s.domain = -1;
+  s.domain_box = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)};
   EXPECT_THROW(sample_shape(box_mesh(), s, "x", ""), Error);
   io::TriangleMesh empty;
   EXPECT_THROW(sample_shape(empty, small(), "x", ""), Error);
