@@ -116,20 +116,23 @@ void add_train_sdf_command(CLI::App& app) {
     const auto t0 = std::chrono::steady_clock::now();
     const SigintScope sigint;
     Progress progress("train-sdf " + r.name, r.fit.steps);
-    std::vector<double> curve_x, curve_y;
     double sum = 0;
     int n = 0;
     while (fit.steps_done() < r.fit.steps && !sigint.interrupted()) {
       sum += fit.step();
       ++n;
       if (fit.steps_done() % 50 == 0) {
-        curve_x.push_back(fit.steps_done());
-        curve_y.push_back(sum / n);
+        fit.record_curve(fit.steps_done(), sum / n);
         sum = 0;
         n = 0;
       }
       if (fit.steps_done() % r.checkpoint_every == 0) fit.save(out);
-      progress.update(fit.steps_done(), curve_y.empty() ? "" : fmt::format("loss {:.3e}", curve_y.back()));
+      progress.update(fit.steps_done(), fit.curve().empty() ? "" : fmt::format("loss {:.3e}", fit.curve().back()[1]));
+    }
+    std::vector<double> curve_x, curve_y;
+    for (const auto& [x, y] : fit.curve()) {
+      curve_x.push_back(x);
+      curve_y.push_back(y);
     }
     fit.save(out);
     progress.finish();

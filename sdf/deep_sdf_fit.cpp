@@ -290,6 +290,11 @@ void DeepSdfFitter::save(const std::filesystem::path& path) const {
   st.write("params", params_);
   st.write("adam_m", adam_.m());
   st.write("adam_v", adam_.v());
+  if (!curve_.empty()) {
+    Eigen::MatrixXd c(static_cast<Eigen::Index>(curve_.size()), 2);
+    for (std::size_t i = 0; i < curve_.size(); ++i) c.row(static_cast<Eigen::Index>(i)) << curve_[i][0], curve_[i][1];
+    st.write("curve", c);
+  }
   f.commit();
 }
 
@@ -307,6 +312,12 @@ void DeepSdfFitter::resume(const std::filesystem::path& path) {
   if (p.size() != params_.size()) fail("{}: {} parameters, expected {}", path.string(), p.size(), params_.size());
   adam_.restore(st.get_attr<std::int64_t>("step"), st.read<Eigen::VectorXf>("adam_m"), st.read<Eigen::VectorXf>("adam_v"));
   params_ = p;
+  curve_.clear();
+  if (st.has("curve")) {
+    const Eigen::MatrixXd c = st.read<Eigen::MatrixXd>("curve");
+    if (c.cols() != 2) fail("{}: fit_state/curve has {} columns, expected 2 (step, loss)", path.string(), c.cols());
+    for (Eigen::Index i = 0; i < c.rows(); ++i) curve_.push_back({c(i, 0), c(i, 1)});
+  }
 }
 
 Eigen::VectorXd reconstruct_code(const DeepSdfFamily& family, const ShapeSamples& samples, int steps, double lr,

@@ -14,6 +14,7 @@
 //
 // Held-out shapes are reconstructed by test-time optimisation of a code alone (reconstruct_code):
 // the weights fixed, the same loss on the shape's samples, from the zero code.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -61,6 +62,12 @@ class DeepSdfFitter {
   void save(const std::filesystem::path& path) const;
   void resume(const std::filesystem::path& path);
 
+  // The loss curve, kept with the state so that a resumed run's curve starts at step 0: points
+  // (step, mean batch loss) as the caller records them; save() writes them (fit_state/curve,
+  // K x 2), resume() reads them back (none in files written before the curve was kept).
+  void record_curve(double step, double loss) { curve_.push_back({step, loss}); }
+  const std::vector<std::array<double, 2>>& curve() const { return curve_; }
+
   // The loss over the given points and its gradient with respect to the flat parameters (all
   // layers' W column-major then b, then Wz column-major, then the codes, shape after shape), in
   // double, for tests against central differences. shape[i] is point i's shape; x in metres.
@@ -76,6 +83,7 @@ class DeepSdfFitter {
   double scale_ = 1;
   Eigen::VectorXf params_;
   ad::Adam adam_;
+  std::vector<std::array<double, 2>> curve_;
 };
 
 // A code for `samples` with the family's weights fixed: `steps` Adam steps (learning rate lr) of

@@ -219,11 +219,18 @@ TEST(DeepSdfFit, ResumeRetracesAnUninterruptedFitBitwise) {
   fs::create_directories(dir);
   DeepSdfFitter a(three_shapes(), tiny(10), "test"), b(three_shapes(), tiny(10), "test");
   for (int k = 0; k < 10; ++k) a.step();
-  for (int k = 0; k < 4; ++k) b.step();
+  for (int k = 0; k < 4; ++k) {
+    const double loss = b.step();
+    b.record_curve(b.steps_done(), loss);
+  }
   b.save(dir / "state.h5");
   DeepSdfFitter c(three_shapes(), tiny(10), "test");
+  c.record_curve(99, 1.0);  // replaced by the file's curve
   c.resume(dir / "state.h5");
   EXPECT_EQ(c.steps_done(), 4);
+  EXPECT_EQ(c.curve(), b.curve());  // the curve survives the resume, from step 1
+  ASSERT_EQ(c.curve().size(), 4u);
+  EXPECT_EQ(c.curve().front()[0], 1.0);
   for (int k = 4; k < 10; ++k) c.step();
   EXPECT_EQ(c.flat_params(), a.flat_params());
   DeepSdfFitSettings other = tiny(10);
