@@ -101,13 +101,12 @@ TEST(DeepSdfFamily, DecodeIsTheFamilyAtThatCode) {
   EXPECT_THROW(fam.decode(Eigen::VectorXd::Zero(2)), Error);
 }
 
-// A small family learns three shapes apart (each code decodes to its own shape: inside at the
-// centre, the right size), and a held-out sphere is reconstructed by optimising a code alone.
-TEST(DeepSdfFit, LearnsShapesApartAndReconstructsOne) {
+// A fit long and wide enough to learn three small shapes (600 steps of a 2 x 32 network), at `omega`.
+DeepSdfFitSettings learning_fit(double omega) {
   DeepSdfFitSettings s = tiny(600);
   s.width = 32;
-  s.first_omega = 5;
-  s.hidden_omega = 5;
+  s.first_omega = omega;
+  s.hidden_omega = omega;
   s.clamp = 0.1;
   s.code_reg = 1e-4;
   s.code_init_std = 0.01;
@@ -115,6 +114,13 @@ TEST(DeepSdfFit, LearnsShapesApartAndReconstructsOne) {
   s.shapes_per_batch = 3;
   s.lr_initial = 3e-3;
   s.lr_final = 3e-4;
+  return s;
+}
+
+// A small family learns three shapes apart (each code decodes to its own shape: inside at the
+// centre, the right size), and a held-out sphere is reconstructed by optimising a code alone.
+TEST(DeepSdfFit, LearnsShapesApartAndReconstructsOne) {
+  const DeepSdfFitSettings s = learning_fit(5);
   DeepSdfFitter fit(three_shapes(), s, "test");
   double first = 0, last = 0;
   for (int k = 0; k < s.steps; ++k) {
@@ -169,19 +175,9 @@ TEST(DeepSdfFit, DomainPointsAreTheNetworksBoxAndLeaveNoSolidAwayFromAShape) {
                                      samples_of(Box(Eigen::Vector3d(0.5, 0.3, 0.2)), "box", 600, 300, domain, cube),
                                      samples_of(Sphere(0.05), "tiny_sphere", 600, 300, domain, cube)};
   };
-  DeepSdfFitSettings s = tiny(600);
-  s.width = 32;
   // The families' frequency: with the same fit but no domain points (shapes(0)), 1877 of the 8896
   // points checked below decode as solid; at omega = 5 none do, so the check needs 30 to mean anything.
-  s.first_omega = 30;
-  s.hidden_omega = 30;
-  s.clamp = 0.1;
-  s.code_reg = 1e-4;
-  s.code_init_std = 0.01;
-  s.points_per_shape = 256;
-  s.shapes_per_batch = 3;
-  s.lr_initial = 3e-3;
-  s.lr_final = 3e-4;
+  const DeepSdfFitSettings s = learning_fit(30);
   DeepSdfFitter fit(shapes(600), s, "test");
   for (int k = 0; k < s.steps; ++k) fit.step();
   const DeepSdfFamily fam = fit.family();
