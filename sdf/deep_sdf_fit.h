@@ -3,12 +3,12 @@
 // auto-decoder of Park et al. 2019, sec. 4 — network weights and one latent code per shape
 // optimised together, with their clamped L1 loss and code regulariser:
 //   L = (1 / B) sum_points | clamp(f(x, z_s), d) - clamp(t, d) | + code_reg (1 / S) sum_shapes |z_s|^2
-// over a batch of S shapes with B points in all (points_per_shape from each shape's near and
-// volume samples), in the family's normalised units (f and t = sdf / scale; d = clamp / scale).
-// The frame is the shapes' common box: the domain their samples' domain points were drawn in
+// over a batch of S shapes with B points in all (points_per_shape from each shape's near, volume
+// and domain samples), in the family's normalised units (f and t = sdf / scale; d = clamp / scale).
+// The frame is the shapes' common box: the cube their domain points were drawn in
 // (ShapeSamples::domain, the same for every shape), else the cube around the shapes' boxes
-// (family_cube with `padding`); centre its middle, scale half its longest side. Codes start from N(0, code_init_std^2). Adam (ad/adam.h) on weights and codes
-// with the GNS schedule. The batch of step k is drawn by an RNG seeded by (seed, k), and the
+// (family_cube with `padding`); centre its middle, scale half its longest side. Codes start from
+// N(0, code_init_std^2). Adam (ad/adam.h) on weights and codes with the GNS schedule. The batch of step k is drawn by an RNG seeded by (seed, k), and the
 // shapes of a batch are evaluated in parallel and summed in order: a resumed fit retraces an
 // uninterrupted one bitwise, for any thread count.
 //
