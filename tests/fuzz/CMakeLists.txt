@@ -12,7 +12,7 @@ endforeach()
 target_sources(fuzz_training_recipe PRIVATE ${PROJECT_SOURCE_DIR}/apps/training_recipe.cpp)
 target_link_libraries(fuzz_training_recipe PRIVATE surfsup::model)
 # Targets that need less than the whole library stack link only what they read with.
-foreach(t furniture_library sdf_family_recipe)
+foreach(t furniture_library sdf_family_recipe deep_sdf_family shape_samples)
   add_executable(fuzz_${t} fuzz_${t}.cpp)
   target_link_libraries(fuzz_${t} PRIVATE surfsup_options surfsup::io)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
@@ -22,3 +22,5 @@ target_link_libraries(fuzz_furniture_library PRIVATE PkgConfig::LIBZIP)  # tests
 # The family recipe's reader lives in the CLI (apps/), which is no library: compiled in.
 target_sources(fuzz_sdf_family_recipe PRIVATE ${PROJECT_SOURCE_DIR}/apps/sdf_family_recipe.cpp)
 target_link_libraries(fuzz_sdf_family_recipe PRIVATE surfsup::sdf)
+target_link_libraries(fuzz_deep_sdf_family PRIVATE surfsup::sdf)
+target_link_libraries(fuzz_shape_samples PRIVATE surfsup::sdf)
