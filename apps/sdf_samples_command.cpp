@@ -112,7 +112,7 @@ void add_sdf_samples_command(CLI::App& app) {
       all_hi = all_hi.cwiseMax(mesh.vertices.colwise().maxCoeff().transpose());
     }
     sdf::ShapeSampleSettings sampling = r.sampling;
-    if (sampling.domain > 0) sampling.domain_box = sdf::family_cube(all_lo, all_hi, r.fit.padding);
+    if (sampling.domain > 0) sampling.domain_box = sdf::family_cube(all_lo, all_hi, r.fit.padding).box();
     fs::create_directories(r.samples);
     const std::string settings = sampling.to_string();
     const SigintScope sigint;

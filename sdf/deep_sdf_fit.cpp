@@ -163,9 +163,10 @@ DeepSdfFitter::DeepSdfFitter(std::vector<ShapeSamples> shapes, const DeepSdfFitS
   if (first.domain.bounded()) {
     centre_ = 0.5 * (first.domain.lo + first.domain.hi);
     scale_ = 0.5 * (first.domain.hi - first.domain.lo).maxCoeff();
-  } else {  // family_cube's centre and half side, computed as before it existed (bitwise)
-    centre_ = 0.5 * (lo + hi);
-    scale_ = 0.5 * (hi - lo).maxCoeff() * (1.0 + settings_.padding);
+  } else {
+    const FamilyCube cube = family_cube(lo, hi, settings_.padding);
+    centre_ = cube.centre;
+    scale_ = cube.half;
   }
   if (!(scale_ > 0)) fail("train-sdf: the shapes have no extent");
   const Layout lay(settings_, num_shapes());

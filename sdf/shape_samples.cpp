@@ -12,6 +12,10 @@
 
 namespace surfsup::sdf {
 
+namespace {
+bool has_volume(const Aabb& b) { return b.bounded() && (b.hi.array() > b.lo.array()).all(); }
+}  // namespace
+
 void ShapeSampleSettings::validate() const {
   if (near < 0) fail("samples: near = {}: must be >= 0", near);
   if (volume < 0) fail("samples: volume = {}: must be >= 0", volume);
@@ -23,7 +27,7 @@ void ShapeSampleSettings::validate() const {
   if (!(min_thickness >= 0) || !std::isfinite(min_thickness))
     fail("samples: min_thickness = {}: must be >= 0 and finite (m)", min_thickness);
   if (domain < 0) fail("samples: domain = {}: must be >= 0", domain);
-  if (domain > 0 && !(domain_box.bounded() && (domain_box.hi.array() > domain_box.lo.array()).all()))
+  if (domain > 0 && !has_volume(domain_box))
     fail("samples: domain = {} needs a bounded, non-empty domain box", domain);
 }
 
@@ -40,10 +44,8 @@ std::string ShapeSampleSettings::to_string() const {
                      seed);
 }
 
-Aabb family_cube(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double padding) {
-  const Eigen::Vector3d centre = 0.5 * (lo + hi);
-  const double half = 0.5 * (hi - lo).maxCoeff() * (1.0 + padding);
-  return {centre.array() - half, centre.array() + half};
+FamilyCube family_cube(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double padding) {
+  return {0.5 * (lo + hi), 0.5 * (hi - lo).maxCoeff() * (1.0 + padding)};
 }
 
 ShapeSamples sample_shape(const io::TriangleMesh& mesh, const ShapeSampleSettings& settings, std::string name,
@@ -115,7 +117,7 @@ ShapeSamples ShapeSamples::load(const std::filesystem::path& path) {
     const std::vector<double> dl = f.get_attr<std::vector<double>>("domain_lo"), dh = f.get_attr<std::vector<double>>("domain_hi");
     if (dl.size() != 3 || dh.size() != 3) fail("{}: domain_lo and domain_hi must hold 3 numbers", path.string());
     s.domain = {Eigen::Vector3d(dl[0], dl[1], dl[2]), Eigen::Vector3d(dh[0], dh[1], dh[2])};
-    if (!s.domain.bounded() || !(s.domain.hi.array() > s.domain.lo.array()).all())
+    if (!has_volume(s.domain))
       fail("{}: domain_lo and domain_hi do not make a non-empty box", path.string());
   }
   s.points = f.read<Points>("points");

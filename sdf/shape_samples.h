@@ -66,7 +66,12 @@ struct ShapeSamples {
 
 // The cube a family of shapes whose boxes' union is [lo, hi] is decoded in: centred on the union,
 // its half side half the union's longest side times (1 + padding). m.
-Aabb family_cube(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double padding);
+struct FamilyCube {
+  Eigen::Vector3d centre;
+  double half = 0;
+  Aabb box() const { return {centre.array() - half, centre.array() + half}; }
+};
+FamilyCube family_cube(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double padding);
 
 // Samples `mesh` (metres). Throws Error for a mesh without faces of positive area, non-finite
 // vertices or face indices out of range, or bad settings.

@@ -169,7 +169,7 @@ TEST(DeepSdfFit, LearnsShapesApartAndReconstructsOne) {
 // solid anywhere in that box away from it (where its own padded box has no samples). Shapes
 // sampled in different domains are refused.
 TEST(DeepSdfFit, DomainPointsAreTheNetworksBoxAndLeaveNoSolidAwayFromAShape) {
-  const Aabb cube = family_cube(Eigen::Vector3d(-0.25, -0.15, -0.2), Eigen::Vector3d(0.25, 0.15, 0.2), 0.1);
+  const Aabb cube = family_cube(Eigen::Vector3d(-0.25, -0.15, -0.2), Eigen::Vector3d(0.25, 0.15, 0.2), 0.1).box();
   const auto shapes = [&](int domain) {
     return std::vector<ShapeSamples>{samples_of(Sphere(0.2), "sphere", 600, 300, domain, cube),
                                      samples_of(Box(Eigen::Vector3d(0.5, 0.3, 0.2)), "box", 600, 300, domain, cube),

@@ -189,7 +189,7 @@ TEST(ShapeSamples, AMinimumThicknessMakesThinPartsAtLeastThatThick) {
 TEST(ShapeSamples, DomainPointsCoverTheFamilysCubeBeyondTheShapesOwnBox) {
   ShapeSampleSettings set = small();
   set.domain = 2000;
-  set.domain_box = family_cube(Eigen::Vector3d(-0.5, -0.5, 0.0), Eigen::Vector3d(0.5, 0.5, 1.2), 0.1);
+  set.domain_box = family_cube(Eigen::Vector3d(-0.5, -0.5, 0.0), Eigen::Vector3d(0.5, 0.5, 1.2), 0.1).box();
   EXPECT_NEAR(set.domain_box.lo[2], 0.6 - 0.66, 1e-12);
   EXPECT_NEAR(set.domain_box.hi[0], 0.66, 1e-12);
   const ShapeSamples s = sample_shape(box_mesh(), set, "box", "test");
