@@ -1,7 +1,8 @@
 # design/: problem files, objectives, design spaces, the Objective (design/objective.h) and one
 # target per optimiser backend, so that a missing package disables one backend only.
 surfsup_add_module(design_core
-  SOURCES problem.cpp objectives.cpp design_space.cpp objective.cpp optimizer.cpp rollout_evaluator.cpp code_neighbours.cpp
+  SOURCES problem.cpp objectives.cpp design_space.cpp objective.cpp difference_gradient.cpp optimizer.cpp rollout_evaluator.cpp
+          code_neighbours.cpp
   PUBLIC_DEPS surfsup::sdf surfsup::sph surfsup::model surfsup::core)
 
 set(SURFSUP_DESIGN_BACKEND_DEFS "")

@@ -20,6 +20,7 @@
 #include "core/error.h"
 #include "core/version.h"
 #include "design/optimizers.h"
+#include "design/difference_gradient.h"
 #include "design/rollout_evaluator.h"
 #include "design/run.h"
 #include "io/mesh_io.h"
@@ -34,6 +35,9 @@ struct surfsup_problem {
   surfsup::design::Problem problem;
   std::shared_ptr<const surfsup::model::Model<float>> model;  // kept alive by the problem
   std::unique_ptr<surfsup::design::RolloutEvaluator<float>> evaluator;
+  // What surfsup_problem_evaluate's gradient comes from: the adjoint (the evaluator) or, with
+  // [optimizer] gradient = "differences", design-scale differences of it (as optimize uses).
+  std::unique_ptr<surfsup::design::DifferenceGradient> differences;
   Eigen::VectorXd current;
 };
 
@@ -85,6 +89,10 @@ surfsup_status finish_load(surfsup::design::Problem p, const surfsup_model* mode
   h->problem = std::move(p);
   h->model = model->model;
   h->evaluator = std::make_unique<surfsup::design::RolloutEvaluator<float>>(h->problem, *h->model);
+  if (h->problem.optimizer.gradient == surfsup::design::OptimizerSpec::Gradient::kDifferences)
+    h->differences = std::make_unique<surfsup::design::DifferenceGradient>(
+        *h->evaluator, h->evaluator->space().theta_lower(), h->evaluator->space().theta_upper(),
+        h->problem.optimizer.difference_step);
   h->current = h->problem.start();
   *out = h.release();
   add_live(*out, true);
@@ -169,7 +177,9 @@ surfsup_status surfsup_problem_evaluate(surfsup_problem* problem, const double* 
   return guarded([&] {
     const int n = surfsup_problem_dim(problem);
     const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(theta, n);
-    const surfsup::design::EvaluatorResult r = problem->evaluator->evaluate(t, grad != nullptr);
+    surfsup::design::Evaluator& ev = problem->differences ? static_cast<surfsup::design::Evaluator&>(*problem->differences)
+                                                          : static_cast<surfsup::design::Evaluator&>(*problem->evaluator);
+    const surfsup::design::EvaluatorResult r = ev.evaluate(t, grad != nullptr);
     if (r.status != surfsup::design::EvalStatus::kOk)
       return fail_with(SURFSUP_EVALUATION_FAILED,
                        fmt::format("evaluation failed ({}): {}", surfsup::design::to_string(r.status), r.message));

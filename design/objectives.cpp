@@ -185,7 +185,7 @@ std::vector<int> resolve_frames(const std::vector<int>& frames, int steps) {
 TrajectoryObjective::TrajectoryObjective(const std::vector<TermSpec>& specs, int steps) {
   for (const TermSpec& s : specs) {
     TrajectoryTerm t;
-    t.term = make_frame_term(s, {"lower", "upper", "name"});  // constraints' and metrics' own keys
+    t.term = make_frame_term(s, {"lower", "upper", "name", "sense"});  // constraints' and metrics' own keys
     t.weight = s.weight;
     try {
       t.frames = resolve_frames(s.frames, steps);

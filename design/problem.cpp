@@ -337,7 +337,8 @@ void parse_optimizer(const TomlReader& root, Problem& p) {
   OptimizerSpec& os = p.optimizer;
   if (!root.has("optimizer")) root.fail_at("optimizer", "missing key: an [optimizer] table is required");
   const TomlReader o = root.sub("optimizer");
-  o.allow_only({"backend", "algorithm", "max_evaluations", "max_seconds", "on_failure", "gradient_check", "options"});
+  o.allow_only({"backend", "algorithm", "max_evaluations", "max_seconds", "on_failure", "gradient_check", "gradient",
+                "difference_step", "options"});
   os.where = loc_of(root, "optimizer");
   os.backend = o.string("backend");
   if (os.backend != "nlopt" && os.backend != "ipopt" && os.backend != "ceres")
@@ -358,6 +359,13 @@ void parse_optimizer(const TomlReader& root, Problem& p) {
   else if (pol == "abort") os.on_failure = FailurePolicy::kAbort;
   else o.fail_at("on_failure", fmt::format("unknown policy '{}' (allowed: backtrack, penalty, abort)", pol));
   os.gradient_check = o.boolean_or("gradient_check", false);
+  const std::string grad = o.string_or("gradient", "adjoint");
+  if (grad == "adjoint") os.gradient = OptimizerSpec::Gradient::kAdjoint;
+  else if (grad == "differences") os.gradient = OptimizerSpec::Gradient::kDifferences;
+  else o.fail_at("gradient", fmt::format("unknown gradient '{}' (allowed: adjoint, differences)", grad));
+  if (o.has("difference_step") && os.gradient != OptimizerSpec::Gradient::kDifferences)
+    o.fail_at("difference_step", "difference_step needs gradient = \"differences\"");
+  os.difference_step = o.number_in("difference_step", 0.01, 1e-9, 0.5);
   if (o.has("options")) {
     const TomlReader opts = o.sub("options");
     for (const auto& [k, n] : opts.table()) os.options.push_back(read_option(opts, std::string(k.str()), n));
@@ -458,7 +466,15 @@ void parse_output(const TomlReader& root, Problem& p) {
       const std::string name = m.string("name");
       for (const auto& [n, spec] : o.metrics)
         if (n == name) m.fail_at("name", fmt::format("metric '{}' is listed twice", name));
-      o.metrics.emplace_back(name, read_term(m, p.scene.steps, {"name"}));
+      o.metrics.emplace_back(name, read_term(m, p.scene.steps, {"name", "sense"}));
+      std::optional<Sense> sense;
+      if (m.has("sense")) {
+        const std::string v = m.string("sense");
+        if (v == "maximize" || v == "maximise") sense = Sense::kMaximize;
+        else if (v == "minimize" || v == "minimise") sense = Sense::kMinimize;
+        else m.fail_at("sense", fmt::format("unknown sense '{}' (allowed: maximize, minimize)", v));
+      }
+      o.metric_sense.push_back(sense);
     }
 }
 

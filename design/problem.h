@@ -63,6 +63,8 @@
 //   max_seconds = 0                     # 0 = no limit (wall clock of the optimisation)
 //   on_failure = "backtrack"            # | "penalty" | "abort" (design/objective.h)
 //   gradient_check = false              # adjoint vs central differences at the start
+//   gradient = "adjoint"                # | "differences": central differences of J at a design
+//   difference_step = 0.01              #   step, this fraction of each range (design/difference_gradient.h)
 //   [optimizer.options]                 # passed to the backend; validated by it
 //   xtol_rel = 1e-4
 //
@@ -81,6 +83,7 @@
 //   [[output.metrics]]                  # optional: terms reported (not optimised) for the initial
 //   name = "held"                       # and final designs under the model and under SPH, e.g.
 //   type = "box_fraction", min = [..], max = [..], frames = [-1]   # the water a bowl holds
+//   sense = "maximize"                  # optional: which way is better (judged in the report)
 //
 // Parsing builds everything that does not need the model or a backend: checks against the model
 // (radius, dt, container) are check_against_model(), and optimiser options are validated by the
@@ -210,6 +213,10 @@ struct OptimizerSpec {
   double max_seconds = 0.0;
   FailurePolicy on_failure = FailurePolicy::kBacktrack;
   bool gradient_check = false;
+  // What the optimiser's gradient is: the adjoint (exact for one rollout) or central differences
+  // at difference_step (upper - lower) per parameter (the slope over a design step).
+  enum class Gradient { kAdjoint, kDifferences } gradient = Gradient::kAdjoint;
+  double difference_step = 0.01;
   std::vector<OptionValue> options;
   std::string where, algorithm_where;  // of [optimizer] and of its `algorithm` key
 };
@@ -232,6 +239,9 @@ struct OutputSpec {
   int png_frames = 4;
   int mesh_resolution = 96;
   std::vector<std::pair<std::string, TermSpec>> metrics;  // name, term (weight 1)
+  // Per metric (same order): the direction that is better, if the file gives one (`sense`); the
+  // report then says whether SPH finds the final design better on it.
+  std::vector<std::optional<Sense>> metric_sense;
 };
 
 struct Problem {

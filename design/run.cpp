@@ -14,6 +14,7 @@
 
 #include "core/atomic_path.h"
 #include "core/error.h"
+#include "design/difference_gradient.h"
 #include "design/code_neighbours.h"
 #include "design/optimizers.h"
 #include "design/rollout_evaluator.h"
@@ -434,7 +435,13 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   oo.max_evaluations = problem.optimizer.max_evaluations;
   oo.max_seconds = problem.optimizer.max_seconds;
   oo.interrupt = options.interrupt;
-  Objective objective(space, evaluator, evaluator.constraint_bounds(), oo);
+  // The optimiser's gradient: the adjoint (the evaluator's own) or design-scale differences.
+  DifferenceGradient differences(evaluator, space.theta_lower(), space.theta_upper(),
+                                 problem.optimizer.difference_step);
+  Evaluator& gradient_source = problem.optimizer.gradient == OptimizerSpec::Gradient::kDifferences
+                                   ? static_cast<Evaluator&>(differences)
+                                   : static_cast<Evaluator&>(evaluator);
+  Objective objective(space, gradient_source, evaluator.constraint_bounds(), oo);
 
   s.theta_initial = options.start ? *options.start : problem.start();
   if (space.violation(s.theta_initial) > 1e-12) fail("{}: the start design violates its bounds or linear constraints", problem.file);
@@ -702,6 +709,10 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
                       "{:.1f} s in all.\n\n",
                       to_string(s.status), s.message, s.evaluations, s.replayed, s.failed_evaluations,
                       to_string(problem.optimizer.on_failure), s.seconds);
+    if (problem.optimizer.gradient == OptimizerSpec::Gradient::kDifferences)
+      md += fmt::format("Gradient: central differences of J at {:g} of each parameter's range (`gradient = "
+                        "\"differences\"`, design/difference_gradient.h), not the adjoint.\n\n",
+                        problem.optimizer.difference_step);
     md += "| | ";
     for (const auto& nm : names) md += nm + " | ";
     md += "J (learned model) | J (SPH ground truth) |\n|---|";
@@ -722,13 +733,22 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
                         s.sph.status_final);
     }
     if (!s.model_metrics.empty() || !s.sph.metrics.empty()) {
-      md += "\n| metric | initial (model) | final (model) | initial (SPH) | final (SPH) |\n|---|---|---|---|---|\n";
+      md += "\n| metric | better | initial (model) | final (model) | initial (SPH) | final (SPH) | final better under SPH |\n"
+            "|---|---|---|---|---|---|---|\n";
       for (std::size_t k = 0; k < problem.output.metrics.size(); ++k) {
         const auto cell = [](const auto& list, std::size_t i, bool fin) {
           return i < list.size() ? fmt::format("{:.4g}", fin ? list[i].second.second : list[i].second.first) : std::string("-");
         };
-        md += fmt::format("| {} | {} | {} | {} | {} |\n", problem.output.metrics[k].first, cell(s.model_metrics, k, false),
-                          cell(s.model_metrics, k, true), cell(s.sph.metrics, k, false), cell(s.sph.metrics, k, true));
+        const std::optional<Sense> sense = problem.output.metric_sense[k];
+        std::string verdict = "-";
+        if (sense && k < s.sph.metrics.size()) {
+          const auto [a, b] = s.sph.metrics[k].second;
+          verdict = std::isfinite(a) && std::isfinite(b) ? ((*sense == Sense::kMaximize ? b > a : b < a) ? "**yes**" : "no")
+                                                         : "-";
+        }
+        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", problem.output.metrics[k].first,
+                          sense ? (*sense == Sense::kMaximize ? "higher" : "lower") : "-", cell(s.model_metrics, k, false),
+                          cell(s.model_metrics, k, true), cell(s.sph.metrics, k, false), cell(s.sph.metrics, k, true), verdict);
       }
     }
     if (s.gradient_check_max_rel_error)

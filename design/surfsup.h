@@ -69,7 +69,8 @@ surfsup_status surfsup_problem_parameter(const surfsup_problem* problem, int i, 
                                          double* lower, double* upper);
 
 /* J(theta) in the problem's own sense (maximised or minimised) and, if grad is not NULL, dJ/dtheta
- * (dim values) by the adjoint rollout. theta: dim values. A failed rollout is
+ * (dim values) by the adjoint rollout, or by central differences where the problem says
+ * [optimizer] gradient = "differences" (the gradient optimize uses). theta: dim values. A failed rollout is
  * SURFSUP_EVALUATION_FAILED (J is then NaN). */
 surfsup_status surfsup_problem_evaluate(surfsup_problem* problem, const double* theta, double* J, double* grad);
 

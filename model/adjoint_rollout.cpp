@@ -8,6 +8,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "model/serial_gemm.h"
 
 namespace surfsup::model {
 namespace {
@@ -15,26 +16,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-
-// Eigen's GEMMs on one thread for the guard's lifetime (see the header: thread-count independence).
-// Inside an active parallel region Eigen does not thread its GEMMs, and the setting is global: the
-// guard then does nothing (two samples' guards would race on it).
-class SerialEigenGemm {
- public:
-  SerialEigenGemm() : active_(!omp_in_parallel()), previous_(Eigen::nbThreads()) {
-    if (active_) Eigen::setNbThreads(1);
-  }
-  ~SerialEigenGemm() {
-    // 0 restores Eigen's default (follow omp_get_max_threads) when that is what was in effect.
-    if (active_) Eigen::setNbThreads(previous_ == omp_get_max_threads() ? 0 : previous_);
-  }
-  SerialEigenGemm(const SerialEigenGemm&) = delete;
-  SerialEigenGemm& operator=(const SerialEigenGemm&) = delete;
-
- private:
-  bool active_;
-  int previous_;
-};
 
 std::size_t frame_bytes(const Positions& p) { return static_cast<std::size_t>(p.size()) * sizeof(double); }
 

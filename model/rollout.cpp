@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "model/serial_gemm.h"
 
 namespace surfsup::model {
 
@@ -74,6 +75,7 @@ RolloutResult rollout(Simulator<T>& sim, std::span<const Positions> history, int
     if (!h.allFinite()) fail("rollout: the initial history holds a non-finite position");
   }
   const FeatureConfig& features = sim.model().config().features;
+  const SerialEigenGemm serial_gemm;  // model/serial_gemm.h: faster on small graphs, thread-count independent
   RolloutResult r;
   r.frames.reserve(static_cast<std::size_t>(num_steps) + 1);
   r.steps.reserve(static_cast<std::size_t>(num_steps));

@@ -1,5 +1,5 @@
 surfsup_add_test(surfsup_design_tests
-  SOURCES problem_test.cpp objectives_test.cpp optimizers_test.cpp run_test.cpp landscape_test.cpp c_api_test.cpp code_neighbours_test.cpp
+  SOURCES problem_test.cpp objectives_test.cpp optimizers_test.cpp difference_gradient_test.cpp run_test.cpp landscape_test.cpp c_api_test.cpp code_neighbours_test.cpp
   DEPS surfsup::design surfsup::ad nlohmann_json::nlohmann_json)
 
 # Programs: the tiny model for the tests below, and the C example (examples/design_c).

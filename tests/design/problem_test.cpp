@@ -328,6 +328,14 @@ TEST(Problem, OutputMetrics) {
   const std::string m = error_of(base_problem() + edit(metric, "max = [1, 1, 0.5]", "max = [1, 1, 0.5]\nsoftnes = 1"));
   EXPECT_HAS(m, "output.metrics[0]");
   EXPECT_HAS(m, "unknown key 'softnes'");
+  ASSERT_EQ(p.output.metric_sense.size(), 1u);
+  EXPECT_FALSE(p.output.metric_sense[0].has_value());
+  const Problem q = load_problem_text(base_problem() + metric + "sense = \"minimize\"\n", "p.toml");
+  ASSERT_TRUE(q.output.metric_sense[0].has_value());
+  EXPECT_EQ(*q.output.metric_sense[0], Sense::kMinimize);
+  const std::string bad = error_of(base_problem() + metric + "sense = \"lower\"\n");
+  EXPECT_HAS(bad, "output.metrics[0].sense");
+  EXPECT_HAS(bad, "unknown sense 'lower'");
 }
 
 TEST(Problem, SweepValidation) {
@@ -416,6 +424,25 @@ TEST(Problem, EnsembleKeys) {
   EXPECT_HAS(wide, "scene.ensemble_jitter");
   const std::string type = error_of(edit(base_problem(), "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = \"two\"\n"));
   EXPECT_HAS(type, "scene.ensemble");
+}
+
+TEST(Problem, GradientSourceKeys) {
+  const Problem p = load_problem_text(base_problem(), "p.toml");
+  EXPECT_EQ(p.optimizer.gradient, OptimizerSpec::Gradient::kAdjoint);
+  const std::string mma = "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\n";
+  const Problem q = load_problem_text(base_problem(mma + "gradient = \"differences\"\ndifference_step = 0.02\n"), "p.toml");
+  EXPECT_EQ(q.optimizer.gradient, OptimizerSpec::Gradient::kDifferences);
+  EXPECT_DOUBLE_EQ(q.optimizer.difference_step, 0.02);
+  EXPECT_DOUBLE_EQ(load_problem_text(base_problem(mma + "gradient = \"differences\"\n"), "p.toml").optimizer.difference_step, 0.01);
+  const std::string unknown = error_of(base_problem(mma + "gradient = \"finite\"\n"));
+  EXPECT_HAS(unknown, "p.toml:");
+  EXPECT_HAS(unknown, "optimizer.gradient");
+  EXPECT_HAS(unknown, "unknown gradient 'finite'");
+  const std::string alone = error_of(base_problem(mma + "difference_step = 0.02\n"));
+  EXPECT_HAS(alone, "optimizer.difference_step");
+  EXPECT_HAS(alone, "needs gradient = \"differences\"");
+  const std::string big = error_of(base_problem(mma + "gradient = \"differences\"\ndifference_step = 0.7\n"));
+  EXPECT_HAS(big, "optimizer.difference_step");
 }
 
 }  // namespace

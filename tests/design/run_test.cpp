@@ -265,6 +265,43 @@ TEST(DesignRun, AFlatStartIsReportedAsSuch) {
   fs::remove_all(dir);
 }
 
+// [optimizer] gradient = "differences": the run's recorded gradient at the start is the central
+// difference of the model's J at difference_step of each range (one-sided where a side is out
+// of bounds), not the adjoint; the report says so and judges each metric that has a sense.
+TEST(DesignRun, TheDifferencesGradientIsWhatTheOptimiserSees) {
+  const fs::path dir = temp_dir("differences");
+  std::string text = run_problem(dir, "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 2\n"
+                                      "gradient = \"differences\"\ndifference_step = 0.05\n"
+                                      "[optimizer.options]\nxtol_rel = 1e-12\n");
+  text = test::edit(text, "name = \"held\"\n", "name = \"held\"\nsense = \"maximize\"\n");
+  const Problem p = load_problem_text(text, "run.toml");
+  const model::Model<float> m = test::tiny_model<float>();
+  RunOptions o;
+  o.verbose = std::getenv("VERBOSE") != nullptr;
+  const RunSummary s = run_design(p, m, o);
+  const History h = read_history(dir / "history.h5");
+  ASSERT_GE(h.records.size(), 1u);
+  ASSERT_TRUE(h.records[0].gradient);
+  RolloutEvaluator<float> ev(p, m);
+  const Eigen::VectorXd t = p.start(), lo = ev.space().theta_lower(), hi = ev.space().theta_upper();
+  const EvaluatorResult adjoint = ev.evaluate(t, true);
+  for (Eigen::Index i = 0; i < t.size(); ++i) {
+    const double step = 0.05 * (hi[i] - lo[i]);
+    Eigen::VectorXd a = t, b = t;
+    a[i] = std::min(t[i] + step, hi[i]) == t[i] + step ? t[i] + step : t[i];
+    b[i] = t[i] - step >= lo[i] ? t[i] - step : t[i];
+    const double fd = (ev.evaluate(a, false).value - ev.evaluate(b, false).value) / (a[i] - b[i]);
+    EXPECT_DOUBLE_EQ(h.records[0].grad_theta[i], fd) << i;
+    EXPECT_NE(h.records[0].grad_theta[i], adjoint.grad[i]) << i;
+  }
+  std::ifstream rin(dir / "report.md");
+  const std::string report((std::istreambuf_iterator<char>(rin)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find("Gradient: central differences of J at 0.05"), std::string::npos);
+  EXPECT_NE(report.find("| held | higher |"), std::string::npos) << report;
+  EXPECT_EQ(s.evaluations, 2);
+  fs::remove_all(dir);
+}
+
 TEST(DesignRun, ResumeContinuesFromTheHistory) {
   const model::Model<float> m = test::tiny_model<float>();
   RunOptions o;
