@@ -36,7 +36,7 @@ os.makedirs(OUT, exist_ok=True)
 doc = App.newDocument("funnel")
 sheet = doc.addObject("Spreadsheet::Sheet", "Parameters")
 # Aliases carry the unit: "r1" alone would read as the cell R1.
-params = {"R": 300.0, "H": 200.0, "r1": 80.0, "r2": 30.0, "cx": 500.0, "cy": 500.0, "cz": 250.0}  # mm
+params = {"R": 300.0, "H": 200.0, "r1": 160.0, "r2": 50.0, "cx": 500.0, "cy": 500.0, "cz": 250.0}  # mm
 cells = {}
 for row, (name, value) in enumerate(params.items(), start=1):
     cells[name] = f"B{row}"

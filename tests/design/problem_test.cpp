@@ -396,12 +396,11 @@ TEST(Problem, ParticlesFromATrajectoryFile) {
 }
 
 TEST(Problem, ShippedProblemsLoad) {
-  for (const char* f : {"problems/funnel.toml", "problems/bowl.toml", "problems/funnel_sweep.toml"}) {
+  for (const char* f : {"problems/funnel.toml", "problems/bowl.toml", "problems/funnel_sweep.toml", "problems/chair.toml",
+                        "problems/chair_sweep.toml"}) {
     SCOPED_TRACE(f);
     const Problem p = load_problem(f);
-    EXPECT_EQ(p.checkpoint, std::filesystem::path(std::string(f) == "problems/bowl.toml"
-                                                      ? "results/models/surfsup-v3.h5"
-                                                      : "results/models/surfsup-small-step52665.h5"));
+    EXPECT_EQ(p.checkpoint, std::filesystem::path("results/models/surfsup-v3.h5"));  // every shipped problem
     EXPECT_TRUE(std::filesystem::exists(p.checkpoint));  // shipped beside the problems
     EXPECT_EQ(p.scene.container.hi.z(), 2.0);
   }
