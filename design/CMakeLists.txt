@@ -31,7 +31,7 @@ endif()
 
 # surfsup::design: the backends compiled in, problem loading and (below) runs, outputs, C API.
 surfsup_add_module(design
-  SOURCES optimizers.cpp run.cpp sweep.cpp landscape.cpp c_api.cpp
+  SOURCES optimizers.cpp run.cpp sweep.cpp landscape.cpp c_api.cpp time_estimate.cpp
   PUBLIC_DEPS surfsup::design_core ${SURFSUP_DESIGN_BACKENDS}
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(surfsup_design PRIVATE ${SURFSUP_DESIGN_BACKEND_DEFS})

@@ -1,11 +1,14 @@
 #include "design/rollout_evaluator.h"
 
+#include <chrono>
 #include <limits>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
 #include "model/adjoint_rollout.h"
+#include "model/serial_gemm.h"
+#include "model/simulator.h"
 #include "sdf/csg.h"
 
 namespace surfsup::design {
@@ -112,6 +115,21 @@ model::RolloutResult RolloutEvaluator<T>::rollout_at(const Eigen::VectorXd& thet
   const std::vector<Positions> history =
       model::history_from_velocity(x0_[k], v0_[k], model_.config().features.num_velocities);
   return model::rollout(model_, solid_.get(), std::span<const Positions>(history), problem_.scene.steps, options_);
+}
+
+template <class T>
+double RolloutEvaluator<T>::step_seconds(const Eigen::VectorXd& theta, int steps) {
+  if (steps < 1) fail("step_seconds: steps {} must be positive", steps);
+  space_.apply(theta, *design_);
+  const std::vector<Positions> history =
+      model::history_from_velocity(x0_.front(), v0_.front(), model_.config().features.num_velocities);
+  const model::SerialEigenGemm serial_gemm;
+  model::Simulator<T> sim(model_, solid_.get(), nullptr, options_.simulator);
+  Positions next;
+  sim.step(history, next);  // warm-up: workspaces, graph buffers
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < steps; ++i) sim.step(history, next);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / steps;
 }
 
 template <class T>

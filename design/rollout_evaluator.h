@@ -54,6 +54,10 @@ class RolloutEvaluator final : public Evaluator {
   // The forward rollout at theta (all frames) from ensemble copy `copy`, e.g. for pictures and
   // ParaView files. Throws Error if theta is not a valid shape.
   model::RolloutResult rollout_at(const Eigen::VectorXd& theta, int copy = 0);
+  // The mean wall time (s) of one model step from copy 0's initial state at theta: one warm-up
+  // step, then `steps` timed, each from the initial history (GEMMs serial, as in rollouts). The
+  // unit of design::estimate_run. Throws Error if theta is not a valid shape.
+  double step_seconds(const Eigen::VectorXd& theta, int steps = 3);
   // The problem's [[output.metrics]] at theta, each the mean over the ensemble's rollouts; NaN
   // where a rollout is non-finite. Throws Error if theta is not a valid shape.
   std::vector<double> metrics_at(const Eigen::VectorXd& theta);

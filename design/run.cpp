@@ -18,6 +18,7 @@
 #include "design/code_neighbours.h"
 #include "design/optimizers.h"
 #include "design/rollout_evaluator.h"
+#include "design/time_estimate.h"
 #include "io/draw.h"
 #include "io/hdf5.h"
 #include "io/mesh_io.h"
@@ -445,6 +446,10 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
 
   s.theta_initial = options.start ? *options.start : problem.start();
   if (space.violation(s.theta_initial) > 1e-12) fail("{}: the start design violates its bounds or linear constraints", problem.file);
+  // Time limits before work (design/time_estimate.h): one measured model step at the start.
+  const RunEstimate estimate = estimate_run(problem, evaluator, s.theta_initial);
+  check_run_time(problem, estimate);
+  if (options.verbose) fmt::print(stderr, "{}: {}\n", options.log_prefix, estimate.describe());
 
   if (options.resume) {
     const fs::path h5 = s.dir / "history.h5";

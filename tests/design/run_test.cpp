@@ -16,6 +16,7 @@
 #include "design/rollout_evaluator.h"
 #include "design/run.h"
 #include "design/sweep.h"
+#include "design/time_estimate.h"
 #include "io/hdf5.h"
 #include "io/png.h"
 #include "model/adjoint_rollout.h"
@@ -299,6 +300,41 @@ TEST(DesignRun, TheDifferencesGradientIsWhatTheOptimiserSees) {
   EXPECT_NE(report.find("Gradient: central differences of J at 0.05"), std::string::npos);
   EXPECT_NE(report.find("| held | higher |"), std::string::npos) << report;
   EXPECT_EQ(s.evaluations, 2);
+  fs::remove_all(dir);
+}
+
+// Time limits before work (design/time_estimate.h): a run whose single evaluation would outlast
+// its own max_seconds is refused before any evaluation, naming the file and the estimate; the
+// estimate counts the rollouts of each gradient source and ensemble.
+TEST(DesignRun, ARunThatCannotFinishOneEvaluationInItsTimeLimitIsRefused) {
+  const fs::path dir = temp_dir("time_limit");
+  const model::Model<float> m = test::tiny_model<float>();
+  const std::string mma = "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 2\n";
+  const Problem p = load_problem_text(run_problem(dir, mma + "max_seconds = 1e-7\n"), "run.toml");
+  RunOptions o;
+  o.verbose = false;
+  try {
+    run_design(p, m, o);
+    FAIL() << "not refused";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("run.toml"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("max_seconds = 1e-07"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("ms per model step"), std::string::npos) << msg;
+  }
+  EXPECT_FALSE(fs::exists(dir / "history.h5"));  // no evaluation ran
+  RolloutEvaluator<float> adjoint(p, m);
+  const RunEstimate a = estimate_run(p, adjoint, p.start());
+  EXPECT_GT(a.step_seconds, 0.0);
+  EXPECT_DOUBLE_EQ(a.rollouts, kAdjointPerForward);  // one objective, no rollout constraints
+  EXPECT_DOUBLE_EQ(a.evaluation_seconds, a.rollouts * p.scene.steps * a.step_seconds);
+  EXPECT_DOUBLE_EQ(a.run_seconds, 2 * a.evaluation_seconds);
+  std::string text = run_problem(dir, mma + "gradient = \"differences\"\n");
+  text = test::edit(text, "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = 3\n");
+  const Problem q = load_problem_text(text, "run.toml");
+  RolloutEvaluator<float> differences(q, m);
+  EXPECT_DOUBLE_EQ(estimate_run(q, differences, q.start()).rollouts, 3.0 * (1 + 2 * 2));
+  EXPECT_NO_THROW(check_run_time(q, estimate_run(q, differences, q.start())));  // no max_seconds: no limit
   fs::remove_all(dir);
 }
 
