@@ -417,6 +417,11 @@ bool write_design_sequence(const fs::path& path, const Problem& p, RolloutEvalua
   return true;
 }
 
+std::string metric_verdict(const std::optional<Sense>& sense, double initial, double final) {
+  if (!sense || !std::isfinite(initial) || !std::isfinite(final)) return "-";
+  return (*sense == Sense::kMaximize ? final > initial : final < initial) ? "**yes**" : "no";
+}
+
 RunSummary run_design(const Problem& problem, const model::Model<float>& model, const RunOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   RunSummary s;
@@ -745,12 +750,9 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
           return i < list.size() ? fmt::format("{:.4g}", fin ? list[i].second.second : list[i].second.first) : std::string("-");
         };
         const std::optional<Sense> sense = problem.output.metric_sense[k];
-        std::string verdict = "-";
-        if (sense && k < s.sph.metrics.size()) {
-          const auto [a, b] = s.sph.metrics[k].second;
-          verdict = std::isfinite(a) && std::isfinite(b) ? ((*sense == Sense::kMaximize ? b > a : b < a) ? "**yes**" : "no")
-                                                         : "-";
-        }
+        const std::string verdict = k < s.sph.metrics.size()
+                                        ? metric_verdict(sense, s.sph.metrics[k].second.first, s.sph.metrics[k].second.second)
+                                        : "-";
         md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", problem.output.metrics[k].first,
                           sense ? (*sense == Sense::kMaximize ? "higher" : "lower") : "-", cell(s.model_metrics, k, false),
                           cell(s.model_metrics, k, true), cell(s.sph.metrics, k, false), cell(s.sph.metrics, k, true), verdict);

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <mutex>
 #include <numeric>
 #include <random>
@@ -27,6 +28,8 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool valid_start(const DesignSpace& space, const DesignSpec& spec, const Eigen::VectorXd& theta) {
   if (space.violation(theta) > 0) return false;
@@ -296,6 +299,19 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
       j["sph_verification_best_start"] = {{"J_initial", num(a.J)}, {"J_final", num(c.J)}, {"status_initial", a.status},
                                           {"status_final", c.status}};
       md += fmt::format("\nBest start {} under the SPH ground truth: J initial {:.6g}, final {:.6g}.\n", s.best_start, a.J, c.J);
+      // The [[output.metrics]] of the same SPH runs, judged where the metric states its sense.
+      if (!problem.output.metrics.empty())
+        md += "\n| metric | better | initial (SPH) | final (SPH) | final better under SPH |\n|---|---|---|---|---|\n";
+      for (std::size_t k = 0; k < problem.output.metrics.size(); ++k) {
+        const std::string& name = problem.output.metrics[k].first;
+        const double m0 = k < a.metrics.size() ? a.metrics[k] : kNaN, m1 = k < c.metrics.size() ? c.metrics[k] : kNaN;
+        const std::optional<Sense>& sense = problem.output.metric_sense[k];
+        s.sph.metrics.push_back({name, {m0, m1}});
+        j["sph_verification_best_start"]["metrics"][name] = {{"initial", num(m0)}, {"final", num(m1)}};
+        md += fmt::format("| {} | {} | {:.4g} | {:.4g} | {} |\n", name,
+                          sense ? (*sense == Sense::kMaximize ? "higher" : "lower") : "-", m0, m1,
+                          metric_verdict(sense, m0, m1));
+      }
     }
   }
   write_file_atomic(s.dir / "sweep.md", md);

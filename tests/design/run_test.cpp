@@ -406,6 +406,32 @@ TEST(Sweep, ListStartsRunInParallelAndAreSummarised) {
   fs::remove_all(dir);
 }
 
+// The sweep's SPH verification of its best start reports the [[output.metrics]] too, judged where
+// a metric states its sense, with the same values as the SPH runs of sph_objective.
+TEST(Sweep, TheBestStartsSphVerificationReportsTheMetrics) {
+  const fs::path dir = temp_dir("sweep_sph");
+  std::string t = run_problem(dir, "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 1\n");
+  t = test::edit(t, "name = \"held\"\n", "name = \"held\"\nsense = \"maximize\"\n");
+  t += "\n[sweep]\nmethod = \"list\"\ndesigns = [[0.12, 0.05], [0.2, 0.1]]\nparallel = 1\n";
+  const Problem p = load_problem_text(t, "sweep.toml");
+  RunOptions o;
+  o.verbose = false;
+  const SweepSummary s = run_sweep(p, test::tiny_model<float>(), o);
+  ASSERT_GE(s.best_start, 0);
+  ASSERT_EQ(s.sph.metrics.size(), 1u);
+  const SweepStart& b = s.starts[static_cast<std::size_t>(s.best_start)];
+  const SphEvaluation a = sph_objective(p, b.theta0), c = sph_objective(p, b.run.theta_final);
+  EXPECT_EQ(s.sph.metrics[0].second.first, a.metrics[0]);
+  EXPECT_EQ(s.sph.metrics[0].second.second, c.metrics[0]);
+  std::ifstream in(dir / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_DOUBLE_EQ(j["sph_verification_best_start"]["metrics"]["held"]["initial"].get<double>(), a.metrics[0]);
+  std::ifstream md(dir / "sweep.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("| held | higher | "), std::string::npos) << text;
+  fs::remove_all(dir);
+}
+
 TEST(Sweep, LatinHypercubeStartsCoverEveryStratum) {
   std::string t = run_problem("unused");
   t = test::edit(t, "linear = [\"r1 - r2 >= 0.02\"]\n", "");
