@@ -19,8 +19,8 @@
 
 #include "core/error.h"
 #include "core/version.h"
-#include "design/optimizers.h"
 #include "design/difference_gradient.h"
+#include "design/optimizers.h"
 #include "design/rollout_evaluator.h"
 #include "design/run.h"
 #include "io/mesh_io.h"
@@ -89,10 +89,7 @@ surfsup_status finish_load(surfsup::design::Problem p, const surfsup_model* mode
   h->problem = std::move(p);
   h->model = model->model;
   h->evaluator = std::make_unique<surfsup::design::RolloutEvaluator<float>>(h->problem, *h->model);
-  if (h->problem.optimizer.gradient == surfsup::design::OptimizerSpec::Gradient::kDifferences)
-    h->differences = std::make_unique<surfsup::design::DifferenceGradient>(
-        *h->evaluator, h->evaluator->space().theta_lower(), h->evaluator->space().theta_upper(),
-        h->problem.optimizer.difference_step);
+  h->differences = surfsup::design::differences_for(h->problem.optimizer, *h->evaluator, h->evaluator->space());
   h->current = h->problem.start();
   *out = h.release();
   add_live(*out, true);
@@ -177,8 +174,9 @@ surfsup_status surfsup_problem_evaluate(surfsup_problem* problem, const double* 
   return guarded([&] {
     const int n = surfsup_problem_dim(problem);
     const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(theta, n);
-    surfsup::design::Evaluator& ev = problem->differences ? static_cast<surfsup::design::Evaluator&>(*problem->differences)
-                                                          : static_cast<surfsup::design::Evaluator&>(*problem->evaluator);
+    surfsup::design::Evaluator& ev = problem->differences
+                                         ? static_cast<surfsup::design::Evaluator&>(*problem->differences)
+                                         : *problem->evaluator;
     const surfsup::design::EvaluatorResult r = ev.evaluate(t, grad != nullptr);
     if (r.status != surfsup::design::EvalStatus::kOk)
       return fail_with(SURFSUP_EVALUATION_FAILED,

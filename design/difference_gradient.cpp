@@ -14,6 +14,12 @@ DifferenceGradient::DifferenceGradient(Evaluator& inner, Eigen::VectorXd lower, 
     if (!(upper_[i] > lower_[i])) fail("difference gradient: parameter {} has an empty range [{}, {}]", i, lower_[i], upper_[i]);
 }
 
+std::unique_ptr<DifferenceGradient> differences_for(const OptimizerSpec& optimizer, Evaluator& inner,
+                                                    const DesignSpace& space) {
+  if (optimizer.gradient != OptimizerSpec::Gradient::kDifferences) return nullptr;
+  return std::make_unique<DifferenceGradient>(inner, space.theta_lower(), space.theta_upper(), optimizer.difference_step);
+}
+
 EvaluatorResult DifferenceGradient::evaluate(const Eigen::VectorXd& theta, bool gradient) {
   if (theta.size() != lower_.size()) fail("difference gradient: theta has {} entries, the bounds {}", theta.size(), lower_.size());
   EvaluatorResult r = inner_.evaluate(theta, false);

@@ -18,9 +18,13 @@
 // A gradient costs 1 + 2 dim evaluations of `inner` without its gradient; a value alone costs
 // one. If both sides of a parameter fail, the result takes the first failure's status.
 // Not thread-safe (as `inner`).
+#include <memory>
+
 #include <Eigen/Core>
 
+#include "design/design_space.h"
 #include "design/objective.h"
+#include "design/problem.h"
 
 namespace surfsup::design {
 
@@ -41,5 +45,11 @@ class DifferenceGradient final : public Evaluator {
   Eigen::VectorXd lower_, upper_;
   double step_;
 };
+
+// The optimiser's gradient source for a problem: differences of `inner` over `space`'s bounds at
+// the problem's difference_step when its [optimizer] says gradient = "differences", else null
+// (use `inner`, the adjoint, itself). `inner` and `space` must outlive the result.
+std::unique_ptr<DifferenceGradient> differences_for(const OptimizerSpec& optimizer, Evaluator& inner,
+                                                    const DesignSpace& space);
 
 }  // namespace surfsup::design

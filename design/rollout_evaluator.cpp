@@ -107,13 +107,17 @@ EvalStatus status_of(const model::RolloutStatus& s) {
 }  // namespace
 
 template <class T>
+std::vector<Positions> RolloutEvaluator<T>::history_of(int copy) const {
+  const auto k = static_cast<std::size_t>(copy);
+  return model::history_from_velocity(x0_[k], v0_[k], model_.config().features.num_velocities);
+}
+
+template <class T>
 model::RolloutResult RolloutEvaluator<T>::rollout_at(const Eigen::VectorXd& theta, int copy) {
   if (copy < 0 || copy >= static_cast<int>(x0_.size()))
     fail("rollout_at: ensemble copy {} is outside 0..{}", copy, x0_.size() - 1);
   space_.apply(theta, *design_);
-  const auto k = static_cast<std::size_t>(copy);
-  const std::vector<Positions> history =
-      model::history_from_velocity(x0_[k], v0_[k], model_.config().features.num_velocities);
+  const std::vector<Positions> history = history_of(copy);
   return model::rollout(model_, solid_.get(), std::span<const Positions>(history), problem_.scene.steps, options_);
 }
 
@@ -121,8 +125,7 @@ template <class T>
 double RolloutEvaluator<T>::step_seconds(const Eigen::VectorXd& theta, int steps) {
   if (steps < 1) fail("step_seconds: steps {} must be positive", steps);
   space_.apply(theta, *design_);
-  const std::vector<Positions> history =
-      model::history_from_velocity(x0_.front(), v0_.front(), model_.config().features.num_velocities);
+  const std::vector<Positions> history = history_of(0);
   const model::SerialEigenGemm serial_gemm;
   model::Simulator<T> sim(model_, solid_.get(), nullptr, options_.simulator);
   Positions next;

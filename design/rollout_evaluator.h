@@ -80,6 +80,8 @@ class RolloutEvaluator final : public Evaluator {
   sdf::SdfPtr solid_;   // design_ or the union with the fixed surfaces
   std::vector<int> which_;
   std::vector<Positions> x0_, v0_;  // per ensemble copy; v0 in m per frame
+  // Copy `copy`'s initial history (constant velocity), the model's history length.
+  std::vector<Positions> history_of(int copy) const;
   model::RolloutOptions options_;
 };
 

@@ -14,8 +14,8 @@
 
 #include "core/atomic_path.h"
 #include "core/error.h"
-#include "design/difference_gradient.h"
 #include "design/code_neighbours.h"
+#include "design/difference_gradient.h"
 #include "design/optimizers.h"
 #include "design/rollout_evaluator.h"
 #include "design/time_estimate.h"
@@ -422,6 +422,10 @@ std::string metric_verdict(const std::optional<Sense>& sense, double initial, do
   return (*sense == Sense::kMaximize ? final > initial : final < initial) ? "**yes**" : "no";
 }
 
+const char* better_direction(const std::optional<Sense>& sense) {
+  return sense ? (*sense == Sense::kMaximize ? "higher" : "lower") : "-";
+}
+
 RunSummary run_design(const Problem& problem, const model::Model<float>& model, const RunOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   RunSummary s;
@@ -442,11 +446,8 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   oo.max_seconds = problem.optimizer.max_seconds;
   oo.interrupt = options.interrupt;
   // The optimiser's gradient: the adjoint (the evaluator's own) or design-scale differences.
-  DifferenceGradient differences(evaluator, space.theta_lower(), space.theta_upper(),
-                                 problem.optimizer.difference_step);
-  Evaluator& gradient_source = problem.optimizer.gradient == OptimizerSpec::Gradient::kDifferences
-                                   ? static_cast<Evaluator&>(differences)
-                                   : static_cast<Evaluator&>(evaluator);
+  const std::unique_ptr<DifferenceGradient> differences = differences_for(problem.optimizer, evaluator, space);
+  Evaluator& gradient_source = differences ? static_cast<Evaluator&>(*differences) : evaluator;
   Objective objective(space, gradient_source, evaluator.constraint_bounds(), oo);
 
   s.theta_initial = options.start ? *options.start : problem.start();
@@ -754,7 +755,7 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
                                         ? metric_verdict(sense, s.sph.metrics[k].second.first, s.sph.metrics[k].second.second)
                                         : "-";
         md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", problem.output.metrics[k].first,
-                          sense ? (*sense == Sense::kMaximize ? "higher" : "lower") : "-", cell(s.model_metrics, k, false),
+                          better_direction(sense), cell(s.model_metrics, k, false),
                           cell(s.model_metrics, k, true), cell(s.sph.metrics, k, false), cell(s.sph.metrics, k, true), verdict);
       }
     }

@@ -127,6 +127,8 @@ SphEvaluation sph_objective(const Problem& problem, const Eigen::VectorXd& theta
 // The report's verdict on a metric under SPH: "**yes**" if the final value is better than the
 // initial one in the metric's sense, "no" if not, "-" without a sense or with a non-finite value.
 std::string metric_verdict(const std::optional<Sense>& sense, double initial, double final);
+// The report's "better" column for a metric: "higher", "lower" or "-" (no sense given).
+const char* better_direction(const std::optional<Sense>& sense);
 
 // The process-wide lock around libhdf5 calls of design runs.
 std::mutex& hdf5_mutex();

@@ -3,7 +3,6 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
-#include <limits>
 #include <mutex>
 #include <numeric>
 #include <random>
@@ -28,8 +27,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool valid_start(const DesignSpace& space, const DesignSpec& spec, const Eigen::VectorXd& theta) {
   if (space.violation(theta) > 0) return false;
@@ -304,12 +301,11 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
         md += "\n| metric | better | initial (SPH) | final (SPH) | final better under SPH |\n|---|---|---|---|---|\n";
       for (std::size_t k = 0; k < problem.output.metrics.size(); ++k) {
         const std::string& name = problem.output.metrics[k].first;
-        const double m0 = k < a.metrics.size() ? a.metrics[k] : kNaN, m1 = k < c.metrics.size() ? c.metrics[k] : kNaN;
+        const double m0 = a.metrics[k], m1 = c.metrics[k];  // sph_objective gives every metric (NaN if failed)
         const std::optional<Sense>& sense = problem.output.metric_sense[k];
         s.sph.metrics.push_back({name, {m0, m1}});
         j["sph_verification_best_start"]["metrics"][name] = {{"initial", num(m0)}, {"final", num(m1)}};
-        md += fmt::format("| {} | {} | {:.4g} | {:.4g} | {} |\n", name,
-                          sense ? (*sense == Sense::kMaximize ? "higher" : "lower") : "-", m0, m1,
+        md += fmt::format("| {} | {} | {:.4g} | {:.4g} | {} |\n", name, better_direction(sense), m0, m1,
                           metric_verdict(sense, m0, m1));
       }
     }
