@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <exception>
+#include <fstream>
 #include <limits>
 #include <mutex>
+#include <random>
 #include <thread>
 
 #include <fmt/format.h>
@@ -60,13 +63,64 @@ std::vector<std::string> split(const std::string& s, char sep) {
   }
 }
 
+// A section axis's identity for the record: FNV-1a over its direction's bits, so that a resume
+// with another through design (or seed) is refused, not mixed.
+std::uint64_t direction_hash(const Eigen::VectorXd& d) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (Eigen::Index i = 0; i < d.size(); ++i) {
+    std::uint64_t b = 0;
+    std::memcpy(&b, &d[i], sizeof b);
+    for (int k = 0; k < 8; ++k) h = (h ^ ((b >> (8 * k)) & 0xffu)) * 1099511628211ull;
+  }
+  return h;
+}
+
 std::string canonical(const std::vector<GridAxis>& axes) {
   std::vector<std::string> parts;
-  for (const GridAxis& a : axes) parts.push_back(fmt::format("{}={}:{}:{}", a.name, a.first, a.last, a.points));  // shortest round-trip
+  for (const GridAxis& a : axes)  // shortest round-trip; a section axis names its direction
+    parts.push_back(a.section() ? fmt::format("{}={}:{}:{}@{:016x}", a.name, a.first, a.last, a.points, direction_hash(a.direction))
+                                : fmt::format("{}={}:{}:{}", a.name, a.first, a.last, a.points));
   return fmt::format("{}", fmt::join(parts, ","));
 }
 
 bool better(double a, double b, Sense sense) { return sense == Sense::kMaximize ? a > b : a < b; }
+
+// A point's coordinate on axis a: its parameter's value, or a section axis's t or s.
+double axis_value(const std::vector<GridAxis>& axes, const LandscapePoint& q, std::size_t a) {
+  return axes[a].section() ? axes[a].value(q.index[a]) : q.theta[axes[a].parameter];
+}
+
+std::string point_text(const std::vector<GridAxis>& axes, const LandscapePoint& q) {
+  std::vector<std::string> at;
+  for (std::size_t a = 0; a < axes.size(); ++a) at.push_back(fmt::format("{} = {:.4g}", axes[a].name, axis_value(axes, q, a)));
+  return fmt::format("{}", fmt::join(at, ", "));
+}
+
+// One axis "NAME=FIRST:LAST:POINTS" of `spec`: the name and the values, checked (points, order).
+GridAxis parse_axis(const std::string& spec, const std::string& part) {
+  const auto eq = part.find('=');
+  if (eq == std::string::npos || eq == 0) fail("--grid '{}': axis '{}' is not NAME=FIRST:LAST:POINTS", spec, part);
+  GridAxis a;
+  a.name = part.substr(0, eq);
+  const std::vector<std::string> f = split(part.substr(eq + 1), ':');
+  if (f.size() != 3) fail("--grid '{}': axis '{}' is not NAME=FIRST:LAST:POINTS", spec, part);
+  a.first = parse_number(spec, a.name, f[0], "first value");
+  a.last = parse_number(spec, a.name, f[1], "last value");
+  std::size_t used = 0;
+  long n = 0;
+  try {
+    n = std::stol(f[2], &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != f[2].size()) fail("--grid '{}': axis '{}': points '{}' is not an integer", spec, a.name, f[2]);
+  if (n < 1 || n > 10000) fail("--grid '{}': axis '{}': {} points (give 1 to 10000)", spec, a.name, n);
+  a.points = static_cast<int>(n);
+  if (a.first > a.last) fail("--grid '{}': axis '{}': first value {} exceeds last value {}", spec, a.name, a.first, a.last);
+  if (a.points == 1 && a.first != a.last)
+    fail("--grid '{}': axis '{}': one point needs first = last (got {} and {})", spec, a.name, a.first, a.last);
+  return a;
+}
 
 }  // namespace
 
@@ -77,34 +131,13 @@ std::vector<GridAxis> parse_grid_spec(const std::string& spec, const Problem& pr
   if (spec.empty()) fail("--grid '': give one or two axes, e.g. {}=lo:hi:n", names.empty() ? "r1" : names[0]);
   std::vector<GridAxis> out;
   for (const std::string& part : split(spec, ',')) {
-    const auto eq = part.find('=');
-    if (eq == std::string::npos || eq == 0)
-      fail("--grid '{}': axis '{}' is not NAME=FIRST:LAST:POINTS", spec, part);
-    GridAxis a;
-    a.name = part.substr(0, eq);
-    const std::vector<std::string> f = split(part.substr(eq + 1), ':');
-    if (f.size() != 3) fail("--grid '{}': axis '{}' is not NAME=FIRST:LAST:POINTS", spec, part);
+    GridAxis a = parse_axis(spec, part);
     const auto it = std::find(names.begin(), names.end(), a.name);
     if (it == names.end())
       fail("--grid '{}': '{}' is not a free parameter of {} (free: {})", spec, a.name, problem.file, fmt::join(names, ", "));
     a.parameter = static_cast<int>(it - names.begin());
     for (const GridAxis& b : out)
       if (b.name == a.name) fail("--grid '{}': parameter '{}' is given twice", spec, a.name);
-    a.first = parse_number(spec, a.name, f[0], "first value");
-    a.last = parse_number(spec, a.name, f[1], "last value");
-    std::size_t used = 0;
-    long n = 0;
-    try {
-      n = std::stol(f[2], &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != f[2].size()) fail("--grid '{}': axis '{}': points '{}' is not an integer", spec, a.name, f[2]);
-    if (n < 1 || n > 10000) fail("--grid '{}': axis '{}': {} points (give 1 to 10000)", spec, a.name, n);
-    a.points = static_cast<int>(n);
-    if (a.first > a.last) fail("--grid '{}': axis '{}': first value {} exceeds last value {}", spec, a.name, a.first, a.last);
-    if (a.points == 1 && a.first != a.last)
-      fail("--grid '{}': axis '{}': one point needs first = last (got {} and {})", spec, a.name, a.first, a.last);
     const int i = a.parameter;
     const double tol = 1e-12 * std::max(1.0, hi[i] - lo[i]);
     if (a.first < lo[i] - tol || a.last > hi[i] + tol)
@@ -113,6 +146,70 @@ std::vector<GridAxis> parse_grid_spec(const std::string& spec, const Problem& pr
     if (out.size() > 2) fail("--grid '{}': {} axes (a landscape has one or two)", spec, out.size());
   }
   return out;
+}
+
+std::vector<GridAxis> parse_section_spec(const std::string& spec, const Problem& problem, const Eigen::VectorXd& through) {
+  const Eigen::VectorXd start = problem.start();
+  if (through.size() != start.size())
+    fail("--grid '{}': the through design has {} values, {} has {} free parameters", spec, through.size(), problem.file, start.size());
+  const Eigen::VectorXd d = through - start;
+  if (!d.allFinite() || d.norm() == 0)
+    fail("--grid '{}': the through design {} the start of {}: a section needs a direction", spec,
+         d.allFinite() ? "equals" : "is not finite against", problem.file);
+  if (spec.empty()) fail("--grid '': give t=FIRST:LAST:POINTS (and s=...), e.g. t=-0.5:1.5:9,s=-1:1:5");
+  std::vector<GridAxis> out;
+  for (const std::string& part : split(spec, ',')) {
+    GridAxis a = parse_axis(spec, part);
+    const char* want = out.empty() ? "t" : "s";
+    if (out.size() >= 2) fail("--grid '{}': {} axes (a section has t and s at most)", spec, out.size() + 1);
+    if (a.name != want)
+      fail("--grid '{}': axis '{}': a section's axes are t (toward the through design), then s (across it)", spec, a.name);
+    a.parameter = -1;
+    if (out.empty()) {
+      a.direction = d;
+    } else {
+      // A unit random direction orthogonal to d, scaled to |d|: Box-Muller normals from the
+      // problem's seed, then one Gram-Schmidt step (repeated once for rounding).
+      std::mt19937_64 rng(static_cast<std::uint64_t>(problem.seed) * 0x9E3779B97F4A7C15ull + 0x5EC7u);
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      Eigen::VectorXd e(d.size());
+      for (Eigen::Index i = 0; i < e.size(); ++i)
+        e[i] = std::sqrt(-2.0 * std::log(1.0 - u(rng))) * std::cos(2.0 * M_PI * u(rng));
+      for (int pass = 0; pass < 2; ++pass) e -= (e.dot(d) / d.squaredNorm()) * d;
+      if (e.norm() == 0) fail("--grid '{}': a one-parameter design has no direction across t (give t only)", spec);
+      a.direction = e * (d.norm() / e.norm());
+    }
+    out.push_back(a);
+  }
+  return out;
+}
+
+Eigen::VectorXd read_run_design(const fs::path& summary_json, const Problem& problem) {
+  json j;
+  try {
+    std::ifstream in(summary_json);
+    if (!in) fail("--through {}: cannot open it", summary_json.string());
+    j = json::parse(in);
+  } catch (const json::exception& e) {
+    fail("--through {}: not a JSON file ({})", summary_json.string(), e.what());
+  }
+  if (!j.is_object() || !j.contains("final") || !j["final"].is_object() || !j["final"].contains("theta") ||
+      !j.contains("parameters"))
+    fail("--through {}: not a design run's summary.json (no final.theta and parameters; `surfsup design` writes one)",
+         summary_json.string());
+  const std::vector<std::string> names = DesignSpace(problem.design).names();
+  try {
+    const auto theta = j["final"]["theta"].get<std::vector<double>>();
+    const auto params = j["parameters"];
+    std::vector<std::string> got;
+    for (const json& p : params) got.push_back(p.is_object() ? p.at("name").get<std::string>() : p.get<std::string>());
+    if (got != names || theta.size() != names.size())
+      fail("--through {}: its parameters ({}) are not the free parameters of {} ({})", summary_json.string(),
+           fmt::join(got, ", "), problem.file, fmt::join(names, ", "));
+    return Eigen::Map<const Eigen::VectorXd>(theta.data(), static_cast<Eigen::Index>(theta.size()));
+  } catch (const json::exception& e) {
+    fail("--through {}: final.theta or parameters malformed ({})", summary_json.string(), e.what());
+  }
 }
 
 namespace {
@@ -368,6 +465,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   const std::vector<std::string> names = space.names();
   const Eigen::VectorXd lo = space.theta_lower(), hi = space.theta_upper();
   const auto A = static_cast<Eigen::Index>(axes.size());
+  const auto at_text = [&](const LandscapePoint& q) { return point_text(axes, q); };
 
   // The grid, the last axis fastest.
   const int n0 = axes[0].points, n1 = axes.size() > 1 ? axes[1].points : 1;
@@ -376,7 +474,12 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
       LandscapePoint q;
       q.index = axes.size() > 1 ? std::vector<int>{i, j} : std::vector<int>{i};
       q.theta = problem.start();
-      for (std::size_t a = 0; a < axes.size(); ++a) q.theta[axes[a].parameter] = axes[a].value(q.index[a]);
+      for (std::size_t a = 0; a < axes.size(); ++a) {
+        if (axes[a].section())
+          q.theta += axes[a].value(q.index[a]) * axes[a].direction;
+        else
+          q.theta[axes[a].parameter] = axes[a].value(q.index[a]);
+      }
       q.model_J = q.sph_J = kNaN;
       q.model_grad = q.model_fd = Eigen::VectorXd::Constant(A, kNaN);
       q.model_metrics.assign(s.metric_names.size(), kNaN);
@@ -444,18 +547,22 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
           q.model_status = to_string(r.status);
           if (r.status == EvalStatus::kOk) {
             q.model_J = r.value;
-            for (Eigen::Index a = 0; a < A; ++a) q.model_grad[a] = r.grad[axes[static_cast<std::size_t>(a)].parameter];
+            for (Eigen::Index a = 0; a < A; ++a) {
+              const GridAxis& g = axes[static_cast<std::size_t>(a)];
+              q.model_grad[a] = g.section() ? r.grad.dot(g.direction) : r.grad[g.parameter];
+            }
             if (!s.metric_names.empty()) q.model_metrics = ev.metrics_at(q.theta);
           } else if (!r.message.empty()) {
             q.model_status += ": " + r.message;
           }
           if (options.fd_step > 0 && r.status == EvalStatus::kOk)
             for (Eigen::Index a = 0; a < A; ++a) {
-              const int i = axes[static_cast<std::size_t>(a)].parameter;
-              const double h = options.fd_step * (hi[i] - lo[i]);
-              Eigen::VectorXd tp = q.theta, tm = q.theta;
-              tp[i] += h;
-              tm[i] -= h;
+              const GridAxis& g = axes[static_cast<std::size_t>(a)];
+              const double h = options.fd_step * (g.section() ? (g.last > g.first ? g.last - g.first : 1.0)
+                                                              : hi[g.parameter] - lo[g.parameter]);
+              const Eigen::VectorXd step = g.section() ? Eigen::VectorXd(h * g.direction)
+                                                       : Eigen::VectorXd(h * Eigen::VectorXd::Unit(q.theta.size(), g.parameter));
+              const Eigen::VectorXd tp = q.theta + step, tm = q.theta - step;
               const EvaluatorResult rp = ev.evaluate(tp, false), rm = ev.evaluate(tm, false);
               if (rp.status == EvalStatus::kOk && rm.status == EvalStatus::kOk) q.model_fd[a] = (rp.value - rm.value) / (2 * h);
             }
@@ -478,9 +585,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
         const int done = ++finished;
         if (options.verbose) {
           const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          std::vector<std::string> at;
-          for (const GridAxis& g : axes) at.push_back(fmt::format("{} = {:.4g}", g.name, q.theta[g.parameter]));
-          fmt::print(stderr, "landscape: {}/{} ({}): model J = {:.6g} [{}, {:.1f} s]", done, pending.size(), fmt::join(at, ", "),
+          fmt::print(stderr, "landscape: {}/{} ({}): model J = {:.6g} [{}, {:.1f} s]", done, pending.size(), at_text(q),
                      q.model_J, q.model_status, q.model_seconds);
           if (options.sph) fmt::print(stderr, ", SPH J = {:.6g} [{}, {:.1f} s]", q.sph_J, q.sph_status, q.sph_seconds);
           fmt::print(stderr, "; {:.0f} s, ETA {:.0f} s\n", el, el / done * (static_cast<double>(pending.size()) - done));
@@ -544,6 +649,20 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
     s.sph_rank_of_model_best = 1;
     for (const LandscapePoint& q : s.points)
       if (std::isfinite(q.sph_J) && better(q.sph_J, s.sph_at_model_best, sense)) ++s.sph_rank_of_model_best;
+  }
+  const bool section = axes[0].section();
+  if (section)
+    for (std::size_t p = 0; p < s.points.size(); ++p) {
+      const LandscapePoint& q = s.points[p];
+      bool at = std::abs(axis_value(axes, q, 0) - 1.0) < 1e-9;
+      if (axes.size() > 1) at = at && std::abs(axis_value(axes, q, 1)) < 1e-9;
+      if (at) s.through_point = static_cast<int>(p);
+    }
+  if (s.through_point >= 0 && std::isfinite(s.points[static_cast<std::size_t>(s.through_point)].sph_J)) {
+    const double v = s.points[static_cast<std::size_t>(s.through_point)].sph_J;
+    s.sph_rank_of_through = 1;
+    for (const LandscapePoint& q : s.points)
+      if (std::isfinite(q.sph_J) && better(q.sph_J, v, sense)) ++s.sph_rank_of_through;
   }
   int agree = 0;
   for (const LandscapePoint& q : s.points)
@@ -621,15 +740,13 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   }
 
   // ---- report ------------------------------------------------------------------------------
-  const auto theta_text = [&](int p) {
-    std::vector<std::string> at;
-    for (const GridAxis& g : axes) at.push_back(fmt::format("{} = {:.4g}", g.name, s.points[static_cast<std::size_t>(p)].theta[g.parameter]));
-    return fmt::format("{}", fmt::join(at, ", "));
-  };
-  std::string md = fmt::format("# Landscape: {}\n\nProblem `{}` ({} J), grid `{}`: {} points, {} feasible; the other parameters at their "
-                               "start values. Model: `{}`.{}\n\n",
+  const auto theta_text = [&](int p) { return at_text(s.points[static_cast<std::size_t>(p)]); };
+  const std::string where = section ? "theta = start + t (through - start) + s e, e a random direction orthogonal to "
+                                      "(through - start) of the same length (the problem's seed); t = 1, s = 0 is the through design"
+                                    : "the other parameters at their start values";
+  std::string md = fmt::format("# Landscape: {}\n\nProblem `{}` ({} J), grid `{}`: {} points, {} feasible; {}. Model: `{}`.{}\n\n",
                                problem.name, problem.file, to_string(sense), canonical(axes), s.points.size(),
-                               std::count_if(s.points.begin(), s.points.end(), [](const auto& q) { return q.feasible; }),
+                               std::count_if(s.points.begin(), s.points.end(), [](const auto& q) { return q.feasible; }), where,
                                problem.checkpoint.string(), s.complete ? "" : " **Incomplete** (interrupted: continue with --resume).");
   if (problem.scene.ensemble > 1)
     md += fmt::format("Ensemble: every value is the mean over {} copies of the initial state (jitter {:.3g} m).\n\n",
@@ -648,6 +765,10 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
     md += fmt::format("SPH's best point: {} (SPH J {}). SPH at the model's best point: {}, rank {} of {} SPH values.\n",
                       theta_text(s.sph_best), g6(s.points[static_cast<std::size_t>(s.sph_best)].sph_J), g6(s.sph_at_model_best),
                       s.sph_rank_of_model_best, s.sph_ranked);
+  if (s.through_point >= 0)
+    md += fmt::format("The through design ({}): model J {}, SPH J {}, rank {} of {} SPH values.\n", theta_text(s.through_point),
+                      g6(s.points[static_cast<std::size_t>(s.through_point)].model_J),
+                      g6(s.points[static_cast<std::size_t>(s.through_point)].sph_J), s.sph_rank_of_through, s.sph_ranked);
   if (s.gradient_sign_pairs > 0)
     md += fmt::format("\nGradient signs: the adjoint's dJ/dtheta has the sign of the central difference at +-{:g} of the "
                       "range in {} of {} (point, parameter) pairs ({:.1f} %).\n",
@@ -671,7 +792,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   for (std::size_t p = 0; p < s.points.size(); ++p) {
     const LandscapePoint& q = s.points[p];
     md += fmt::format("| {} |", p);
-    for (const GridAxis& g : axes) md += fmt::format(" {:.4g} |", q.theta[g.parameter]);
+    for (std::size_t a = 0; a < axes.size(); ++a) md += fmt::format(" {:.4g} |", axis_value(axes, q, a));
     md += fmt::format(" {} |", g6(q.model_J));
     for (Eigen::Index a = 0; a < A; ++a) md += fmt::format(" {} |", g6(q.model_grad[a]));
     if (options.fd_step > 0)
@@ -706,6 +827,12 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
                                            {"sph_J", num(s.points[static_cast<std::size_t>(s.sph_best)].sph_J)}})
                                    : json(nullptr);
   j["sph_values"] = s.sph_ranked;
+  if (section)
+    j["through"] = s.through_point >= 0 ? json({{"point", s.through_point},
+                                                 {"model_J", num(s.points[static_cast<std::size_t>(s.through_point)].model_J)},
+                                                 {"sph_J", num(s.points[static_cast<std::size_t>(s.through_point)].sph_J)},
+                                                 {"sph_rank", s.sph_rank_of_through}})
+                                         : json(nullptr);
   if (s.gradient_sign_pairs > 0) {
     j["gradient_sign_agreement"] = num(s.gradient_sign_agreement);
     j["gradient_sign_pairs"] = s.gradient_sign_pairs;

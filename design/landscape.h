@@ -8,6 +8,14 @@
 // the first and last value and the number of points (evenly spaced; 1 point needs first = last).
 // Axes must lie within the parameter's [lower, upper]; at most two; a parameter once.
 //
+// Section spec (CLI --grid with --through DESIGN): for design spaces too large for parameter axes
+// (a DeepSDF code of 32 entries), "t=FIRST:LAST:POINTS[,s=FIRST:LAST:POINTS]" on the plane
+//   theta = start + t (through - start) + s e,
+// e a unit random direction orthogonal to (through - start), scaled to its length (drawn from the
+// problem's seed, so a section is reproducible): t = 0 is the start, t = 1 the through design
+// (e.g. a run's final one). Points outside the bounds or the constraints are infeasible (recorded,
+// not evaluated); the gradient columns are directional derivatives dJ/dt, dJ/ds.
+//
 // Per grid point: feasibility (bounds, linear constraints, a valid shape; infeasible points are
 // recorded, not evaluated), then under the model J, dJ/dtheta of the axes' parameters (adjoint)
 // and the metrics (means over the scene's ensemble, design/problem.h); optionally central
@@ -53,15 +61,25 @@ namespace surfsup::design {
 
 struct GridAxis {
   std::string name;
-  int parameter = 0;  // index among the free parameters
+  int parameter = 0;          // index among the free parameters; -1 for a section axis
+  Eigen::VectorXd direction;  // a section axis: the step in theta per unit of the axis (every free parameter)
   double first = 0, last = 0;
   int points = 1;
   double value(int i) const { return points == 1 ? first : first + (last - first) * i / (points - 1.0); }
+  bool section() const { return parameter < 0; }
 };
 
 // Error "--grid '<spec>': <what>" naming the axis at fault: malformed, unknown parameter (the
 // free ones are listed), outside the parameter's bounds, points < 1, a parameter twice, > 2 axes.
 std::vector<GridAxis> parse_grid_spec(const std::string& spec, const Problem& problem);
+
+// Error "--grid '<spec>': <what>": malformed, an axis other than t then s, points < 1, or a
+// `through` design equal to the start or of another length than the free parameters.
+std::vector<GridAxis> parse_section_spec(const std::string& spec, const Problem& problem, const Eigen::VectorXd& through);
+
+// The final design of a design run's summary.json (`surfsup design`: final.theta), checked against
+// the problem's free parameters by name. Error naming the file if it is not such a summary.
+Eigen::VectorXd read_run_design(const std::filesystem::path& summary_json, const Problem& problem);
 
 struct LandscapePoint {
   std::vector<int> index;  // per axis
@@ -80,7 +98,8 @@ struct LandscapeOptions {
   bool sph = false;
   bool resume = false;
   int workers = 2;
-  double fd_step = 0.0;  // > 0: central differences at fd_step * (upper - lower); 0: none
+  double fd_step = 0.0;  // > 0: central differences at fd_step * (upper - lower) (a section axis:
+                         // fd_step * (last - first) of the axis); 0: none
   const std::atomic<bool>* interrupt = nullptr;
   bool verbose = true;
   // Called (under a lock, from a worker) after each point is recorded; false stops the run as an
@@ -101,6 +120,10 @@ struct LandscapeSummary {
   double sph_at_model_best = 0;        // NaN if unknown
   int sph_rank_of_model_best = 0;      // 1 = SPH's best; 0 if unknown
   int sph_ranked = 0;                  // points with an SPH value
+  // Section grids: the point at t = 1, s = 0 (the through design) if the grid holds it, else -1,
+  // and its rank among the SPH values (1 = best; 0 if unknown).
+  int through_point = -1;
+  int sph_rank_of_through = 0;
   // With fd_step: the share of (point, axis) pairs with |fd| > 0 where sign(adjoint) = sign(fd).
   double gradient_sign_agreement = 0;
   int gradient_sign_pairs = 0;

@@ -1,8 +1,10 @@
 // Landscapes (design/landscape.h) with the tiny random model: grid specs and their errors, the
 // files, results independent of the number of workers (a landscape correlates with itself at 1),
-// resume after an interruption bitwise equal to an uninterrupted run, SPH columns.
+// resume after an interruption bitwise equal to an uninterrupted run, SPH columns; sections
+// through a run's design (their specs, directions, directional gradients and record).
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -11,6 +13,7 @@
 #include "core/statistics.h"
 #include "design/landscape.h"
 #include "design/optimizers.h"
+#include "design/rollout_evaluator.h"
 #include "tests/design/problem_text.h"
 #include "tests/design/tiny_model.h"
 
@@ -169,6 +172,117 @@ TEST(Landscape, SphColumnsAndInfeasiblePoints) {
   EXPECT_EQ(s.sph_ranked, 6);
   EXPECT_GE(s.sph_rank_of_model_best, 1);
   EXPECT_LE(s.sph_rank_of_model_best, 6);
+  fs::remove_all(d);
+}
+
+void expect_section_error(const std::string& spec, const Problem& p, const Eigen::VectorXd& through, const std::string& part) {
+  try {
+    parse_section_spec(spec, p, through);
+    ADD_FAILURE() << "no error for --grid '" << spec << "'";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("--grid '" + spec + "'"), std::string::npos) << m;
+    EXPECT_NE(m.find(part), std::string::npos) << m;
+  }
+}
+
+TEST(Landscape, SectionSpecsDirectionsAndTheirErrors) {
+  const Problem p = load_problem_text(test::run_problem("unused"), "ls.toml");
+  const Eigen::VectorXd start = p.start(), through = start + Eigen::Vector2d(0.04, -0.01);
+  const std::vector<GridAxis> g = parse_section_spec("t=-0.5:1.5:5,s=-1:1:3", p, through);
+  ASSERT_EQ(g.size(), 2u);
+  EXPECT_TRUE(g[0].section() && g[1].section());
+  EXPECT_EQ(g[0].name, "t");
+  EXPECT_EQ(g[1].name, "s");
+  EXPECT_EQ(g[0].direction, Eigen::VectorXd(through - start));           // t = 1 is the through design
+  EXPECT_NEAR(g[1].direction.dot(g[0].direction), 0.0, 1e-15);          // s runs across it
+  EXPECT_NEAR(g[1].direction.norm(), g[0].direction.norm(), 1e-15);      // at the same scale
+  EXPECT_EQ(parse_section_spec("t=-0.5:1.5:5,s=-1:1:3", p, through)[1].direction, g[1].direction);  // reproducible
+  const Problem q = load_problem_text(test::edit(test::run_problem("unused"), "seed = 3", "seed = 4"), "ls.toml");
+  const Eigen::VectorXd e4 = parse_section_spec("t=0:1:2,s=-1:1:3", q, through)[1].direction;
+  EXPECT_NEAR(std::abs(e4.dot(g[1].direction)), g[1].direction.squaredNorm(), 1e-15);  // in 2-D only the sign may change
+  EXPECT_EQ(parse_section_spec("t=0:1:3", p, through).size(), 1u);
+
+  expect_section_error("s=0:1:3", p, through, "a section's axes are t");
+  expect_section_error("t=0:1:3,r1=0:1:3", p, through, "a section's axes are t");
+  expect_section_error("t=0:1:3,s=0:1:3,s=0:1:3", p, through, "3 axes");
+  expect_section_error("t=0:1:0", p, through, "0 points");
+  expect_section_error("t=1:0:3", p, through, "exceeds last value");
+  expect_section_error("t=0:1:3", p, start, "equals the start");
+  expect_section_error("t=0:1:3", p, Eigen::VectorXd::Zero(3), "has 3 values");
+  expect_section_error("", p, through, "give t=FIRST:LAST:POINTS");
+}
+
+TEST(Landscape, ASectionsPointsGradientsAndRecord) {
+  const Problem p = load_problem_text(test::run_problem("unused"), "ls.toml");
+  const Eigen::VectorXd start = p.start(), through = start + Eigen::Vector2d(0.03, -0.01);
+  const std::vector<GridAxis> axes = parse_section_spec("t=0:1:3,s=-0.5:0.5:3", p, through);
+  static const model::Model<float> m = test::tiny_model<float>();
+  const fs::path d = test::temp_dir("ls_section");
+  LandscapeOptions o;
+  o.dir = d;
+  o.fd_step = 0.01;
+  o.verbose = std::getenv("VERBOSE") != nullptr;
+  const LandscapeSummary s = run_landscape(p, m, axes, o);
+  ASSERT_EQ(s.points.size(), 9u);
+  EXPECT_TRUE(s.complete);
+  // theta = start + t (through - start) + s e: (t, s) = (0, 0) is the start, (1, 0) the through design.
+  EXPECT_EQ(s.points[1].theta, start);
+  EXPECT_NEAR((s.points[7].theta - through).norm(), 0.0, 1e-15);
+  EXPECT_EQ(s.through_point, 7);
+  EXPECT_NEAR((s.points[5].theta - (start + 0.5 * (through - start) + 0.5 * axes[1].direction)).norm(), 0.0, 1e-15);
+  // The gradient columns are directional derivatives: the evaluator's full gradient along each axis.
+  RolloutEvaluator<float> ev(p, m);
+  for (std::size_t k : {0u, 4u, 8u}) {
+    const LandscapePoint& q = s.points[k];
+    ASSERT_EQ(q.model_status, "ok");
+    const EvaluatorResult r = ev.evaluate(q.theta, true);
+    EXPECT_DOUBLE_EQ(q.model_grad[0], r.grad.dot(axes[0].direction)) << k;
+    EXPECT_DOUBLE_EQ(q.model_grad[1], r.grad.dot(axes[1].direction)) << k;
+    // The difference along t at 1 % of the axis (the step 0.01 (last - first) times the direction).
+    const double h = 0.01;
+    const double fd = (ev.evaluate(q.theta + h * axes[0].direction, false).value -
+                       ev.evaluate(q.theta - h * axes[0].direction, false).value) / (2 * h);
+    EXPECT_DOUBLE_EQ(q.model_fd[0], fd) << k;
+  }
+  const std::string md = [&] {
+    std::ifstream in(d / "landscape.md");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  EXPECT_NE(md.find("The through design (t = 1, s = 0)"), std::string::npos) << md;
+  EXPECT_NE(md.find("theta = start + t (through - start) + s e"), std::string::npos);
+  // A resume with another through design is refused, not mixed into this record.
+  o.resume = true;
+  EXPECT_THROW(run_landscape(p, m, parse_section_spec("t=0:1:3,s=-0.5:0.5:3", p, through + Eigen::Vector2d(0.001, 0)), o), Error);
+  EXPECT_EQ(run_landscape(p, m, axes, o).resumed, 9);
+  fs::remove_all(d);
+}
+
+TEST(Landscape, TheThroughDesignIsARunsFinalOne) {
+  const Problem p = load_problem_text(test::run_problem("unused"), "ls.toml");
+  const fs::path d = test::temp_dir("ls_through");
+  fs::create_directories(d);
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(d / name) << text;
+    return d / name;
+  };
+  const Eigen::VectorXd t = read_run_design(write("ok.json", R"({"parameters": ["r1", "r2"], "final": {"theta": [0.2, 0.05]}})"), p);
+  EXPECT_EQ(t, Eigen::Vector2d(0.2, 0.05));
+  const auto expect = [&](const fs::path& f, const std::string& part) {
+    try {
+      read_run_design(f, p);
+      ADD_FAILURE() << "no error for " << f;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(f.string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    }
+  };
+  expect(write("garbage.json", "\x01\x02{"), "not a JSON file");
+  expect(write("other.json", R"({"status": "ok"})"), "not a design run's summary.json");
+  expect(write("names.json", R"({"parameters": ["r1", "r3"], "final": {"theta": [0.2, 0.05]}})"), "are not the free parameters");
+  expect(write("short.json", R"({"parameters": ["r1", "r2"], "final": {"theta": [0.2]}})"), "are not the free parameters");
+  expect(write("kind.json", R"({"parameters": ["r1", "r2"], "final": {"theta": "x"}})"), "malformed");
+  expect(d / "missing.json", "cannot open it");
   fs::remove_all(d);
 }
 
