@@ -21,15 +21,21 @@ namespace surfsup::design {
 namespace {
 namespace fs = std::filesystem;
 
-void expect_error(const std::string& spec, const Problem& p, const std::string& part) {
+// `parse` (a grid or section parser) refuses `spec` with an error naming it and saying `part`.
+template <class Parse>
+void expect_spec_error(const std::string& spec, const std::string& part, Parse parse) {
   try {
-    parse_grid_spec(spec, p);
+    parse(spec);
     ADD_FAILURE() << "no error for --grid '" << spec << "'";
   } catch (const Error& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("--grid '" + spec + "'"), std::string::npos) << m;
     EXPECT_NE(m.find(part), std::string::npos) << m;
   }
+}
+
+void expect_error(const std::string& spec, const Problem& p, const std::string& part) {
+  expect_spec_error(spec, part, [&](const std::string& g) { return parse_grid_spec(g, p); });
 }
 
 TEST(Landscape, GridSpecsAndTheirErrors) {
@@ -176,14 +182,7 @@ TEST(Landscape, SphColumnsAndInfeasiblePoints) {
 }
 
 void expect_section_error(const std::string& spec, const Problem& p, const Eigen::VectorXd& through, const std::string& part) {
-  try {
-    parse_section_spec(spec, p, through);
-    ADD_FAILURE() << "no error for --grid '" << spec << "'";
-  } catch (const Error& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("--grid '" + spec + "'"), std::string::npos) << m;
-    EXPECT_NE(m.find(part), std::string::npos) << m;
-  }
+  expect_spec_error(spec, part, [&](const std::string& g) { return parse_section_spec(g, p, through); });
 }
 
 TEST(Landscape, SectionSpecsDirectionsAndTheirErrors) {
