@@ -770,9 +770,10 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
                       g6(s.points[static_cast<std::size_t>(s.through_point)].model_J),
                       g6(s.points[static_cast<std::size_t>(s.through_point)].sph_J), s.sph_rank_of_through, s.sph_ranked);
   if (s.gradient_sign_pairs > 0)
-    md += fmt::format("\nGradient signs: the adjoint's dJ/dtheta has the sign of the central difference at +-{:g} of the "
-                      "range in {} of {} (point, parameter) pairs ({:.1f} %).\n",
-                      options.fd_step, agree, s.gradient_sign_pairs, 100.0 * s.gradient_sign_agreement);
+    md += fmt::format("\nGradient signs: the adjoint's dJ/d{} has the sign of the central difference at +-{:g} of {} "
+                      "in {} of {} (point, {}) pairs ({:.1f} %).\n",
+                      section ? "t, dJ/ds" : "theta", options.fd_step, section ? "each axis's span" : "the parameter's range",
+                      agree, s.gradient_sign_pairs, section ? "axis" : "parameter", 100.0 * s.gradient_sign_agreement);
   for (const auto& p : pictures) md += fmt::format("\n![{}]({})\n", p, p);
   if (axes.size() == 2 && !pictures.empty())
     md += "\nArrows: the model's adjoint gradient, the direction that improves J, in cell units; red outline: the "
