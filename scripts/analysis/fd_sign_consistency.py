@@ -1,0 +1,48 @@
+#!/usr/bin/env python3
+"""Is "the sign of the central difference at a design-scale step" a property of a landscape?
+
+Compares the model_fd_d<axis> columns of landscapes of one problem and grid made with different
+--fd-step values (and their model_dJ_d<axis>, the adjoint, which does not depend on the step):
+the share of (point, axis) pairs whose signs agree, over every feasible point and over the points
+whose model J is below --below (e.g. 0.99: where a held share is not saturated).
+Usage: scripts/analysis/fd_sign_consistency.py [--below X] LABEL=DIR/landscape.csv ...
+(results/design/landscapes.md, twenty-eighth session)"""
+import csv
+import itertools
+import sys
+
+args = sys.argv[1:]
+below = None
+if args[:1] == ["--below"]:
+    below, args = float(args[1]), args[2:]
+runs = {}
+for a in args:
+    label, path = a.split("=", 1)
+    runs[label] = {r["point"]: r for r in csv.DictReader(open(path)) if r["feasible"] == "1" and r["model_status"] == "ok"}
+axes = [c[len("model_fd_d"):] for c in next(iter(next(iter(runs.values())).values())) if c.startswith("model_fd_d")]
+
+
+def agreement(x, y, cx, cy, keep):
+    n = k = 0
+    for p in x:
+        if p not in y or not keep(x[p]):
+            continue
+        for a in axes:
+            u, v = float(x[p][cx + a]), float(y[p][cy + a])
+            if u != 0 and v != 0:
+                n += 1
+                k += (u > 0) == (v > 0)
+    return k, n
+
+
+keeps = [("all points", lambda r: True)]
+if below is not None:
+    keeps.append((f"model J < {below:g}", lambda r: float(r["model_J"]) < below))
+print("| pair | " + " | ".join(name for name, _ in keeps) + " |")
+print("|---|" + "---:|" * len(keeps))
+for (la, x), (lb, y) in itertools.combinations(runs.items(), 2):
+    cells = [agreement(x, y, "model_fd_d", "model_fd_d", keep) for _, keep in keeps]
+    print(f"| difference at {la} vs at {lb} | " + " | ".join(f"{100 * k / n:.1f} % ({k} of {n})" for k, n in cells) + " |")
+for la, x in runs.items():
+    cells = [agreement(x, x, "model_dJ_d", "model_fd_d", keep) for _, keep in keeps]
+    print(f"| adjoint vs difference at {la} | " + " | ".join(f"{100 * k / n:.1f} % ({k} of {n})" for k, n in cells) + " |")
