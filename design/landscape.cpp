@@ -465,7 +465,6 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   const std::vector<std::string> names = space.names();
   const Eigen::VectorXd lo = space.theta_lower(), hi = space.theta_upper();
   const auto A = static_cast<Eigen::Index>(axes.size());
-  const auto at_text = [&](const LandscapePoint& q) { return point_text(axes, q); };
 
   // The grid, the last axis fastest.
   const int n0 = axes[0].points, n1 = axes.size() > 1 ? axes[1].points : 1;
@@ -585,7 +584,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
         const int done = ++finished;
         if (options.verbose) {
           const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          fmt::print(stderr, "landscape: {}/{} ({}): model J = {:.6g} [{}, {:.1f} s]", done, pending.size(), at_text(q),
+          fmt::print(stderr, "landscape: {}/{} ({}): model J = {:.6g} [{}, {:.1f} s]", done, pending.size(), point_text(axes, q),
                      q.model_J, q.model_status, q.model_seconds);
           if (options.sph) fmt::print(stderr, ", SPH J = {:.6g} [{}, {:.1f} s]", q.sph_J, q.sph_status, q.sph_seconds);
           fmt::print(stderr, "; {:.0f} s, ETA {:.0f} s\n", el, el / done * (static_cast<double>(pending.size()) - done));
@@ -644,12 +643,16 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
       s.sph_best = static_cast<int>(p);
     s.sph_ranked += std::isfinite(q.sph_J);
   }
-  s.sph_at_model_best = s.model_best >= 0 ? s.points[static_cast<std::size_t>(s.model_best)].sph_J : kNaN;
-  if (std::isfinite(s.sph_at_model_best)) {
-    s.sph_rank_of_model_best = 1;
+  // A value's rank among the SPH values (1 = best), 0 for a value SPH does not have.
+  const auto sph_rank = [&](double v) {
+    if (!std::isfinite(v)) return 0;
+    int rank = 1;
     for (const LandscapePoint& q : s.points)
-      if (std::isfinite(q.sph_J) && better(q.sph_J, s.sph_at_model_best, sense)) ++s.sph_rank_of_model_best;
-  }
+      if (std::isfinite(q.sph_J) && better(q.sph_J, v, sense)) ++rank;
+    return rank;
+  };
+  s.sph_at_model_best = s.model_best >= 0 ? s.points[static_cast<std::size_t>(s.model_best)].sph_J : kNaN;
+  s.sph_rank_of_model_best = sph_rank(s.sph_at_model_best);
   const bool section = axes[0].section();
   if (section)
     for (std::size_t p = 0; p < s.points.size(); ++p) {
@@ -658,12 +661,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
       if (axes.size() > 1) at = at && std::abs(axis_value(axes, q, 1)) < 1e-9;
       if (at) s.through_point = static_cast<int>(p);
     }
-  if (s.through_point >= 0 && std::isfinite(s.points[static_cast<std::size_t>(s.through_point)].sph_J)) {
-    const double v = s.points[static_cast<std::size_t>(s.through_point)].sph_J;
-    s.sph_rank_of_through = 1;
-    for (const LandscapePoint& q : s.points)
-      if (std::isfinite(q.sph_J) && better(q.sph_J, v, sense)) ++s.sph_rank_of_through;
-  }
+  if (s.through_point >= 0) s.sph_rank_of_through = sph_rank(s.points[static_cast<std::size_t>(s.through_point)].sph_J);
   int agree = 0;
   for (const LandscapePoint& q : s.points)
     for (Eigen::Index a = 0; a < A; ++a)
@@ -740,7 +738,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   }
 
   // ---- report ------------------------------------------------------------------------------
-  const auto theta_text = [&](int p) { return at_text(s.points[static_cast<std::size_t>(p)]); };
+  const auto theta_text = [&](int p) { return point_text(axes, s.points[static_cast<std::size_t>(p)]); };
   const std::string where = section ? "theta = start + t (through - start) + s e, e a random direction orthogonal to "
                                       "(through - start) of the same length (the problem's seed); t = 1, s = 0 is the through design"
                                     : "the other parameters at their start values";
