@@ -87,7 +87,7 @@ Recipe parse_recipe(const fs::path& path) {
   else if (m.has("surface_particles")) m.fail_at("surface_particles", "only the gns_baseline kind has surface particles");
 
   const TomlReader t = root.sub("training");
-  t.allow_only({"steps", "batch_size", "seed", "noise_std", "lambda", "alpha", "lid_lambda", "impact_lambda", "impact_speed", "inward_lambda", "free_lambda", "rollout_steps", "initial_weights", "ema_decay", "clip_norm", "validation_samples",
+  t.allow_only({"steps", "batch_size", "seed", "noise_std", "lambda", "alpha", "lid_lambda", "impact_lambda", "impact_speed", "inward_lambda", "free_lambda", "rollout_steps", "rollout_near_one_step", "initial_weights", "ema_decay", "clip_norm", "validation_samples",
                 "validate_every", "checkpoint_every", "curve_every", "learning_rate"});
   r.steps = t.integer("steps");
   t.check_range("steps", static_cast<double>(r.steps), 1, 1e12);
@@ -104,6 +104,9 @@ Recipe parse_recipe(const fs::path& path) {
   s.rollout_steps = static_cast<int>(t.integer_in("rollout_steps", s.rollout_steps, 1, 1000));
   if (s.rollout_steps > 1 && s.inward_lambda != 1.0)
     t.fail_at("rollout_steps", "inward_lambda works with the one-step loss only (rollout_steps = 1)");
+  s.rollout_near_one_step = t.boolean_or("rollout_near_one_step", false);
+  if (s.rollout_near_one_step && s.rollout_steps == 1)
+    t.fail_at("rollout_near_one_step", "needs the multi-step loss (rollout_steps > 1)");
   if (t.has("initial_weights")) r.initial_weights = t.string("initial_weights");
   s.ema_decay = t.number_in("ema_decay", s.ema_decay, 0.0, 0.999999);
   s.alpha = t.number_in("alpha", 0.0, 0, 10);

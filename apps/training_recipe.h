@@ -48,6 +48,8 @@
 //                                      #   within R, F > alpha, alpha from every wall)
 //   rollout_steps = 1                  # S: the loss over S steps of the model's own rollout
 //                                      #   (model/training.h; 1: the one-step loss)
+//   rollout_near_one_step = false      # S > 1: a particle the truth brings within alpha of a solid
+//                                      #   keeps the one-step term only (model/training.h)
 //   initial_weights = ""               # a new run starts from this checkpoint's weights and
 //                                      #   normalisation (same structure; fresh optimiser, step 0)
 //   ema_decay = 0.0                    # d in [0, 1): keep the weights' moving average and write it

@@ -55,6 +55,8 @@ void TrainingSettings::validate() const {
   if (!(alpha >= 0) || !std::isfinite(alpha)) fail("training alpha = {} must be >= 0 (0: the radius)", alpha);
   if (batch_size < 1) fail("training batch_size = {} must be at least 1", batch_size);
   if (rollout_steps < 1) fail("training rollout_steps = {} must be at least 1", rollout_steps);
+  if (rollout_near_one_step && rollout_steps == 1)
+    fail("training rollout_near_one_step needs the multi-step loss (rollout_steps = 1)");
   if (!(ema_decay >= 0 && ema_decay < 1)) fail("training ema_decay = {} must be in [0, 1)", ema_decay);
   if (rollout_steps > 1 && inward_lambda != 1.0)
     fail("training inward_lambda = {} works with the one-step loss only (rollout_steps = {})", inward_lambda,
@@ -287,6 +289,22 @@ double Trainer::rollout_loss(const TrainingScene& scene, const Sample& sample, i
 
   const Eigen::Vector3d inv_var = cfg.acc_std.cwiseInverse().cwiseAbs2();
   const double inv_count = 1.0 / (3.0 * static_cast<double>(n) * steps);
+  // near[i]: the truth brings particle i within alpha of a solid at one of the frames t .. t + S.
+  std::vector<char> near(static_cast<std::size_t>(n), 0);
+  if (settings_.rollout_near_one_step) {
+    const Eigen::Vector3d& lo = cfg.features.container_lo;
+    const Eigen::Vector3d& hi = cfg.features.container_hi;
+    Positions truth(n, 3);
+    for (int s = 0; s <= steps; ++s) {
+      for (Eigen::Index i = 0; i < n; ++i) truth.row(i) = frame_row(scene.positions, sample.frame + s, i).transpose();
+      scene.surface->values(truth, w.F);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const Eigen::Vector3d x = truth.row(i).transpose();
+        if (w.F[i] <= alpha_ || (x - lo).minCoeff() <= alpha_ || (hi - x).minCoeff() <= alpha_)
+          near[static_cast<std::size_t>(i)] = 1;
+      }
+    }
+  }
   TrajectoryObjective objective;
   for (int s = 1; s <= steps; ++s) objective.frames.push_back(s);
   objective.evaluate = [&](std::span<const Positions> x, std::span<Positions> dJ_dx) {
@@ -298,7 +316,12 @@ double Trainer::rollout_loss(const TrainingScene& scene, const Sample& sample, i
         // The true position s frames on, shifted by the current noise (as the one-step target).
         Eigen::Vector3d target = frame_row(scene.positions, sample.frame + s, i);
         if (!sample.noise.empty()) target += sample.noise.back().row(i).transpose();
-        const double wi = w.weights[static_cast<std::size_t>(i)] * inv_count;
+        const bool one_step = near[static_cast<std::size_t>(i)] != 0;
+        if (one_step && s > 1) {
+          g.row(i).setZero();
+          continue;
+        }
+        const double wi = w.weights[static_cast<std::size_t>(i)] * (one_step ? inv_count * steps : inv_count);
         for (int d = 0; d < 3; ++d) {
           const double r = xs(i, d) - target[d];
           J += wi * inv_var[d] * r * r;

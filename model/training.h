@@ -41,6 +41,12 @@
 // (x_1 - x*_1 = a_pred - a*). Its weight gradient comes from the adjoint rollout
 // (model/adjoint_rollout.h) through all S steps: a bias that one step hides under the data's
 // scatter grows as s^2 in the positions it leaves behind. The inward weighting is one-step only.
+// With rollout_near_one_step, a particle that the truth brings within alpha of a solid (F <= alpha,
+// or within alpha of a container wall) at any of the frames t .. t + S keeps the one-step term
+// only, at the one-step loss's weight (w_i / (3 N) on s = 1, 0 on s > 1); the others keep the S-step
+// mean. The multi-step loss is aimed at errors that accumulate in free motion (a falling block's
+// shape, results/models/README.md); near a solid it raised the surface error with its dose
+// (3 and 5 steps, twenty-eighth session), and this keeps the one-step loss there.
 // Validation stays one-step (validation_loss), so runs with different S compare.
 //
 // GNS baseline: the graph's nodes are the fluid particles followed by the scene's static surface
@@ -97,6 +103,7 @@ struct TrainingSettings {
   double free_lambda = 1.0;    // loss weight of a free particle: no other node within R, F > alpha,
                                // farther than alpha from every wall (1: no extra weight)
   int rollout_steps = 1;    // S >= 1: steps of the loss (1: the one-step loss)
+  bool rollout_near_one_step = false;  // S > 1: near a solid, the one-step term only (above)
   // d in [0, 1): after every step the average w_avg <- d w_avg + (1 - d) w of the weights is kept
   // (0: off). It does not change the training; it smooths what the batch noise does to the
   // weights over about 1 / (1 - d) steps (results/models/README.md: the free fall swings

@@ -49,8 +49,9 @@ function(expect_bad_recipe bad section)
     message(FATAL_ERROR "train with '${line}': exit code ${rc}, message: ${err}")
   endif()
 endfunction()
-# rollout_steps out of range, and with the one-step-only inward weighting.
-foreach(bad "rollout_steps = 0|rollout_steps: value 0 is outside" "rollout_steps = 3\ninward_lambda = 2.0|rollout_steps: inward_lambda works with the one-step loss only")
+# rollout_steps out of range, and with the one-step-only inward weighting; the near-solid
+# one-step terms without the multi-step loss.
+foreach(bad "rollout_steps = 0|rollout_steps: value 0 is outside" "rollout_steps = 3\ninward_lambda = 2.0|rollout_steps: inward_lambda works with the one-step loss only" "rollout_near_one_step = true|rollout_near_one_step: needs the multi-step loss")
   expect_bad_recipe("${bad}" training)
 endforeach()
 # The model's nearness onset out of range or without a model that uses the nearness, and the

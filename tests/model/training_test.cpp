@@ -369,6 +369,62 @@ TEST(Trainer, OneStepRolloutLossIsTheOneStepLoss) {
   EXPECT_LT((g1.values() - gS.values()).norm(), 1e-4f * g1.values().norm());
 }
 
+// rollout_near_one_step: with the biased output of RolloutLossGrowsWithTheBiasAsTheSquareOfTheSteps
+// (the error of position s is delta s (s + 1) / 2 for every particle) under a ceiling at z = 0.71,
+// the lattice's top two layers stay within alpha = R of it over the 5 frames and keep the one-step
+// term at weight lambda, the bottom layer keeps the 5-step mean: L = (18 lambda e_1^2 + 9 mean_s
+// e_s^2) / (3 N acc_std^2). Far from every solid the flag changes nothing, bit for bit; where every
+// particle is near, the loss and its weight gradient are the one-step ones.
+TEST(Trainer, NearSolidsTheRolloutLossKeepsItsFirstStepOnly) {
+  ModelConfig c = tiny_config();
+  Model<float> m(c);
+  m.init(5);
+  const auto far = scenes(1, 1)[0];
+  TrainingSettings plain = tiny_settings(), flagged = tiny_settings();
+  plain.rollout_steps = flagged.rollout_steps = 5;
+  flagged.rollout_near_one_step = true;
+  Trainer tp(m, {far}, {}, plain), tf(m, {far}, {}, flagged);
+  const Trainer::Sample clean{0, 6, {}};
+  ad::ParamBuffer<float> gp = m.params().zeros_like(), gf = m.params().zeros_like();
+  const double lp = tp.rollout_loss(*far, clean, 5, &gp, 1.0f, 0), lf = tf.rollout_loss(*far, clean, 5, &gf, 1.0f, 0);
+  ASSERT_GT(lp, 0.0);
+  EXPECT_EQ(lp, lf);
+  EXPECT_TRUE((gp.values().array() == gf.values().array()).all());
+
+  // Every particle within alpha of a plane through the lattice: the one-step loss and gradient.
+  auto through = std::make_shared<TrainingScene>(*far);
+  through->surface = std::make_shared<sdf::Plane>(Eigen::Vector3d(0, 0, 1), 0.64);
+  ad::ParamBuffer<float> g1 = m.params().zeros_like(), g5 = m.params().zeros_like();
+  const double one = tf.rollout_loss(*through, clean, 1, &g1, 1.0f, 0);
+  const double five = tf.rollout_loss(*through, clean, 5, &g5, 1.0f, 0);
+  ASSERT_GT(one, 0.0);
+  EXPECT_NEAR(five, one, 1e-6 * one);
+  EXPECT_GT(g1.values().norm(), 0.0f);
+  EXPECT_LT((g1.values() - g5.values()).norm(), 1e-5f * g1.values().norm());
+  EXPECT_GT(tp.rollout_loss(*through, clean, 5, nullptr, 1.0f, 0), 1.5 * one);  // unflagged: all 5 steps
+
+  // A ceiling: 18 near (weight lambda), 9 far; an uninitialised model's output is its last bias.
+  Model<float> biased(c);
+  const double g = -2e-4, delta = 2e-5;
+  const Eigen::Index bias = biased.params().index_of("decoder/linear_" + std::to_string(c.gnn.mlp_hidden_layers) + "/b");
+  const Eigen::Vector3d a = biased.normalize_acceleration(Eigen::Vector3d(0, 0, g + delta));
+  for (int d = 0; d < 3; ++d) biased.params().view(bias)(0, d) = static_cast<float>(a[d]);
+  Trainer bp(biased, {far}, {}, plain), bf(biased, {far}, {}, flagged);
+  auto ceiling = std::make_shared<TrainingScene>(*far);
+  ceiling->surface = std::make_shared<sdf::Plane>(Eigen::Vector3d(0, 0, -1), -0.71);
+  double mean_sq = 0;
+  for (int k = 1; k <= 5; ++k) mean_sq += std::pow(delta * k * (k + 1) / 2, 2) / 5;
+  const double acc2 = c.acc_std.z() * c.acc_std.z(), lambda = flagged.lambda;
+  const double expected = (18 * lambda * delta * delta + 9 * mean_sq) / (3 * 27 * acc2);
+  const double expected_plain = (18 * lambda + 9) * mean_sq / (3 * 27 * acc2);
+  EXPECT_NEAR(bf.rollout_loss(*ceiling, clean, 5, nullptr, 1.0f, 0), expected, 2e-3 * expected);
+  EXPECT_NEAR(bp.rollout_loss(*ceiling, clean, 5, nullptr, 1.0f, 0), expected_plain, 2e-3 * expected_plain);
+
+  TrainingSettings bad = tiny_settings();
+  bad.rollout_near_one_step = true;  // with the one-step loss
+  EXPECT_THROW(Trainer(m, {far}, {}, bad), Error);
+}
+
 // Multi-step training: its settings are checked, it learns, and it does not depend on the thread count.
 TEST(Trainer, MultiStepTrainingLearnsAndIsThreadIndependent) {
   const auto run = [](int threads, int steps, double* v0, double* v1) {
