@@ -216,10 +216,11 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
         state.valid_loss.push_back(last_valid);
       }
       if (s % r.checkpoint_every == 0 || s == r.steps) save(elapsed());
+      // "-" until the first curve point (curve_every steps) and the first validation.
+      const std::string loss_text = state.train_loss.empty() ? "-" : fmt::format("{:.3e}", state.train_loss.back());
+      const std::string valid_text = std::isnan(last_valid) ? "-" : fmt::format("{:.3e}", last_valid);
       progress.update(s - first_step,
-                      fmt::format("loss {:.3e} valid {:.3e} |g| {:.2e}",
-                                  state.train_loss.empty() ? std::nan("") : state.train_loss.back(), last_valid,
-                                  trainer.last_gradient_norm()));
+                      fmt::format("loss {} valid {} |g| {:.2e}", loss_text, valid_text, trainer.last_gradient_norm()));
     }
   } catch (...) {
     std::signal(SIGINT, old_int);
