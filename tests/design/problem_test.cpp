@@ -400,7 +400,7 @@ TEST(Problem, ShippedProblemsLoad) {
                         "problems/chair_sweep.toml"}) {
     SCOPED_TRACE(f);
     const Problem p = load_problem(f);
-    EXPECT_EQ(p.checkpoint, std::filesystem::path("results/models/surfsup-v3.h5"));  // every shipped problem
+    EXPECT_EQ(p.checkpoint, std::filesystem::path("results/models/surfsup-v3.1.h5"));  // every shipped problem
     EXPECT_TRUE(std::filesystem::exists(p.checkpoint));  // shipped beside the problems
     EXPECT_EQ(p.scene.container.hi.z(), 2.0);
   }
