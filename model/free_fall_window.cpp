@@ -1,8 +1,11 @@
 #include "model/free_fall_window.h"
 
+#include <limits>
+
 #include <Eigen/Dense>
 
 #include "core/error.h"
+#include "model/free_flight.h"
 #include "model/metrics.h"
 
 namespace surfsup::model {
@@ -11,19 +14,15 @@ int free_fall_window_end(const std::vector<Positions>& truth, const sdf::Sdf* su
                          const Eigen::Vector3d& hi, double radius) {
   if (truth.empty()) fail("free_fall_window_end: no frames");
   Eigen::VectorXd F;
-  Positions grad;
+  Positions grad;  // unused: F as values_and_gradients gives it, as this window always read it
   for (std::size_t t = 1; t < truth.size(); ++t) {
     const Positions& x = truth[t];
     if (x.rows() != truth[0].rows())
       fail("free_fall_window_end: frame {} has {} particles, frame 0 {}", t, x.rows(), truth[0].rows());
-    for (Eigen::Index i = 0; i < x.rows(); ++i) {
-      const Eigen::Vector3d p = x.row(i).transpose();
-      if ((p - lo).minCoeff() <= radius || (hi - p).minCoeff() <= radius) return static_cast<int>(t) - 1;
-    }
-    if (surface) {
-      surface->values_and_gradients(x, F, grad);
-      if ((F.array() <= radius).any()) return static_cast<int>(t) - 1;
-    }
+    if (surface) surface->values_and_gradients(x, F, grad);
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+      if (near_a_solid(surface ? F[i] : std::numeric_limits<double>::infinity(), x.row(i).transpose(), lo, hi, radius))
+        return static_cast<int>(t) - 1;
   }
   return static_cast<int>(truth.size()) - 1;
 }

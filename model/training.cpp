@@ -87,6 +87,8 @@ struct Trainer::Worker {
   std::vector<std::int32_t> in_degree;  // free_lambda: edges into each node, its self-edge included
   ad::Mat<float> node, edge, out, d_out;
   std::vector<double> weights;
+  Positions truth;         // rollout_near_one_step: a truth frame
+  std::vector<char> near;  // per particle: near a solid in the window (rollout_near_one_step; else 0)
 };
 
 Trainer::Trainer(Model<float>& model, std::vector<std::shared_ptr<const TrainingScene>> train,
@@ -289,20 +291,18 @@ double Trainer::rollout_loss(const TrainingScene& scene, const Sample& sample, i
 
   const Eigen::Vector3d inv_var = cfg.acc_std.cwiseInverse().cwiseAbs2();
   const double inv_count = 1.0 / (3.0 * static_cast<double>(n) * steps);
-  // near[i]: the truth brings particle i within alpha of a solid at one of the frames t .. t + S.
-  std::vector<char> near(static_cast<std::size_t>(n), 0);
+  // near[i]: the truth brings particle i within alpha of a solid at one of the frames t .. t + S
+  // (the weights above have read w.F already).
+  w.near.assign(static_cast<std::size_t>(n), 0);
   if (settings_.rollout_near_one_step) {
-    const Eigen::Vector3d& lo = cfg.features.container_lo;
-    const Eigen::Vector3d& hi = cfg.features.container_hi;
-    Positions truth(n, 3);
+    w.truth.resize(n, 3);
     for (int s = 0; s <= steps; ++s) {
-      for (Eigen::Index i = 0; i < n; ++i) truth.row(i) = frame_row(scene.positions, sample.frame + s, i).transpose();
-      scene.surface->values(truth, w.F);
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const Eigen::Vector3d x = truth.row(i).transpose();
-        if (w.F[i] <= alpha_ || (x - lo).minCoeff() <= alpha_ || (hi - x).minCoeff() <= alpha_)
-          near[static_cast<std::size_t>(i)] = 1;
-      }
+      for (Eigen::Index i = 0; i < n; ++i) w.truth.row(i) = frame_row(scene.positions, sample.frame + s, i).transpose();
+      scene.surface->values(w.truth, w.F);
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (near_a_solid(w.F[i], w.truth.row(i).transpose(), cfg.features.container_lo, cfg.features.container_hi,
+                         alpha_))
+          w.near[static_cast<std::size_t>(i)] = 1;
     }
   }
   TrajectoryObjective objective;
@@ -316,7 +316,7 @@ double Trainer::rollout_loss(const TrainingScene& scene, const Sample& sample, i
         // The true position s frames on, shifted by the current noise (as the one-step target).
         Eigen::Vector3d target = frame_row(scene.positions, sample.frame + s, i);
         if (!sample.noise.empty()) target += sample.noise.back().row(i).transpose();
-        const bool one_step = near[static_cast<std::size_t>(i)] != 0;
+        const bool one_step = w.near[static_cast<std::size_t>(i)] != 0;
         if (one_step && s > 1) {
           g.row(i).setZero();
           continue;

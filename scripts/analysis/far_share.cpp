@@ -12,6 +12,7 @@
 
 #include "apps/training_data.h"
 #include "model/checkpoint.h"
+#include "model/free_flight.h"
 
 int main(int argc, char** argv) {
   using namespace surfsup;
@@ -41,11 +42,9 @@ int main(int argc, char** argv) {
         for (int d = 0; d < 3; ++d)
           x(i, d) = sc.positions.data[((static_cast<std::size_t>(t + s) * n) + static_cast<std::size_t>(i)) * 3 + d];
       sc.surface->values(x, F);
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const Eigen::Vector3d p = x.row(i).transpose();
-        if (F[i] <= R || (p - f.container_lo).minCoeff() <= R || (f.container_hi - p).minCoeff() <= R)
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (model::near_a_solid(F[i], x.row(i).transpose(), f.container_lo, f.container_hi, R))
           near[static_cast<std::size_t>(i)] = 1;
-      }
     }
     int count = 0;
     for (char c : near) count += c ? 0 : 1;
