@@ -3,7 +3,9 @@
 bootstrap over the scenes of two `surfsup evaluate` JSON files (the same sets, scenes matched by
 file): for mean Chamfer and for Chamfer surface per counted frame (the sum of Chamfer surface over
 the sum of the frames it counts, as `evaluate` aggregates it), the relative change B / A - 1 on
-the whole set and its 95 % interval over 10,000 resamples of the scenes with replacement.
+the whole set and its 95 % interval over 10,000 resamples of the scenes with replacement; then the
+frames per rollout where only the truth / only the prediction has water near the surface (which
+Chamfer surface does not count): the paired mean change and its 95 % interval (5,000 resamples).
 
 Usage: scripts/analysis/paired_bootstrap.py A.json B.json [column_A [column_B]]
 (columns default to each file's first)."""
@@ -54,6 +56,21 @@ def main(argv):
             c = sorted(changes[k])
             cells.append(f"{100 * (full[1][k] / full[0][k] - 1):+.1f} % ({100 * c[250]:+.1f} to {100 * c[9749]:+.1f})")
         print(f"| {name} | {len(pairs)} | {cells[0]} | {cells[1]} |")
+    print()
+    print("| set | only the truth near: per rollout, change (95 % interval) | only the prediction near: per rollout, change (95 % interval) |")
+    print("|---|---:|---:|")
+    for name in a:
+        if name not in b:
+            continue
+        files = sorted(set(a[name]) & set(b[name]))
+        cells = []
+        for key in ("surface_missed_frames", "surface_extra_frames"):
+            d = [b[name][f][key] - a[name][f][key] for f in files]
+            means = sorted(sum(rng.choice(d) for _ in d) / len(d) for _ in range(5000))
+            before = sum(a[name][f][key] for f in files) / len(files)
+            after = sum(b[name][f][key] for f in files) / len(files)
+            cells.append(f"{before:.1f} -> {after:.1f}, {sum(d) / len(d):+.2f} ({means[125]:+.2f} to {means[4874]:+.2f})")
+        print(f"| {name} | {cells[0]} | {cells[1]} |")
 
 
 if __name__ == "__main__":
