@@ -39,10 +39,9 @@ def main(argv):
     rng = random.Random(1)
     print("| set | scenes | mean Chamfer: change (95 % interval) | Chamfer surface per counted frame: change (95 % interval) |")
     print("|---|---:|---:|---:|")
-    for name in a:
-        if name not in b:
-            continue
-        files = sorted(set(a[name]) & set(b[name]))
+    # The sets both files hold, and the scenes of each they share.
+    matched = {name: sorted(set(a[name]) & set(b[name])) for name in a if name in b}
+    for name, files in matched.items():
         pairs = [(a[name][f], b[name][f]) for f in files]
         full = [metrics([p[k] for p in pairs]) for k in (0, 1)]
         changes = [[], []]
@@ -59,10 +58,7 @@ def main(argv):
     print()
     print("| set | only the truth near: per rollout, change (95 % interval) | only the prediction near: per rollout, change (95 % interval) |")
     print("|---|---:|---:|")
-    for name in a:
-        if name not in b:
-            continue
-        files = sorted(set(a[name]) & set(b[name]))
+    for name, files in matched.items():
         cells = []
         for key in ("surface_missed_frames", "surface_extra_frames"):
             d = [b[name][f][key] - a[name][f][key] for f in files]
