@@ -338,7 +338,7 @@ void parse_optimizer(const TomlReader& root, Problem& p) {
   if (!root.has("optimizer")) root.fail_at("optimizer", "missing key: an [optimizer] table is required");
   const TomlReader o = root.sub("optimizer");
   o.allow_only({"backend", "algorithm", "max_evaluations", "max_seconds", "on_failure", "gradient_check", "gradient",
-                "difference_step", "options"});
+                "difference_step", "adjoint_horizon", "options"});
   os.where = loc_of(root, "optimizer");
   os.backend = o.string("backend");
   if (os.backend != "nlopt" && os.backend != "ipopt" && os.backend != "ceres")
@@ -366,6 +366,9 @@ void parse_optimizer(const TomlReader& root, Problem& p) {
   if (o.has("difference_step") && os.gradient != OptimizerSpec::Gradient::kDifferences)
     o.fail_at("difference_step", "difference_step needs gradient = \"differences\"");
   os.difference_step = o.number_in("difference_step", 0.01, 1e-9, 0.5);
+  if (o.has("adjoint_horizon") && os.gradient != OptimizerSpec::Gradient::kAdjoint)
+    o.fail_at("adjoint_horizon", "adjoint_horizon needs gradient = \"adjoint\"");
+  os.adjoint_horizon = o.number_in("adjoint_horizon", 0.0, 0.0, 1e6);
   if (o.has("options")) {
     const TomlReader opts = o.sub("options");
     for (const auto& [k, n] : opts.table()) os.options.push_back(read_option(opts, std::string(k.str()), n));

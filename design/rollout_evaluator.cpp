@@ -1,6 +1,7 @@
 #include "design/rollout_evaluator.h"
 
 #include <chrono>
+#include <cmath>
 #include <limits>
 
 #include <fmt/format.h>
@@ -181,6 +182,8 @@ EvaluatorResult RolloutEvaluator<T>::evaluate(const Eigen::VectorXd& theta, bool
   }
   model::AdjointOptions opts;
   opts.rollout = options_;
+  const double horizon = problem_.optimizer.adjoint_horizon;
+  if (horizon > 0.0) opts.damping = std::exp(-1.0 / horizon);
   const auto run = [&](int k, const TrajectoryObjective& J, double& value, Eigen::Ref<Eigen::VectorXd> grad) {
     const auto c = static_cast<std::size_t>(k);
     const model::AdjointResult a = model::adjoint_rollout_from_velocity(model_, solid_.get(), which_, x0_[c], v0_[c],

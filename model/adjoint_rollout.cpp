@@ -46,6 +46,9 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
   const int last_frame = num_steps;  // frames 0 .. T
   if (num_steps < 1) fail("adjoint_rollout: num_steps {} must be at least 1", num_steps);
   if (options.checkpoint_every < 1) fail("adjoint_rollout: checkpoint_every {} must be at least 1", options.checkpoint_every);
+  if (!(options.damping >= 0.0 && options.damping <= 1.0)) {
+    fail("adjoint_rollout: damping {} must lie in [0, 1]", options.damping);
+  }
   if (history.size() != static_cast<std::size_t>(K) + 1) {
     fail("adjoint_rollout: history has {} frames, expected {}", history.size(), K + 1);
   }
@@ -150,6 +153,9 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
   std::optional<ad::ParamBuffer<T>> dJ_dweights;
   if (options.weight_gradients) dJ_dweights.emplace(model.params().zeros_like());
 
+  // Damped: step_vjp adds a step's share into `carried`, scaled into lambda after (see damping).
+  const bool damped = options.damping != 1.0;
+  std::vector<Positions> carried(damped ? static_cast<std::size_t>(K) + 1 : 0);
   const int k = options.checkpoint_every;
   std::vector<Positions> segment(static_cast<std::size_t>(K + k));  // frames s - K .. e - 1
   std::size_t peak = bytes;
@@ -168,8 +174,18 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
     peak = std::max(peak, bytes + segment_bytes + lambda_bytes);
     for (int t = e - 1; t >= s; --t) {
       const std::span<const Positions> h(segment.data() + (t - s), static_cast<std::size_t>(K) + 1);
-      sim.step_vjp(h, lambda[static_cast<std::size_t>(K) + 1], std::span<Positions>(lambda.data(), static_cast<std::size_t>(K) + 1),
-                   dJ_dtheta, which, dJ_dweights ? &*dJ_dweights : nullptr);
+      if (damped) {
+        for (Positions& c : carried) c.setZero(n, 3);
+        sim.step_vjp(h, lambda[static_cast<std::size_t>(K) + 1], carried, dJ_dtheta, which,
+                     dJ_dweights ? &*dJ_dweights : nullptr);
+        for (int i = 0; i <= K; ++i) {
+          lambda[static_cast<std::size_t>(i)] += options.damping * carried[static_cast<std::size_t>(i)];
+        }
+      } else {
+        sim.step_vjp(h, lambda[static_cast<std::size_t>(K) + 1],
+                     std::span<Positions>(lambda.data(), static_cast<std::size_t>(K) + 1), dJ_dtheta, which,
+                     dJ_dweights ? &*dJ_dweights : nullptr);
+      }
       if (t == 0) break;
       // lambda_{t+1} is spent; its buffer becomes lambda_{t-K-1} at the front.
       std::rotate(lambda.begin(), lambda.end() - 1, lambda.end());

@@ -65,6 +65,15 @@ struct AdjointOptions {
   // Also dJ/d(network weights) (AdjointResult::dJ_dweights): multi-step training
   // (model/training.h) differentiates a rollout with respect to the model itself.
   bool weight_gradients = false;
+  // Per-step damping of the adjoint, in [0, 1]; 1 (the default) is the exact gradient. With
+  // damping < 1 each adjoint frame's share that one reversed step carries back into the frames
+  // that step read is multiplied by `damping`, so a path from the design at step s to the
+  // objective at frame f >= s + 1 counts damping^(f - s - 1): the gradient of J through the design's
+  // recent effect on each frame, horizon H = -1 / ln(damping) steps (truncated backpropagation
+  // through time, smoothly). It is what a design-scale step sees where the rollout is chaotic and
+  // the exact adjoint grows as a power of the steps (results/design/landscapes.md, thirtieth
+  // session); it is not the derivative of J. dJ_dhistory and dJ_dweights are damped alike.
+  double damping = 1.0;
   // Called once between the forward and the reverse pass (benchmarks read peak memory there).
   std::function<void()> after_forward;
 };

@@ -5,20 +5,34 @@ Compares the model_fd_d<axis> columns of landscapes of one problem and grid made
 --fd-step values (and their model_dJ_d<axis>, the adjoint, which does not depend on the step):
 the share of (point, axis) pairs whose signs agree, over every feasible point and over the points
 whose model J is below --below (e.g. 0.99: where a held share is not saturated).
-Usage: scripts/analysis/fd_sign_consistency.py [--below X] LABEL=DIR/landscape.csv ...
-(results/design/landscapes.md, twenty-eighth session)"""
+--adjoint LABEL=DIR/landscape.csv (repeatable) adds a landscape of the same problem and grid whose
+adjoint columns are compared with every difference run's (e.g. a damped adjoint,
+[optimizer] adjoint_horizon; its own difference columns, if any, are not used).
+Usage: scripts/analysis/fd_sign_consistency.py [--below X] [--adjoint LABEL=CSV ...] LABEL=DIR/landscape.csv ...
+(results/design/landscapes.md, twenty-eighth and thirtieth sessions)"""
 import csv
 import itertools
 import sys
 
 args = sys.argv[1:]
 below = None
-if args[:1] == ["--below"]:
-    below, args = float(args[1]), args[2:]
+adjoints = {}
+
+
+def load(path):
+    return {r["point"]: r for r in csv.DictReader(open(path)) if r["feasible"] == "1" and r["model_status"] == "ok"}
+
+
 runs = {}
-for a in args:
-    label, path = a.split("=", 1)
-    runs[label] = {r["point"]: r for r in csv.DictReader(open(path)) if r["feasible"] == "1" and r["model_status"] == "ok"}
+while args:
+    if args[0] == "--below":
+        below, args = float(args[1]), args[2:]
+    elif args[0] == "--adjoint":
+        label, path = args[1].split("=", 1)
+        adjoints[label], args = load(path), args[2:]
+    else:
+        label, path = args[0].split("=", 1)
+        runs[label], args = load(path), args[1:]
 axes = [c[len("model_fd_d"):] for c in next(iter(next(iter(runs.values())).values())) if c.startswith("model_fd_d")]
 
 
@@ -46,3 +60,7 @@ for (la, x), (lb, y) in itertools.combinations(runs.items(), 2):
 for la, x in runs.items():
     cells = [agreement(x, x, "model_dJ_d", "model_fd_d", keep) for _, keep in keeps]
     print(f"| adjoint vs difference at {la} | " + " | ".join(f"{100 * k / n:.1f} % ({k} of {n})" for k, n in cells) + " |")
+for lj, z in adjoints.items():
+    for la, x in runs.items():
+        cells = [agreement(z, x, "model_dJ_d", "model_fd_d", keep) for _, keep in keeps]
+        print(f"| adjoint {lj} vs difference at {la} | " + " | ".join(f"{100 * k / n:.1f} % ({k} of {n})" for k, n in cells) + " |")

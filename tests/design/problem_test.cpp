@@ -442,6 +442,12 @@ TEST(Problem, GradientSourceKeys) {
   EXPECT_HAS(alone, "needs gradient = \"differences\"");
   const std::string big = error_of(base_problem(mma + "gradient = \"differences\"\ndifference_step = 0.7\n"));
   EXPECT_HAS(big, "optimizer.difference_step");
+  EXPECT_DOUBLE_EQ(p.optimizer.adjoint_horizon, 0.0);
+  EXPECT_DOUBLE_EQ(load_problem_text(base_problem(mma + "adjoint_horizon = 12.5\n"), "p.toml").optimizer.adjoint_horizon, 12.5);
+  const std::string horizon_alone = error_of(base_problem(mma + "gradient = \"differences\"\nadjoint_horizon = 10\n"));
+  EXPECT_HAS(horizon_alone, "optimizer.adjoint_horizon");
+  EXPECT_HAS(horizon_alone, "needs gradient = \"adjoint\"");
+  EXPECT_HAS(error_of(base_problem(mma + "adjoint_horizon = -1\n")), "optimizer.adjoint_horizon");
 }
 
 }  // namespace

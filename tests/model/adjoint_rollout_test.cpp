@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "model/rollout.h"
+#include "model/simulator.h"
 #include "sdf/deep_sdf_fit.h"
 #include "sdf/deep_sdf_shape.h"
 #include "sdf/marching_cubes.h"
@@ -384,6 +385,85 @@ TEST(AdjointRollout, CheckpointingGivesTheSameGradient) {
     EXPECT_LE((r.dJ_dtheta - all.dJ_dtheta).cwiseAbs().maxCoeff(), 1e-12 * all.dJ_dtheta.cwiseAbs().maxCoeff());
     EXPECT_LT(r.stored_bytes, all.stored_bytes) << "k = " << k;
   }
+}
+
+// Damping weighs a path from the design at step s to objective frame f by damping^(f - s - 1).
+// Over T = 2 steps the gradient is then c0 + damping c1: at damping 0 each frame's one-step
+// derivative with its history frozen (here by central differences of a single step), at 1 the
+// exact adjoint, linear between; just below 1 it is the exact adjoint to rounding.
+TEST(AdjointRollout, DampingWeighsEachPathByItsLength) {
+  const Model<double> model = test_model();
+  const Drop d = drop_scene(0.42);  // 2 cm above the sphere's top: within R from the first step
+  const sdf::SdfPtr surface = sphere();
+  const std::vector<int> which = param_indices(*surface, {"radius", "transform.translate_z"});
+  constexpr int kT = 2;
+  const TrajectoryObjective o = test_objective(kT);  // frames 0, 0, 1, 2: made distinct below
+  TrajectoryObjective obj;
+  obj.frames = {0, 1, 2};
+  obj.evaluate = [&o](std::span<const Positions> x, std::span<Positions> g) {
+    const std::vector<Positions> xs{x[0], x[0], x[1], x[2]};
+    std::vector<Positions> gs(4, Positions::Zero(x[0].rows(), 3));
+    const double J = o.evaluate(xs, gs);
+    g[0] += gs[0] + gs[1];
+    g[1] += gs[2];
+    g[2] += gs[3];
+    return J;
+  };
+  const auto grad = [&](double damping) {
+    AdjointOptions a = projected();
+    a.damping = damping;
+    const AdjointResult r = adjoint_rollout_from_velocity(model, surface.get(), which, d.x0, d.v0, kT, obj, a);
+    EXPECT_TRUE(r.completed) << r.status.describe();
+    return r;
+  };
+  const AdjointResult exact = grad(1.0), zero = grad(0.0), half = grad(0.5), near_one = grad(std::nextafter(1.0, 0.0));
+  EXPECT_EQ(zero.J, exact.J);
+  const double scale = exact.dJ_dtheta.cwiseAbs().maxCoeff();
+  EXPECT_LE((near_one.dJ_dtheta - exact.dJ_dtheta).cwiseAbs().maxCoeff(), 1e-12 * scale);
+  EXPECT_LE((half.dJ_dtheta - 0.5 * (zero.dJ_dtheta + exact.dJ_dtheta)).cwiseAbs().maxCoeff(), 1e-12 * scale);
+  // The paths through two steps matter here, so the test can tell damping from no damping.
+  EXPECT_GT((exact.dJ_dtheta - zero.dJ_dtheta).cwiseAbs().maxCoeff(), 1e-3 * scale);
+
+  // Damping 0: sum over f = 1, 2 of dJ/dx_f . d step(frozen frames before f) / dtheta.
+  const int K = model.config().features.num_velocities;
+  const AdjointOptions opts = projected();
+  Simulator<double> sim(model, surface.get(), nullptr, opts.rollout.simulator);
+  std::vector<Positions> window = history_from_velocity(d.x0, d.v0, K);
+  std::vector<std::vector<Positions>> inputs;  // the frozen history of each step
+  std::vector<Positions> frames{window.back()};
+  for (int t = 0; t < kT; ++t) {
+    inputs.push_back(window);
+    Positions next;
+    sim.step(window, next);
+    frames.push_back(next);
+    window.erase(window.begin());
+    window.push_back(next);
+  }
+  std::vector<Positions> lambda(3, Positions::Zero(d.x0.rows(), 3));
+  obj.evaluate(frames, lambda);
+  const Eigen::VectorXd theta = surface->param_values();
+  for (std::size_t j = 0; j < which.size(); ++j) {
+    double fd = 0;
+    for (int t = 0; t < kT; ++t) {
+      Positions xp, xm;
+      Eigen::VectorXd tp = theta, tm = theta;
+      tp[which[j]] += kFdStep;
+      tm[which[j]] -= kFdStep;
+      surface->set_params(tp);
+      sim.step(inputs[static_cast<std::size_t>(t)], xp);
+      surface->set_params(tm);
+      sim.step(inputs[static_cast<std::size_t>(t)], xm);
+      surface->set_params(theta);
+      fd += (lambda[static_cast<std::size_t>(t) + 1].array() * (xp - xm).array()).sum() / (2 * kFdStep);
+    }
+    const double adj = zero.dJ_dtheta[static_cast<Eigen::Index>(j)];
+    fmt::print("  damping 0, {}: adjoint {:.10e}  one-step fd {:.10e}  exact {:.10e}\n", j, adj, fd,
+               exact.dJ_dtheta[static_cast<Eigen::Index>(j)]);
+    EXPECT_NEAR(adj, fd, 1e-5 * std::max(std::abs(fd), 1e-3));
+  }
+  AdjointOptions bad = projected();
+  bad.damping = 1.5;
+  EXPECT_THROW(adjoint_rollout_from_velocity(model, surface.get(), which, d.x0, d.v0, kT, obj, bad), Error);
 }
 
 // Deterministic reductions and serial Eigen GEMMs: the gradient is the same bits on 1 and 2 threads.
