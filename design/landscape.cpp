@@ -426,20 +426,35 @@ io::Image line_picture(const GridAxis& ax, const std::vector<LandscapePoint>& pt
                        const std::string& label, double spacing) {
   io::PlotSeries model{"learned model", {}, {}, {31, 119, 180}, true, true};
   io::PlotSeries sph{"SPH", {}, {}, {214, 39, 40}, true, true};
-  std::vector<io::PlotSeries> tangents;
   for (const LandscapePoint& q : pts) {
     const double x = ax.value(q.index[0]);
-    const double mv = metric < 0 ? q.model_J : q.model_metrics[static_cast<std::size_t>(metric)];
     model.x.push_back(x);
-    model.y.push_back(mv);
+    model.y.push_back(metric < 0 ? q.model_J : q.model_metrics[static_cast<std::size_t>(metric)]);
     if (with_sph) {
       sph.x.push_back(x);
       sph.y.push_back(metric < 0 ? q.sph_J : q.sph_metrics[static_cast<std::size_t>(metric)]);
     }
-    if (metric < 0 && q.model_grad.size() > 0 && std::isfinite(q.model_grad[0]) && std::isfinite(mv)) {
-      const double h = 0.4 * spacing;
-      tangents.push_back({"", {x - h, x + h}, {mv - h * q.model_grad[0], mv + h * q.model_grad[0]}, {120, 120, 120}, true, false});
+  }
+  // Each tangent spans +-0.4 spacing, shortened so that it rises or falls at most half the span
+  // of the plotted values: a chaotic rollout's adjoint (1e3-1e7 times the design-scale slope) then
+  // shows as a short steep stroke with its sign, instead of stretching the y axis over the curves.
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const io::PlotSeries* s : {&model, &sph}) {
+    for (const double v : s->y) {
+      if (!std::isfinite(v)) continue;
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
     }
+  }
+  const double rise = hi > lo ? 0.5 * (hi - lo) : 0.5 * std::max(std::abs(hi), 1e-12);
+  std::vector<io::PlotSeries> tangents;
+  for (std::size_t i = 0; metric < 0 && i < pts.size(); ++i) {
+    const LandscapePoint& q = pts[i];
+    const double x = model.x[i], mv = model.y[i];
+    if (q.model_grad.size() == 0 || !std::isfinite(q.model_grad[0]) || !std::isfinite(mv)) continue;
+    const double g = q.model_grad[0];
+    const double h = std::abs(g) * 0.4 * spacing > rise ? rise / std::abs(g) : 0.4 * spacing;
+    tangents.push_back({"", {x - h, x + h}, {mv - h * g, mv + h * g}, {120, 120, 120}, true, false});
   }
   std::vector<io::PlotSeries> all{model};
   if (with_sph) all.push_back(sph);
