@@ -461,6 +461,13 @@ TEST(AdjointRollout, DampingWeighsEachPathByItsLength) {
                exact.dJ_dtheta[static_cast<Eigen::Index>(j)]);
     EXPECT_NEAR(adj, fd, 1e-5 * std::max(std::abs(fd), 1e-3));
   }
+  // Damped, segment checkpointing still recomputes the same frames: every k, the same gradient.
+  AdjointOptions damped1 = projected(1), damped3 = projected(3);
+  damped1.damping = damped3.damping = 0.7;
+  const AdjointResult a1 = adjoint_rollout_from_velocity(model, surface.get(), which, d.x0, d.v0, 8, test_objective(8), damped1);
+  const AdjointResult a3 = adjoint_rollout_from_velocity(model, surface.get(), which, d.x0, d.v0, 8, test_objective(8), damped3);
+  ASSERT_TRUE(a1.completed && a3.completed);
+  EXPECT_LE((a1.dJ_dtheta - a3.dJ_dtheta).cwiseAbs().maxCoeff(), 1e-12 * a1.dJ_dtheta.cwiseAbs().maxCoeff());
   AdjointOptions bad = projected();
   bad.damping = 1.5;
   EXPECT_THROW(adjoint_rollout_from_velocity(model, surface.get(), which, d.x0, d.v0, kT, obj, bad), Error);
