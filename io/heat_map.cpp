@@ -92,11 +92,16 @@ Image heat_map(const HeatMap& m, int width, int height) {
   }
   outline_rect(img, left - 2, top - 2, right + 2, bottom + 2, kBlack, 2);
 
-  // Axis ticks at the cells' coordinates (at most about eight labels per axis).
+  // Axis ticks at the cells' coordinates: at most about eight labels per axis, and on x no closer
+  // than the widest label plus a gap (a fine grid's labels would otherwise run together).
   const auto label = [](double v) { return fmt::format("{:.3g}", v); };
-  const int xstep = std::max(1, (m.nx + 7) / 8), ystep = std::max(1, (m.ny + 7) / 8);
+  const auto x_at = [&m](int ix) { return m.nx == 1 ? m.x_lo : m.x_lo + (m.x_hi - m.x_lo) * ix / (m.nx - 1); };
+  int widest = 0;
+  for (int ix = 0; ix < m.nx; ++ix) widest = std::max(widest, text_width(label(x_at(ix))));
+  const int xstep = std::max({1, (m.nx + 7) / 8, static_cast<int>(std::ceil((widest + 12) / cw))});
+  const int ystep = std::max(1, (m.ny + 7) / 8);
   for (int ix = 0; ix < m.nx; ix += xstep) {
-    const double v = m.nx == 1 ? m.x_lo : m.x_lo + (m.x_hi - m.x_lo) * ix / (m.nx - 1);
+    const double v = x_at(ix);
     const std::string l = label(v);
     const int x = static_cast<int>(left + (ix + 0.5) * cw);
     line(img, x, bottom + 2, x, bottom + 7, kBlack, 2);
