@@ -446,7 +446,8 @@ io::Image line_picture(const GridAxis& ax, const std::vector<LandscapePoint>& pt
       hi = std::max(hi, v);
     }
   }
-  const double rise = hi > lo ? 0.5 * (hi - lo) : 0.5 * std::max(std::abs(hi), 1e-12);
+  // (A flat curve: a tenth of its magnitude, the axis's own scale then.)
+  const double rise = hi > lo ? 0.5 * (hi - lo) : 0.1 * std::max(std::abs(hi), 1e-12);
   std::vector<io::PlotSeries> tangents;
   for (std::size_t i = 0; metric < 0 && i < pts.size(); ++i) {
     const LandscapePoint& q = pts[i];

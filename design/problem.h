@@ -65,8 +65,8 @@
 //   gradient_check = false              # adjoint vs central differences at the start
 //   gradient = "adjoint"                # | "differences": central differences of J at a design
 //   difference_step = 0.01              #   step, this fraction of each range (design/difference_gradient.h)
-//   adjoint_horizon = 0                 # adjoint only: steps H > 0 damp the adjoint by exp(-1/H) per
-//                                       #   step (model::AdjointOptions::damping); 0 = exact
+//   adjoint_horizon = 0                 # adjoint only: frames H > 0 damp the adjoint by exp(-1/H) per
+//                                       #   frame a path spans (model::AdjointOptions::damping); 0 = exact
 //   [optimizer.options]                 # passed to the backend; validated by it
 //   xtol_rel = 1e-4
 //
@@ -219,10 +219,10 @@ struct OptimizerSpec {
   // at difference_step (upper - lower) per parameter (the slope over a design step).
   enum class Gradient { kAdjoint, kDifferences } gradient = Gradient::kAdjoint;
   double difference_step = 0.01;
-  // Steps; > 0 damps the adjoint by exp(-1 / adjoint_horizon) per reversed step (the gradient of
-  // the design's recent effect on J, model::AdjointOptions::damping); 0 = the exact adjoint. It
-  // applies wherever this problem's adjoint is computed: the optimiser's gradient, the gradient
-  // check and the landscape's gradient columns.
+  // Frames; > 0 damps the adjoint by exp(-1 / adjoint_horizon) per frame a path spans (the
+  // gradient of the design's recent effect on J, model::AdjointOptions::damping); 0 = the exact
+  // adjoint. It applies to the optimiser's gradient and the landscape's gradient columns; the
+  // gradient check at the start checks the exact adjoint and reports the damped one beside it.
   double adjoint_horizon = 0.0;
   std::vector<OptionValue> options;
   std::string where, algorithm_where;  // of [optimizer] and of its `algorithm` key

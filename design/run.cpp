@@ -479,9 +479,13 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   // tens of steps is rough on scales of 1e-4 (neighbour-list changes, CSG seams), so only small
   // steps in double measure the derivative the adjoint computes; the float adjoint the optimiser
   // uses is reported beside it.
+  // With [optimizer] adjoint_horizon the optimiser's adjoint is damped on purpose; the check is of
+  // the exact adjoint (the code), and the float column is the damped one the optimiser uses.
   if (problem.optimizer.gradient_check && !(options.resume && fs::exists(s.dir / "gradient_check.json"))) {
     const model::Model<double> model_d = model.template cast<double>();
-    RolloutEvaluator<double> check(problem, model_d);
+    Problem exact = problem;
+    exact.optimizer.adjoint_horizon = 0.0;
+    RolloutEvaluator<double> check(exact, model_d);
     const EvaluatorResult r0 = check.evaluate(s.theta_initial, true);
     const EvaluatorResult rf = evaluator.evaluate(s.theta_initial, true);
     json gc;
@@ -522,14 +526,18 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       if (rf.status == EvalStatus::kOk) {
         gc["J_float"] = num(rf.value);
         gc["adjoint_float"] = to_std(rf.grad);
+        gc["adjoint_float_horizon"] = problem.optimizer.adjoint_horizon;  // 0: exact; else damped
       }
       s.gradient_check_max_rel_error = err;
       s.gradient_check_flat = flat;
       if (options.verbose) {
         fmt::print(stderr, "{}: gradient check at the start (double; J = {:.6g}):\n", options.log_prefix, r0.value);
         for (int i = 0; i < space.dim(); ++i)
-          fmt::print(stderr, "  dJ/d{:<12} adjoint {:+.6e}   central differences {:+.6e}   (float adjoint {:+.6e})\n",
+          fmt::print(stderr, "  dJ/d{:<12} adjoint {:+.6e}   central differences {:+.6e}   ({} {:+.6e})\n",
                      names[static_cast<std::size_t>(i)], r0.grad[i], fd[i],
+                     problem.optimizer.adjoint_horizon > 0
+                         ? fmt::format("float adjoint damped at horizon {:g}", problem.optimizer.adjoint_horizon)
+                         : std::string("float adjoint"),
                      rf.status == EvalStatus::kOk ? rf.grad[i] : kNaN);
         fmt::print(stderr, "  max relative error {:.3g} (relative to the larger of the differences and their rounding, {:.2g})\n",
                    err, resolution);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <optional>
 #include <set>
 
@@ -153,9 +154,14 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
   std::optional<ad::ParamBuffer<T>> dJ_dweights;
   if (options.weight_gradients) dJ_dweights.emplace(model.params().zeros_like());
 
-  // Damped: step_vjp adds a step's share into `carried`, scaled into lambda after (see damping).
+  // Damped: step_vjp adds a step's share into `carried`; the share for frame t - K + i, which is
+  // K + 1 - i frames before the step's output t + 1, is scaled by damping^(K + 1 - i) into lambda,
+  // so a path's weight is damping to the number of frames it spans (see damping).
   const bool damped = options.damping != 1.0;
   std::vector<Positions> carried(damped ? static_cast<std::size_t>(K) + 1 : 0);
+  std::vector<double> gap_weight(carried.size());
+  for (int i = 0; i <= K && damped; ++i) gap_weight[static_cast<std::size_t>(i)] = std::pow(options.damping, K + 1 - i);
+  const std::size_t carried_bytes = carried.size() * static_cast<std::size_t>(n) * 3 * sizeof(double);
   const int k = options.checkpoint_every;
   std::vector<Positions> segment(static_cast<std::size_t>(K + k));  // frames s - K .. e - 1
   std::size_t peak = bytes;
@@ -171,15 +177,15 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
       sim.step(h, segment[static_cast<std::size_t>(t + 1 - s + K)]);
       segment_bytes += frame_bytes(segment[static_cast<std::size_t>(t + 1 - s + K)]);
     }
-    peak = std::max(peak, bytes + segment_bytes + lambda_bytes);
+    peak = std::max(peak, bytes + segment_bytes + lambda_bytes + carried_bytes);
     for (int t = e - 1; t >= s; --t) {
       const std::span<const Positions> h(segment.data() + (t - s), static_cast<std::size_t>(K) + 1);
       if (damped) {
         for (Positions& c : carried) c.setZero(n, 3);
         sim.step_vjp(h, lambda[static_cast<std::size_t>(K) + 1], carried, dJ_dtheta, which,
                      dJ_dweights ? &*dJ_dweights : nullptr);
-        for (int i = 0; i <= K; ++i) {
-          lambda[static_cast<std::size_t>(i)] += options.damping * carried[static_cast<std::size_t>(i)];
+        for (int i = 0; i <= K && options.damping > 0.0; ++i) {
+          lambda[static_cast<std::size_t>(i)] += gap_weight[static_cast<std::size_t>(i)] * carried[static_cast<std::size_t>(i)];
         }
       } else {
         sim.step_vjp(h, lambda[static_cast<std::size_t>(K) + 1],

@@ -65,14 +65,15 @@ struct AdjointOptions {
   // Also dJ/d(network weights) (AdjointResult::dJ_dweights): multi-step training
   // (model/training.h) differentiates a rollout with respect to the model itself.
   bool weight_gradients = false;
-  // Per-step damping of the adjoint, in [0, 1]; 1 (the default) is the exact gradient. With
-  // damping < 1 each adjoint frame's share that one reversed step carries back into the frames
-  // that step read is multiplied by `damping`, so a path from the design at step s to the
-  // objective at frame f >= s + 1 counts damping^(f - s - 1): the gradient of J through the design's
-  // recent effect on each frame, horizon H = -1 / ln(damping) steps (truncated backpropagation
-  // through time, smoothly). It is what a design-scale step sees where the rollout is chaotic and
-  // the exact adjoint grows as a power of the steps (results/design/landscapes.md, thirtieth
-  // session); it is not the derivative of J. dJ_dhistory and dJ_dweights are damped alike.
+  // Per-frame damping of the adjoint, in [0, 1]; 1 (the default) is the exact gradient. With
+  // damping < 1 the share of lambda_{t+1} that reversed step t carries back into a frame it read,
+  // x_{t+1-g} (g = 1 .. K + 1 frames back), is multiplied by damping^g, so any path from the
+  // design at step s to the objective at frame f >= s + 1 counts damping^(f - s - 1): the gradient
+  // of J through the design's recent effect on each frame, horizon H = -1 / ln(damping) frames
+  // (truncated backpropagation through time, smoothly). It is not the derivative of J: where the
+  // rollout is chaotic the exact adjoint grows exponentially with the frames and damping holds it
+  // (results/design/landscapes.md, thirtieth session). dJ_dhistory and dJ_dweights are damped
+  // alike; 0 keeps each frame's one-step term only.
   double damping = 1.0;
   // Called once between the forward and the reverse pass (benchmarks read peak memory there).
   std::function<void()> after_forward;
@@ -99,8 +100,8 @@ std::vector<int> param_indices(const sdf::Sdf& surface, const std::vector<std::s
 // J and its gradients for T = num_steps >= 1 steps from `history` (num_velocities + 1 frames).
 // surface may be null only when `which` is empty (dJ_dtheta is then empty); surface_particles as in
 // Simulator (GNS baseline). `which` must hold distinct valid indices (empty = no theta gradient).
-// Throws Error on invalid input (shapes, frame indices, k < 1, an objective gradient of the wrong
-// shape); a forward rollout that fails returns its status with J NaN and no gradients.
+// Throws Error on invalid input (shapes, frame indices, k < 1, damping outside [0, 1], an objective
+// gradient of the wrong shape); a forward rollout that fails returns its status with J NaN and no gradients.
 template <class T>
 AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, const std::vector<int>& which,
                               std::span<const Positions> history, int num_steps, const TrajectoryObjective& objective,

@@ -387,87 +387,80 @@ TEST(AdjointRollout, CheckpointingGivesTheSameGradient) {
   }
 }
 
-// Damping weighs a path from the design at step s to objective frame f by damping^(f - s - 1).
-// Over T = 2 steps the gradient is then c0 + damping c1: at damping 0 each frame's one-step
-// derivative with its history frozen (here by central differences of a single step), at 1 the
-// exact adjoint, linear between; just below 1 it is the exact adjoint to rounding.
+// Damping weighs a path from the design at step s to objective frame f by damping^(f - s - 1),
+// however many frames each of its steps spans (a step reads K + 1 frames). With J of frame 3 alone,
+// dJ/dtheta = c0 + c1 d + c2 d^2 for damping d, c_k the share of the design's effect in step 2 - k
+// only: each c_k against central differences with theta moved in that one step.
 TEST(AdjointRollout, DampingWeighsEachPathByItsLength) {
   const Model<double> model = test_model();
+  ASSERT_GE(model.config().features.num_velocities, 2);  // steps read frames 2 and more back
   const Drop d = drop_scene(0.42);  // 2 cm above the sphere's top: within R from the first step
   const sdf::SdfPtr surface = sphere();
   const std::vector<int> which = param_indices(*surface, {"radius", "transform.translate_z"});
-  constexpr int kT = 2;
-  const TrajectoryObjective o = test_objective(kT);  // frames 0, 0, 1, 2: made distinct below
+  constexpr int kT = 3;
+  const Eigen::RowVector3d c(0.55, 0.45, 0.2);
   TrajectoryObjective obj;
-  obj.frames = {0, 1, 2};
-  obj.evaluate = [&o](std::span<const Positions> x, std::span<Positions> g) {
-    const std::vector<Positions> xs{x[0], x[0], x[1], x[2]};
-    std::vector<Positions> gs(4, Positions::Zero(x[0].rows(), 3));
-    const double J = o.evaluate(xs, gs);
-    g[0] += gs[0] + gs[1];
-    g[1] += gs[2];
-    g[2] += gs[3];
+  obj.frames = {kT};
+  obj.evaluate = [&c](std::span<const Positions> x, std::span<Positions> g) {
+    const double n = static_cast<double>(x[0].rows());
+    double J = 0;
+    for (Eigen::Index i = 0; i < x[0].rows(); ++i) {
+      const Eigen::RowVector3d r = x[0].row(i) - c;
+      J += (r.squaredNorm() + std::sin(5 * x[0](i, 0))) / n;
+      g[0].row(i) += 2 * r / n;
+      g[0](i, 0) += 5 * std::cos(5 * x[0](i, 0)) / n;
+    }
     return J;
   };
-  const auto grad = [&](double damping) {
-    AdjointOptions a = projected();
+  const auto grad = [&](double damping, int k = 1) {
+    AdjointOptions a = projected(k);
     a.damping = damping;
     const AdjointResult r = adjoint_rollout_from_velocity(model, surface.get(), which, d.x0, d.v0, kT, obj, a);
     EXPECT_TRUE(r.completed) << r.status.describe();
     return r;
   };
-  const AdjointResult exact = grad(1.0), zero = grad(0.0), half = grad(0.5), near_one = grad(std::nextafter(1.0, 0.0));
+  const AdjointResult exact = grad(1.0), zero = grad(0.0), half = grad(0.5);
   EXPECT_EQ(zero.J, exact.J);
   const double scale = exact.dJ_dtheta.cwiseAbs().maxCoeff();
-  EXPECT_LE((near_one.dJ_dtheta - exact.dJ_dtheta).cwiseAbs().maxCoeff(), 1e-12 * scale);
-  EXPECT_LE((half.dJ_dtheta - 0.5 * (zero.dJ_dtheta + exact.dJ_dtheta)).cwiseAbs().maxCoeff(), 1e-12 * scale);
-  // The paths through two steps matter here, so the test can tell damping from no damping.
-  EXPECT_GT((exact.dJ_dtheta - zero.dJ_dtheta).cwiseAbs().maxCoeff(), 1e-3 * scale);
+  const Eigen::VectorXd c0 = zero.dJ_dtheta;
+  const Eigen::VectorXd c1 = 4 * half.dJ_dtheta - 3 * zero.dJ_dtheta - exact.dJ_dtheta;
+  const Eigen::VectorXd c2 = 2 * exact.dJ_dtheta - 4 * half.dJ_dtheta + 2 * zero.dJ_dtheta;
+  // Just below 1 the damped path gives the exact adjoint; checkpointing does not change it.
+  EXPECT_LE((grad(std::nextafter(1.0, 0.0)).dJ_dtheta - exact.dJ_dtheta).cwiseAbs().maxCoeff(), 1e-12 * scale);
+  EXPECT_LE((grad(0.7, 2).dJ_dtheta - grad(0.7, 1).dJ_dtheta).cwiseAbs().maxCoeff(), 1e-12 * scale);
 
-  // Damping 0: sum over f = 1, 2 of dJ/dx_f . d step(frozen frames before f) / dtheta.
+  // x_3 with theta + delta during step `moved` only (the other steps at theta).
   const int K = model.config().features.num_velocities;
   const AdjointOptions opts = projected();
   Simulator<double> sim(model, surface.get(), nullptr, opts.rollout.simulator);
-  std::vector<Positions> window = history_from_velocity(d.x0, d.v0, K);
-  std::vector<std::vector<Positions>> inputs;  // the frozen history of each step
-  std::vector<Positions> frames{window.back()};
-  for (int t = 0; t < kT; ++t) {
-    inputs.push_back(window);
-    Positions next;
-    sim.step(window, next);
-    frames.push_back(next);
-    window.erase(window.begin());
-    window.push_back(next);
-  }
-  std::vector<Positions> lambda(3, Positions::Zero(d.x0.rows(), 3));
-  obj.evaluate(frames, lambda);
   const Eigen::VectorXd theta = surface->param_values();
-  for (std::size_t j = 0; j < which.size(); ++j) {
-    double fd = 0;
+  const auto final_frame = [&](int moved, int j, double delta) {
+    std::vector<Positions> window = history_from_velocity(d.x0, d.v0, K);
+    Positions next;
     for (int t = 0; t < kT; ++t) {
-      Positions xp, xm;
-      Eigen::VectorXd tp = theta, tm = theta;
-      tp[which[j]] += kFdStep;
-      tm[which[j]] -= kFdStep;
-      surface->set_params(tp);
-      sim.step(inputs[static_cast<std::size_t>(t)], xp);
-      surface->set_params(tm);
-      sim.step(inputs[static_cast<std::size_t>(t)], xm);
-      surface->set_params(theta);
-      fd += (lambda[static_cast<std::size_t>(t) + 1].array() * (xp - xm).array()).sum() / (2 * kFdStep);
+      Eigen::VectorXd th = theta;
+      if (t == moved) th[which[static_cast<std::size_t>(j)]] += delta;
+      surface->set_params(th);
+      sim.step(window, next);
+      window.erase(window.begin());
+      window.push_back(next);
     }
-    const double adj = zero.dJ_dtheta[static_cast<Eigen::Index>(j)];
-    fmt::print("  damping 0, {}: adjoint {:.10e}  one-step fd {:.10e}  exact {:.10e}\n", j, adj, fd,
-               exact.dJ_dtheta[static_cast<Eigen::Index>(j)]);
-    EXPECT_NEAR(adj, fd, 1e-5 * std::max(std::abs(fd), 1e-3));
+    surface->set_params(theta);
+    return next;
+  };
+  std::vector<Positions> x3{final_frame(-1, 0, 0.0)}, lambda{Positions::Zero(d.x0.rows(), 3)};
+  obj.evaluate(x3, lambda);
+  const Eigen::VectorXd* coefficient[] = {&c0, &c1, &c2};
+  for (int k = 0; k < kT; ++k) {
+    for (std::size_t j = 0; j < which.size(); ++j) {
+      const Positions dx = final_frame(kT - 1 - k, static_cast<int>(j), kFdStep) - final_frame(kT - 1 - k, static_cast<int>(j), -kFdStep);
+      const double fd = (lambda[0].array() * dx.array()).sum() / (2 * kFdStep);
+      const double adj = (*coefficient[k])[static_cast<Eigen::Index>(j)];
+      fmt::print("  c{} (theta moved in step {} only), parameter {}: adjoint {:.10e}  fd {:.10e}\n", k, kT - 1 - k, j, adj, fd);
+      EXPECT_NEAR(adj, fd, 3e-5 * scale);
+      EXPECT_GT(std::abs(fd), 1e-2 * scale) << "the test needs every step's share to matter";
+    }
   }
-  // Damped, segment checkpointing still recomputes the same frames: every k, the same gradient.
-  AdjointOptions damped1 = projected(1), damped3 = projected(3);
-  damped1.damping = damped3.damping = 0.7;
-  const AdjointResult a1 = adjoint_rollout_from_velocity(model, surface.get(), which, d.x0, d.v0, 8, test_objective(8), damped1);
-  const AdjointResult a3 = adjoint_rollout_from_velocity(model, surface.get(), which, d.x0, d.v0, 8, test_objective(8), damped3);
-  ASSERT_TRUE(a1.completed && a3.completed);
-  EXPECT_LE((a1.dJ_dtheta - a3.dJ_dtheta).cwiseAbs().maxCoeff(), 1e-12 * a1.dJ_dtheta.cwiseAbs().maxCoeff());
   AdjointOptions bad = projected();
   bad.damping = 1.5;
   EXPECT_THROW(adjoint_rollout_from_velocity(model, surface.get(), which, d.x0, d.v0, kT, obj, bad), Error);
