@@ -238,6 +238,35 @@ TEST(DesignRun, WritesEveryOutputFile) {
   fs::remove_all(dir);
 }
 
+// [optimizer] adjoint_horizon damps the optimiser's adjoint on purpose: the gradient check at the
+// start still checks the exact adjoint (in double, against small differences) and reports the
+// damped float one beside it, with its horizon.
+TEST(DesignRun, TheGradientCheckChecksTheExactAdjointUnderAHorizon) {
+  const fs::path dir = temp_dir("horizon");
+  const Problem p = load_problem_text(
+      run_problem(dir, "backend = \"nlopt\"\nalgorithm = \"LD_MMA\"\nmax_evaluations = 1\ngradient_check = true\n"
+                       "adjoint_horizon = 1\n"),
+      "run.toml");
+  ASSERT_DOUBLE_EQ(p.optimizer.adjoint_horizon, 1.0);
+  RunOptions o;
+  o.verbose = std::getenv("VERBOSE") != nullptr;
+  run_design(p, test::tiny_model<float>(), o);
+  std::ifstream gin(dir / "gradient_check.json");
+  const nlohmann::json g = nlohmann::json::parse(gin);
+  EXPECT_EQ(g["status"], "ok");
+  EXPECT_LT(g["max_rel_error"].get<double>(), 1e-4);
+  EXPECT_DOUBLE_EQ(g["adjoint_float_horizon"].get<double>(), 1.0);
+  const auto exact = g["adjoint_double"].get<std::vector<double>>(), damped = g["adjoint_float"].get<std::vector<double>>();
+  ASSERT_EQ(exact.size(), damped.size());
+  double gap = 0, size = 0;
+  for (std::size_t i = 0; i < exact.size(); ++i) {
+    gap = std::max(gap, std::abs(exact[i] - damped[i]));
+    size = std::max(size, std::abs(exact[i]));
+  }
+  EXPECT_GT(gap, 1e-2 * size) << "the optimiser's adjoint is not damped";
+  fs::remove_all(dir);
+}
+
 // Water that starts 0.5 m above the ground band (and far above the funnel) reaches neither in 4 steps:
 // J does not depend on r1 or r2 (the ground weight is e^-15 and less). The gradient check says the
 // start is flat (adjoint and differences below the differences' rounding) with a finite relative
