@@ -532,12 +532,13 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       s.gradient_check_flat = flat;
       if (options.verbose) {
         fmt::print(stderr, "{}: gradient check at the start (double; J = {:.6g}):\n", options.log_prefix, r0.value);
+        const std::string float_label =
+            problem.optimizer.adjoint_horizon > 0
+                ? fmt::format("float adjoint damped at horizon {:g}", problem.optimizer.adjoint_horizon)
+                : std::string("float adjoint");
         for (int i = 0; i < space.dim(); ++i)
           fmt::print(stderr, "  dJ/d{:<12} adjoint {:+.6e}   central differences {:+.6e}   ({} {:+.6e})\n",
-                     names[static_cast<std::size_t>(i)], r0.grad[i], fd[i],
-                     problem.optimizer.adjoint_horizon > 0
-                         ? fmt::format("float adjoint damped at horizon {:g}", problem.optimizer.adjoint_horizon)
-                         : std::string("float adjoint"),
+                     names[static_cast<std::size_t>(i)], r0.grad[i], fd[i], float_label,
                      rf.status == EvalStatus::kOk ? rf.grad[i] : kNaN);
         fmt::print(stderr, "  max relative error {:.3g} (relative to the larger of the differences and their rounding, {:.2g})\n",
                    err, resolution);

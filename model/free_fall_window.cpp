@@ -14,7 +14,7 @@ int free_fall_window_end(const std::vector<Positions>& truth, const sdf::Sdf* su
                          const Eigen::Vector3d& hi, double radius) {
   if (truth.empty()) fail("free_fall_window_end: no frames");
   Eigen::VectorXd F;
-  Positions grad;  // unused: F as values_and_gradients gives it, as this window always read it
+  Positions grad;  // not read: F is taken from values_and_gradients, the call this window has always used
   for (std::size_t t = 1; t < truth.size(); ++t) {
     const Positions& x = truth[t];
     if (x.rows() != truth[0].rows())

@@ -26,13 +26,6 @@ struct FreeFlightStats {
   double rms_error = 0.0;    // 0 when samples == 0
 };
 
-// Whether a particle touches nothing, as defined above with `margin` for the radius: in_degree,
-// its incoming edges in the radius graph with its self-edge, is at most 1; F > margin (pass
-// +infinity without a surface); x is farther than margin from every wall of [lo, hi] (m). The
-// free-flight statistics sample these particles, and training weights them by free_lambda.
-inline bool touches_nothing(std::int32_t in_degree, double F, const Eigen::Vector3d& x, const Eigen::Vector3d& lo,
-                            const Eigen::Vector3d& hi, double margin);
-
 // Whether x is within margin of a solid: F <= margin (a NaN F counts as near; pass +infinity
 // without a surface) or x within margin of a wall of [lo, hi] (m). touches_nothing, the
 // free-fall window (model/free_fall_window.h) and the near-solid one-step terms of the multi-step
@@ -42,6 +35,10 @@ inline bool near_a_solid(double F, const Eigen::Vector3d& x, const Eigen::Vector
   return !(F > margin) || (x - lo).minCoeff() <= margin || (hi - x).minCoeff() <= margin;
 }
 
+// Whether a particle touches nothing, as defined above with `margin` for the radius: in_degree,
+// its incoming edges in the radius graph with its self-edge, is at most 1; F > margin (pass
+// +infinity without a surface); x is farther than margin from every wall of [lo, hi] (m). The
+// free-flight statistics sample these particles, and training weights them by free_lambda.
 inline bool touches_nothing(std::int32_t in_degree, double F, const Eigen::Vector3d& x, const Eigen::Vector3d& lo,
                             const Eigen::Vector3d& hi, double margin) {
   return in_degree <= 1 && !near_a_solid(F, x, lo, hi, margin);
