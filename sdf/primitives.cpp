@@ -153,7 +153,7 @@ Aabb Funnel::bounds() const {
   return Aabb::centred({R, R, 0.5 * params_[1].value});
 }
 const ShapeSpec& Funnel::spec() {
-  static const ShapeSpec s{"funnel", Exactness::kBound,
+  static const ShapeSpec s{"funnel", Exactness::kExact,
                            {length("R", "outer radius of the cylinder (m)"), length("H", "height along z (m)"),
                             length("r1", "opening radius at the top, r2 < r1 < R (m)"),
                             {"r2", {"r2"}, 0.0, kMaxLength, "opening radius at the bottom, 0 <= r2 < r1 (m)"}}};
@@ -166,16 +166,12 @@ void Funnel::validate(const std::vector<double>& v) const {
 template <class T>
 T Funnel::f(const Vec3<T>& p, int seed) const {
   const T R = param<T>(0, seed), H = param<T>(1, seed), r1 = param<T>(2, seed), r2 = param<T>(3, seed);
-  const T half = cst<T>(0.5);
-  // Cutting cone extended by e_top above and e_bot below; radius stays >= r2 / 2 at its bottom.
-  const T slope = (r1 - r2) / H;  // dr/dz > 0
-  const T e_top = half * H;
-  const T e_bot = smin(T(half * H), T(half * r2 / slope));
-  const T rt = r1 + slope * e_top, rb = r2 - slope * e_bot;
-  const T zc = half * (e_top - e_bot);          // centre of the extended cone
-  const T hh = half * (H + e_top + e_bot);      // its half-height
-  const Vec3<T> q(p(0), p(1), p(2) - zc);
-  return smax(shape::cylinder(p, R, T(half * H)), T(-shape::capped_cone(q, hh, rb, rt)));
+  const T hh = cst<T>(0.5) * H;
+  // The meridian profile in (|p.xy|, z), counter-clockwise: bottom rim of the hole, outer bottom
+  // edge, outer top edge, top rim of the hole. The nearest point of a solid of revolution lies in
+  // the point's own meridian half-plane, so the profile's 2-D distance is the exact 3-D one.
+  const std::array<Vec2<T>, 4> profile{Vec2<T>(r2, T(-hh)), Vec2<T>(R, T(-hh)), Vec2<T>(R, hh), Vec2<T>(r1, hh)};
+  return shape::convex_polygon(norm2(p(0), p(1)), p(2), profile);
 }
 SURFSUP_SDF_INSTANTIATE(Funnel);
 

@@ -94,10 +94,12 @@ class Plane final : public Primitive<Plane> {
   void validate(const std::vector<double>& v) const override;
 };
 
-// Funnel: a cylinder of radius R and height H (z in [-H/2, H/2]) minus an inverted capped cone
-// with radius r2 at the bottom and r1 > r2 at the top, r1 < R. The cutting cone is extended past
-// both faces (same slope) so that inside the opening F is the distance to the slanted wall, not
-// to the cut planes. F = max(cylinder, -cone): a bound (exact away from the rims).
+// Funnel: a cylinder of radius R and height H (z in [-H/2, H/2]) with a conical hole through it,
+// radius r2 at the bottom and r1 > r2 at the top, r1 < R. Exact: the distance to its meridian
+// profile, a trapezoid (sdf/shape_math.h, convex_polygon). Until the thirty-first session it was the
+// bound max(cylinder, -capped cone) with the cone extended past both faces; the extensions' caps
+// were surfaces that are not there (F = 0.02 m on the axis 2 cm under a 5 cm hole, against 0.055 m
+// to the rim), which the SPH boundary and the model's features took for solid.
 class Funnel final : public Primitive<Funnel> {
  public:
   Funnel(double R, double H, double r1, double r2);

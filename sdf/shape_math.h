@@ -2,6 +2,9 @@
 // Templated closed-form SDFs of the primitives in their local frame (centred at the origin, axis
 // z), for any scalar of sdf/scalar.h. The formulas follow the well-known exact constructions
 // (distance to a box, to a solid of revolution via its 2-D profile q = (|p.xy|, p.z)).
+#include <array>
+#include <cstddef>
+
 #include "sdf/scalar.h"
 
 // Written component-wise (no Eigen arithmetic on Jets) and with cst<T>() constants, so nested
@@ -44,6 +47,26 @@ T capped_cone(const Vec3<T>& p, const T& hh, const T& rb, const T& rt) {
   const T cbx = qx - rt + k2x * s, cbz = qz - hh + k2z * s;  // to the slanted side
   const T d = safe_sqrt(smin(T(cax * cax + caz * caz), T(cbx * cbx + cbz * cbz)));
   return (val(cbx) < 0 && val(caz) < 0) ? T(-d) : d;
+}
+
+// Signed distance, in the plane, to the convex polygon with vertices v (counter-clockwise): the
+// distance to the nearest edge, negative inside. Exact; its gradient is continuous outside.
+template <class T, std::size_t N>
+T convex_polygon(const T& x, const T& y, const std::array<Vec2<T>, N>& v) {
+  T d2 = cst<T>(0.0);
+  bool inside = true;
+  for (std::size_t i = 0; i < N; ++i) {
+    const Vec2<T>& a = v[i];
+    const Vec2<T>& b = v[(i + 1) % N];
+    const T ex = b(0) - a(0), ey = b(1) - a(1), wx = x - a(0), wy = y - a(1);
+    const T t = clamp(T((wx * ex + wy * ey) / (ex * ex + ey * ey)), 0.0, 1.0);
+    const T dx = wx - ex * t, dy = wy - ey * t;
+    const T e2 = dx * dx + dy * dy;
+    if (i == 0 || val(e2) < val(d2)) d2 = e2;
+    if (val(ex * wy - ey * wx) < 0) inside = false;  // right of an edge: outside
+  }
+  const T d = safe_sqrt(d2);
+  return inside ? T(-d) : d;
 }
 
 // Torus in the xy plane, major radius R, minor radius r. Exact.

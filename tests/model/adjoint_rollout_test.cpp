@@ -147,19 +147,35 @@ void expect_theta_gradient_matches_fd(const FdCase& c, double tolerance) {
   EXPECT_NEAR(r.J, objective_of_rollout(model, *c.surface, d.x0, d.v0, options.rollout), 1e-14);
   const Eigen::VectorXd theta = c.surface->param_values();
   for (std::size_t j = 0; j < which.size(); ++j) {
-    Eigen::VectorXd tp = theta, tm = theta;
-    tp[which[j]] += c.fd_step;
-    tm[which[j]] -= c.fd_step;
-    c.surface->set_params(tp);
-    const double jp = objective_of_rollout(model, *c.surface, d.x0, d.v0, options.rollout);
-    c.surface->set_params(tm);
-    const double jm = objective_of_rollout(model, *c.surface, d.x0, d.v0, options.rollout);
-    c.surface->set_params(theta);
-    const double fd = (jp - jm) / (2 * c.fd_step);
+    const auto fd_at = [&](double h) {
+      Eigen::VectorXd tp = theta, tm = theta;
+      tp[which[j]] += h;
+      tm[which[j]] -= h;
+      c.surface->set_params(tp);
+      const double jp = objective_of_rollout(model, *c.surface, d.x0, d.v0, options.rollout);
+      c.surface->set_params(tm);
+      const double jm = objective_of_rollout(model, *c.surface, d.x0, d.v0, options.rollout);
+      c.surface->set_params(theta);
+      return (jp - jm) / (2 * h);
+    };
+    // An exact SDF's grad F is continuous but not differentiable where a particle's nearest
+    // feature changes (a face to a rim), so J is C1 with kinks in its slope. Where the difference
+    // misses, and disagrees with the one at a tenth of the step, its stencil straddles such a kink
+    // and the smaller step is the reference (the funnel's R: 1.0e-4 at 1e-8, 6.5e-6 at 1e-9).
     const double adj = r.dJ_dtheta[static_cast<Eigen::Index>(j)];
-    const double rel = std::abs(adj - fd) / std::max(std::abs(fd), 1e-300);
+    const double fd_h = fd_at(c.fd_step);
+    const auto rel_to = [&](double f) { return std::abs(adj - f) / std::max(std::abs(f), 1e-300); };
+    bool straddles = false;
+    double fd = fd_h;
+    if (rel_to(fd_h) >= tolerance) {
+      const double fd_tenth = fd_at(c.fd_step / 10);
+      straddles = std::abs(fd_h - fd_tenth) > tolerance * std::abs(fd_tenth);
+      if (straddles) fd = fd_tenth;
+    }
+    const double rel = rel_to(fd);
     ::testing::Test::RecordProperty(c.name + "." + c.params[j], fmt::format("{:.3e}", rel));
-    fmt::print("  {}.{}: adjoint {:.10e}  fd {:.10e}  rel {:.2e}\n", c.name, c.params[j], adj, fd, rel);
+    fmt::print("  {}.{}: adjoint {:.10e}  fd {:.10e}  rel {:.2e}{}\n", c.name, c.params[j], adj, fd, rel,
+               straddles ? "  (at a tenth of the step: the step straddles a kink)" : "");
     EXPECT_LT(rel, tolerance) << c.params[j] << ": adjoint " << adj << ", finite differences " << fd;
     EXPECT_GT(std::abs(fd), 1e-4) << c.params[j] << ": the objective hardly depends on it";
   }

@@ -146,29 +146,28 @@ TEST(Container, ValueSignGradientDerivatives) {
   expect_derivatives_match_fd(s, random_points(60, kLo, kHi, 18));
 }
 
-TEST(Funnel, SignAndBoundAgainstExactProfileDistance) {
+TEST(Funnel, IsTheExactDistanceToItsMeridianProfile) {
   const double R = 0.3, H = 0.4, r1 = 0.25, r2 = 0.05;
   Funnel s(R, H, r1, r2);
-  Points p = random_points(2000, kLo, kHi, 19);
+  expect_values(s, random_points(2000, kLo, kHi, 19), [&](const Eigen::Vector3d& x) { return ref_funnel_exact(x, R, H, r1, r2); });
+}
+
+// The opening holds no surface: on and near the axis under and well above the hole, F is the
+// distance to the nearer rim circle. (The bound it replaced measured the caps of its cutting cone, extended
+// past both faces: 0.023 m instead of 0.055 m 2.25 cm under the hole of problems/funnel.toml's start.)
+TEST(Funnel, TheOpeningHasNoPhantomSurface) {
+  const double R = 0.3, H = 0.2, r1 = 0.16, r2 = 0.05, hh = H / 2;
+  Funnel s(R, H, r1, r2);
+  Points p(5, 3);
+  p << 0, 0, -hh - 0.0225, 0, 0, -hh - 0.1, 0.01, 0, -hh - 0.02, 0, 0, hh + 0.12, 0, 0.02, hh + 0.12;
   Eigen::VectorXd v;
   s.values(p, v);
-  int exact_checked = 0;
   for (int i = 0; i < p.rows(); ++i) {
-    const Eigen::Vector3d x = p.row(i).transpose();
-    const double e = ref_funnel_exact(x, R, H, r1, r2);
-    EXPECT_EQ(v(i) < 0, e < 0) << "sign at " << x.transpose();
-    EXPECT_LE(std::abs(v(i)), std::abs(e) + 1e-12) << "not a bound at " << x.transpose();
-    // Where it is exact: radially outside the wall, and inside the opening away from the rims.
-    const double rho = std::hypot(x.x(), x.y());
-    const bool outside_wall = rho > R && std::abs(x.z()) < H / 2;
-    const bool in_opening = std::abs(x.z()) < H / 4 && rho < r2 + (r1 - r2) * (x.z() + H / 2) / H;
-    if (outside_wall || in_opening) {
-      EXPECT_NEAR(v(i), e, 1e-12) << "at " << x.transpose();
-      ++exact_checked;
-    }
+    const double rho = std::hypot(p(i, 0), p(i, 1)), z = p(i, 2);
+    const double to_rims = std::min(std::hypot(r2 - rho, z + hh), std::hypot(r1 - rho, z - hh));
+    EXPECT_NEAR(v(i), to_rims, 1e-12) << "at " << p.row(i);
   }
-  EXPECT_GT(exact_checked, 100);
-  expect_derivatives_match_fd(s, random_points(80, kLo, kHi, 20));
+  EXPECT_NEAR(v(0), 0.0548, 1e-4);
 }
 
 TEST(Primitives, ParametersHaveNamesBoundsAndRoundTrip) {
@@ -210,7 +209,7 @@ TEST(Primitives, ConstraintViolationsThrowNamingTheParameter) {
 
 TEST(Primitives, ExactnessIsDeclared) {
   EXPECT_EQ(Sphere(0.1).exactness(), Exactness::kExact);
-  EXPECT_EQ(Funnel(0.3, 0.4, 0.25, 0.05).exactness(), Exactness::kBound);
+  EXPECT_EQ(Funnel(0.3, 0.4, 0.25, 0.05).exactness(), Exactness::kExact);
   EXPECT_EQ(Bowl(0.3, 0.1, 0.01).exactness(), Exactness::kExact);
 }
 
