@@ -68,7 +68,9 @@ void add_design_command(CLI::App& app) {
       const design::RunSummary s = design::run_design(p, m, o);
       fmt::print("{}: {} ({}) after {} evaluations; J {:.6g} -> {:.6g} (model)", p.name, to_string(s.status), s.message,
                  s.evaluations, s.J_initial, s.J_final);
-      if (s.sph.done) fmt::print(", {:.6g} -> {:.6g} (SPH)", s.sph.J_initial, s.sph.J_final);
+      if (s.sph.done)
+        fmt::print(", {} -> {} (SPH)", design::with_stderr(s.sph.J_initial, s.sph.J_initial_stderr),
+                   design::with_stderr(s.sph.J_final, s.sph.J_final_stderr));
       fmt::print("; results in {}\n", s.dir.string());
     }
     if (sigint.interrupted() && cluster::is_root()) fmt::print("interrupted: every result so far is written; continue with --resume\n");

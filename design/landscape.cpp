@@ -252,7 +252,7 @@ json nums(const std::vector<double>& v) {
 // feasibility are the same on every rank). Doubles round-trip exactly; NaN travels as null.
 json point_to_json(std::size_t p, const LandscapePoint& q) {
   return {{"p", p}, {"model_done", q.model_done}, {"sph_done", q.sph_done}, {"model_status", q.model_status},
-          {"sph_status", q.sph_status}, {"model_J", num(q.model_J)}, {"sph_J", num(q.sph_J)},
+          {"sph_status", q.sph_status}, {"model_J", num(q.model_J)}, {"sph_J", num(q.sph_J)}, {"sph_J_stderr", num(q.sph_J_stderr)},
           {"model_grad", nums(q.model_grad)}, {"model_fd", nums(q.model_fd)}, {"model_metrics", nums(q.model_metrics)},
           {"sph_metrics", nums(q.sph_metrics)}, {"model_seconds", q.model_seconds}, {"sph_seconds", q.sph_seconds}};
 }
@@ -264,6 +264,7 @@ void point_from_json(const json& j, LandscapePoint& q) {
   q.sph_status = j.at("sph_status").get<std::string>();
   q.model_J = from_num(j.at("model_J"));
   q.sph_J = from_num(j.at("sph_J"));
+  q.sph_J_stderr = from_num(j.at("sph_J_stderr"));
   const auto vec = [](const json& a, Eigen::VectorXd& v) {
     v.resize(static_cast<Eigen::Index>(a.size()));
     for (std::size_t i = 0; i < a.size(); ++i) v[static_cast<Eigen::Index>(i)] = from_num(a[i]);
@@ -287,7 +288,7 @@ void write_record(const fs::path& h5, const Problem& problem, const std::vector<
   const auto M = static_cast<Eigen::Index>(metric_names.size());
   const Eigen::Index D = pts.empty() ? 0 : pts[0].theta.size();
   Eigen::MatrixXd theta(P, D), grad(P, A), fd(P, A), mm(P, std::max<Eigen::Index>(M, 1)), sm(P, std::max<Eigen::Index>(M, 1));
-  Eigen::VectorXd mJ(P), sJ(P), mt(P), st(P);
+  Eigen::VectorXd mJ(P), sJ(P), sE(P), mt(P), st(P);
   Eigen::VectorXi feasible(P), mdone(P), sdone(P);
   std::vector<std::string> mstat, sstat;
   mm.setConstant(kNaN);
@@ -303,6 +304,7 @@ void write_record(const fs::path& h5, const Problem& problem, const std::vector<
     }
     mJ[p] = q.model_J;
     sJ[p] = q.sph_J;
+    sE[p] = q.sph_J_stderr;
     mt[p] = q.model_seconds;
     st[p] = q.sph_seconds;
     feasible[p] = q.feasible;
@@ -327,6 +329,7 @@ void write_record(const fs::path& h5, const Problem& problem, const std::vector<
   f.write("model_fd", fd);
   f.write("model_metrics", mm);
   f.write("sph_J", sJ);
+  f.write("sph_J_stderr", sE);
   f.write("sph_metrics", sm);
   f.write("model_seconds", mt);
   f.write("sph_seconds", st);
@@ -352,6 +355,8 @@ int read_record(const fs::path& h5, const Problem& problem, const std::vector<Gr
   const auto grad = f.read<Eigen::MatrixXd>("model_grad"), fd = f.read<Eigen::MatrixXd>("model_fd");
   const auto mm = f.read<Eigen::MatrixXd>("model_metrics"), sm = f.read<Eigen::MatrixXd>("sph_metrics");
   const auto mt = f.read<Eigen::VectorXd>("model_seconds"), st = f.read<Eigen::VectorXd>("sph_seconds");
+  // Records written before the thirty-first session have no standard errors.
+  const Eigen::VectorXd sE = f.has("sph_J_stderr") ? f.read<Eigen::VectorXd>("sph_J_stderr") : Eigen::VectorXd::Constant(sJ.size(), kNaN);
   const std::vector<std::string> mstat = split(f.read_string("model_status"), '\n'), sstat = split(f.read_string("sph_status"), '\n');
   if (theta.rows() != static_cast<Eigen::Index>(pts.size()) || mstat.size() != pts.size() || sstat.size() != pts.size())
     fail("--resume: {} holds {} points, the grid has {}", h5.string(), theta.rows(), pts.size());
@@ -375,6 +380,7 @@ int read_record(const fs::path& h5, const Problem& problem, const std::vector<Gr
       q.sph_done = true;
       q.sph_status = sstat[p];
       q.sph_J = sJ[i];
+      q.sph_J_stderr = sE[i];
       for (std::size_t k = 0; k < q.sph_metrics.size(); ++k) q.sph_metrics[k] = sm(i, static_cast<Eigen::Index>(k));
       q.sph_seconds = st[i];
       any = true;
@@ -589,6 +595,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
           const SphEvaluation e = sph_objective(problem, q.theta);
           q.sph_status = e.status;
           q.sph_J = e.J;
+          q.sph_J_stderr = e.J_stderr;
           q.sph_metrics = e.metrics;
           q.sph_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
           q.sph_done = true;
@@ -667,8 +674,23 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
       if (std::isfinite(q.sph_J) && better(q.sph_J, v, sense)) ++rank;
     return rank;
   };
+  // The rank of point p counting only the points better than it by more than twice the standard
+  // error of the difference; 0 where p or a point that might count has no standard error.
+  const auto resolved_rank = [&](int p) {
+    if (p < 0) return 0;
+    const LandscapePoint& a = s.points[static_cast<std::size_t>(p)];
+    if (!std::isfinite(a.sph_J) || !std::isfinite(a.sph_J_stderr)) return 0;
+    int rank = 1;
+    for (const LandscapePoint& q : s.points) {
+      if (!std::isfinite(q.sph_J) || !better(q.sph_J, a.sph_J, sense)) continue;
+      if (!std::isfinite(q.sph_J_stderr)) return 0;
+      rank += std::abs(q.sph_J - a.sph_J) > 2.0 * std::hypot(q.sph_J_stderr, a.sph_J_stderr);
+    }
+    return rank;
+  };
   s.sph_at_model_best = s.model_best >= 0 ? s.points[static_cast<std::size_t>(s.model_best)].sph_J : kNaN;
   s.sph_rank_of_model_best = sph_rank(s.sph_at_model_best);
+  s.sph_resolved_rank_of_model_best = resolved_rank(s.model_best);
   const bool section = axes[0].section();
   if (section)
     for (std::size_t p = 0; p < s.points.size(); ++p) {
@@ -678,6 +700,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
       if (at) s.through_point = static_cast<int>(p);
     }
   if (s.through_point >= 0) s.sph_rank_of_through = sph_rank(s.points[static_cast<std::size_t>(s.through_point)].sph_J);
+  s.sph_resolved_rank_of_through = resolved_rank(s.through_point);
   int agree = 0;
   for (const LandscapePoint& q : s.points)
     for (Eigen::Index a = 0; a < A; ++a)
@@ -694,7 +717,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   for (const GridAxis& g : axes) csv += ",model_dJ_d" + g.name;
   for (const GridAxis& g : axes) csv += ",model_fd_d" + g.name;
   for (const auto& n : s.metric_names) csv += ",model_" + n;
-  csv += ",sph_status,sph_J";
+  csv += ",sph_status,sph_J,sph_J_stderr";
   for (const auto& n : s.metric_names) csv += ",sph_" + n;
   csv += ",model_seconds,sph_seconds\n";
   const auto quoted = [](std::string t) {
@@ -710,7 +733,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
     for (Eigen::Index a = 0; a < A; ++a) csv += fmt::format(",{:.17g}", q.model_grad[a]);
     for (Eigen::Index a = 0; a < A; ++a) csv += fmt::format(",{:.17g}", q.model_fd[a]);
     for (double v : q.model_metrics) csv += fmt::format(",{:.17g}", v);
-    csv += fmt::format(",{},{:.17g}", quoted(q.sph_status), q.sph_J);
+    csv += fmt::format(",{},{:.17g},{:.17g}", quoted(q.sph_status), q.sph_J, q.sph_J_stderr);
     for (double v : q.sph_metrics) csv += fmt::format(",{:.17g}", v);
     csv += fmt::format(",{:.3f},{:.3f}\n", q.model_seconds, q.sph_seconds);
   }
@@ -775,14 +798,24 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   if (s.model_best >= 0)
     md += fmt::format("The model's best point: {} (model J {}).\n", theta_text(s.model_best),
                       g6(s.points[static_cast<std::size_t>(s.model_best)].model_J));
+  // ", k counting only the points better by more than twice the standard error of the difference"
+  const auto resolved = [](int rank) {
+    return rank > 0 ? fmt::format(" ({} counting only the points better by more than twice the standard error of the "
+                                  "difference, from the ensemble's copies)", rank)
+                    : std::string();
+  };
+  const auto sph_text = [&](int p) {
+    const LandscapePoint& q = s.points[static_cast<std::size_t>(p)];
+    return std::isfinite(q.sph_J) ? with_stderr(q.sph_J, q.sph_J_stderr) : g6(q.sph_J);
+  };
   if (s.sph_best >= 0)
-    md += fmt::format("SPH's best point: {} (SPH J {}). SPH at the model's best point: {}, rank {} of {} SPH values.\n",
-                      theta_text(s.sph_best), g6(s.points[static_cast<std::size_t>(s.sph_best)].sph_J), g6(s.sph_at_model_best),
-                      s.sph_rank_of_model_best, s.sph_ranked);
+    md += fmt::format("SPH's best point: {} (SPH J {}). SPH at the model's best point: {}, rank {} of {} SPH values{}.\n",
+                      theta_text(s.sph_best), sph_text(s.sph_best), s.model_best >= 0 ? sph_text(s.model_best) : g6(kNaN),
+                      s.sph_rank_of_model_best, s.sph_ranked, resolved(s.sph_resolved_rank_of_model_best));
   if (s.through_point >= 0)
-    md += fmt::format("The through design ({}): model J {}, SPH J {}, rank {} of {} SPH values.\n", theta_text(s.through_point),
-                      g6(s.points[static_cast<std::size_t>(s.through_point)].model_J),
-                      g6(s.points[static_cast<std::size_t>(s.through_point)].sph_J), s.sph_rank_of_through, s.sph_ranked);
+    md += fmt::format("The through design ({}): model J {}, SPH J {}, rank {} of {} SPH values{}.\n", theta_text(s.through_point),
+                      g6(s.points[static_cast<std::size_t>(s.through_point)].model_J), sph_text(s.through_point),
+                      s.sph_rank_of_through, s.sph_ranked, resolved(s.sph_resolved_rank_of_through));
   if (s.gradient_sign_pairs > 0)
     md += fmt::format("\nGradient signs: the adjoint's dJ/d{} has the sign of the central difference at +-{:g} of {} "
                       "in {} of {} (point, {}) pairs ({:.1f} %).\n",
@@ -812,7 +845,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
     for (Eigen::Index a = 0; a < A; ++a) md += fmt::format(" {} |", g6(q.model_grad[a]));
     if (options.fd_step > 0)
       for (Eigen::Index a = 0; a < A; ++a) md += fmt::format(" {} |", g6(q.model_fd[a]));
-    md += fmt::format(" {} |", g6(q.sph_J));
+    md += fmt::format(" {} |", std::isfinite(q.sph_J) ? with_stderr(q.sph_J, q.sph_J_stderr) : g6(q.sph_J));
     for (std::size_t k = 0; k < s.metric_names.size(); ++k) md += fmt::format(" {} | {} |", g6(q.model_metrics[k]), g6(q.sph_metrics[k]));
     std::string status = q.model_status;
     if (q.sph_done && q.sph_status != "ok") status += "; SPH: " + q.sph_status;
@@ -836,7 +869,8 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   for (std::size_t k = 0; k < s.metric_names.size(); ++k) j["metric_rank_correlations"][s.metric_names[k]] = num(s.metric_rank_correlations[k]);
   j["model_best"] = s.model_best >= 0 ? json({{"point", s.model_best}, {"theta", to_std(s.points[static_cast<std::size_t>(s.model_best)].theta)},
                                                {"model_J", num(s.points[static_cast<std::size_t>(s.model_best)].model_J)},
-                                               {"sph_J", num(s.sph_at_model_best)}, {"sph_rank", s.sph_rank_of_model_best}})
+                                               {"sph_J", num(s.sph_at_model_best)}, {"sph_rank", s.sph_rank_of_model_best},
+                                               {"sph_rank_resolved", s.sph_resolved_rank_of_model_best}})
                                        : json(nullptr);
   j["sph_best"] = s.sph_best >= 0 ? json({{"point", s.sph_best}, {"theta", to_std(s.points[static_cast<std::size_t>(s.sph_best)].theta)},
                                            {"sph_J", num(s.points[static_cast<std::size_t>(s.sph_best)].sph_J)}})
@@ -846,7 +880,8 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
     j["through"] = s.through_point >= 0 ? json({{"point", s.through_point},
                                                  {"model_J", num(s.points[static_cast<std::size_t>(s.through_point)].model_J)},
                                                  {"sph_J", num(s.points[static_cast<std::size_t>(s.through_point)].sph_J)},
-                                                 {"sph_rank", s.sph_rank_of_through}})
+                                                 {"sph_rank", s.sph_rank_of_through},
+                                                 {"sph_rank_resolved", s.sph_resolved_rank_of_through}})
                                          : json(nullptr);
   if (s.gradient_sign_pairs > 0) {
     j["gradient_sign_agreement"] = num(s.gradient_sign_agreement);

@@ -48,6 +48,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -88,6 +89,7 @@ struct LandscapePoint {
   bool model_done = false, sph_done = false;
   std::string model_status, sph_status;  // EvalStatus names / SphEvaluation::status
   double model_J = 0, sph_J = 0;         // NaN where not computed or failed
+  double sph_J_stderr = std::numeric_limits<double>::quiet_NaN();  // SphEvaluation::J_stderr (NaN: one copy)
   Eigen::VectorXd model_grad, model_fd;  // per axis (NaN where not computed)
   std::vector<double> model_metrics, sph_metrics;
   double model_seconds = 0, sph_seconds = 0;
@@ -119,11 +121,15 @@ struct LandscapeSummary {
   int model_best = -1, sph_best = -1;  // point indices (the problem's sense), -1 if none
   double sph_at_model_best = 0;        // NaN if unknown
   int sph_rank_of_model_best = 0;      // 1 = SPH's best; 0 if unknown
+  // The same rank counting only the points better by more than twice the standard error of the
+  // difference, sqrt(se_a^2 + se_b^2) (sph_J_stderr; an ensemble's SPH values): 0 if unknown.
+  int sph_resolved_rank_of_model_best = 0;
   int sph_ranked = 0;                  // points with an SPH value
   // Section grids: the point at t = 1, s = 0 (the through design) if the grid holds it, else -1,
   // and its rank among the SPH values (1 = best; 0 if unknown).
   int through_point = -1;
   int sph_rank_of_through = 0;
+  int sph_resolved_rank_of_through = 0;
   // With fd_step: the share of (point, axis) pairs with |fd| > 0 where sign(adjoint) = sign(fd).
   double gradient_sign_agreement = 0;
   int gradient_sign_pairs = 0;

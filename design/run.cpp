@@ -244,6 +244,7 @@ SphEvaluation sph_objective(const Problem& problem, const Eigen::VectorXd& theta
     out.metrics.assign(metrics.size(), kNaN);
     return out;
   };
+  std::vector<double> per_copy;
   for (int k = 0; k < copies; ++k) {
     const std::string tag = copies > 1 ? fmt::format("ensemble copy {}: ", k) : std::string();
     Positions x0, v0;
@@ -263,11 +264,18 @@ SphEvaluation sph_objective(const Problem& problem, const Eigen::VectorXd& theta
       if (d.status != sph::RunStatus::kOk) return failed(fmt::format("{}{} at frame {}", tag, sph::to_string(d.status), t));
       frames.push_back(solver.positions());
     }
-    out.J += J.eval(frames, nullptr);
+    per_copy.push_back(J.eval(frames, nullptr));
+    out.J += per_copy.back();
     for (std::size_t j = 0; j < metrics.size(); ++j) out.metrics[j] += metrics[j].eval(frames, nullptr);
     if (k == 0) out.frames = std::move(frames);
   }
-  out.J = out.J / copies + problem.objective.prior_term(theta, nullptr);
+  const double mean = out.J / copies;
+  if (copies > 1) {
+    double ss = 0.0;
+    for (const double v : per_copy) ss += (v - mean) * (v - mean);
+    out.J_stderr = std::sqrt(ss / (copies - 1) / copies);
+  }
+  out.J = mean + problem.objective.prior_term(theta, nullptr);
   for (double& v : out.metrics) v /= copies;
   return out;
 }
@@ -416,6 +424,21 @@ bool write_design_sequence(const fs::path& path, const Problem& p, RolloutEvalua
   io::write_png(path, out);
   return true;
 }
+
+std::string with_stderr(double value, double se) {
+  return std::isfinite(se) ? fmt::format("{:.6g} +- {:.2g}", value, se) : fmt::format("{:.6g}", value);
+}
+
+namespace {
+// " The difference is N times its standard error ..." where both SPH values have one, else "".
+std::string difference_in_stderrs(const SphCheck& c) {
+  const double se = std::hypot(c.J_initial_stderr, c.J_final_stderr);
+  if (!std::isfinite(se) || !std::isfinite(c.J_final - c.J_initial)) return {};
+  if (se == 0.0) return " The copies agree exactly: the difference has no spread.";
+  return fmt::format(" The difference is {:.3g} times its standard error (+- {:.2g}, from the ensemble's copies).",
+                     (c.J_final - c.J_initial) / se, se);
+}
+}  // namespace
 
 std::string metric_verdict(const std::optional<Sense>& sense, double initial, double final) {
   if (!sense || !std::isfinite(initial) || !std::isfinite(final)) return "-";
@@ -645,13 +668,13 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
       if (options.verbose) fmt::print(stderr, "{}: verifying the initial and final designs with SPH ...\n", options.log_prefix);
       const SphEvaluation a = sph_objective(problem, s.theta_initial);
       const SphEvaluation b = sph_objective(problem, s.theta_final);
-      s.sph = {true, a.J, b.J, {}, a.status, b.status,
+      s.sph = {true, a.J, b.J, a.J_stderr, b.J_stderr, {}, a.status, b.status,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count()};
       for (std::size_t k = 0; k < problem.output.metrics.size(); ++k)
         s.sph.metrics.push_back({problem.output.metrics[k].first, {a.metrics[k], b.metrics[k]}});
       if (options.verbose)
-        fmt::print(stderr, "{}: SPH objective: initial {:.6g} ({}), final {:.6g} ({})  [{:.1f} s]\n", options.log_prefix,
-                   a.J, a.status, b.J, b.status, s.sph.seconds);
+        fmt::print(stderr, "{}: SPH objective: initial {} ({}), final {} ({})  [{:.1f} s]\n", options.log_prefix,
+                   with_stderr(a.J, a.J_stderr), a.status, with_stderr(b.J, b.J_stderr), b.status, s.sph.seconds);
     }
   }
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -707,6 +730,7 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
   j["final"] = {{"theta", to_std(s.theta_final)}, {"J_model", num(s.J_final)}, {"evaluation", s.best_index}};
   if (s.sph.done)
     j["sph_verification"] = {{"J_initial", num(s.sph.J_initial)}, {"J_final", num(s.sph.J_final)},
+                             {"J_initial_stderr", num(s.sph.J_initial_stderr)}, {"J_final_stderr", num(s.sph.J_final_stderr)},
                              {"status_initial", s.sph.status_initial}, {"status_final", s.sph.status_final},
                              {"final_beats_initial", (s.sph.J_final > s.sph.J_initial) ==
                                                          (problem.objective.sense == Sense::kMaximize)},
@@ -738,19 +762,19 @@ RunSummary run_design(const Problem& problem, const model::Model<float>& model, 
     md += "J (learned model) | J (SPH ground truth) |\n|---|";
     for (std::size_t i = 0; i < names.size(); ++i) md += "---|";
     md += "---|---|\n";
-    const auto row = [&](const char* label, const Eigen::VectorXd& t, double jm, double js) {
+    const auto row = [&](const char* label, const Eigen::VectorXd& t, double jm, double js, double se) {
       md += fmt::format("| {} | ", label);
       for (Eigen::Index i = 0; i < t.size(); ++i) md += fmt::format("{:.5g} | ", t[i]);
-      md += fmt::format("{:.6g} | {} |\n", jm, s.sph.done ? fmt::format("{:.6g}", js) : std::string("not run"));
+      md += fmt::format("{:.6g} | {} |\n", jm, s.sph.done ? with_stderr(js, se) : std::string("not run"));
     };
-    row("initial", s.theta_initial, s.J_initial, s.sph.J_initial);
-    row("final", s.theta_final, s.J_final, s.sph.J_final);
+    row("initial", s.theta_initial, s.J_initial, s.sph.J_initial, s.sph.J_initial_stderr);
+    row("final", s.theta_final, s.J_final, s.sph.J_final, s.sph.J_final_stderr);
     if (s.sph.done) {
       const bool better = (s.sph.J_final > s.sph.J_initial) == (problem.objective.sense == Sense::kMaximize);
       md += fmt::format("\nUnder the SPH ground truth the final design is **{}** than the initial one "
-                        "({:.6g} vs {:.6g}; SPH runs: {} / {}).\n",
+                        "({:.6g} vs {:.6g}; SPH runs: {} / {}).{}\n",
                         better ? "better" : "not better", s.sph.J_final, s.sph.J_initial, s.sph.status_initial,
-                        s.sph.status_final);
+                        s.sph.status_final, difference_in_stderrs(s.sph));
     }
     if (!s.model_metrics.empty() || !s.sph.metrics.empty()) {
       md += "\n| metric | better | initial (model) | final (model) | initial (SPH) | final (SPH) | final better under SPH |\n"

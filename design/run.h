@@ -35,6 +35,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -65,6 +66,8 @@ struct RunOptions {
 struct SphCheck {
   bool done = false;
   double J_initial = 0.0, J_final = 0.0;
+  // SphEvaluation::J_stderr of each (NaN with one copy).
+  double J_initial_stderr = std::numeric_limits<double>::quiet_NaN(), J_final_stderr = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<std::string, std::pair<double, double>>> metrics;  // name, (initial, final)
   std::string status_initial, status_final;
   double seconds = 0.0;
@@ -114,9 +117,12 @@ History read_history(const std::filesystem::path& h5);
 // SPH verification of one design: the objective and the [[output.metrics]] on the ground-truth
 // trajectories, each the mean over the scene's ensemble copies (design/problem.h); `frames` are
 // copy 0's. A copy that fails (a solver status, or a start the solver refuses) makes J and every
-// metric NaN, with the reason in `status` ("ok" otherwise).
+// metric NaN, with the reason in `status` ("ok" otherwise). J_stderr is the standard error of that
+// mean, s / sqrt(K) with s the sample standard deviation of the K copies' J: how far another draw
+// of K jitters could move J (NaN with K = 1 or a failed copy). The prior term is a constant in it.
 struct SphEvaluation {
   double J = 0.0;
+  double J_stderr = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> metrics;
   std::string status;
   std::vector<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> frames;
@@ -127,6 +133,9 @@ SphEvaluation sph_objective(const Problem& problem, const Eigen::VectorXd& theta
 // The report's verdict on a metric under SPH: "**yes**" if the final value is better than the
 // initial one in the metric's sense, "no" if not, "-" without a sense or with a non-finite value.
 std::string metric_verdict(const std::optional<Sense>& sense, double initial, double final);
+// A value for the reports: "{:.6g}", followed by " +- {:.2g}" where `se` (a standard error, e.g.
+// SphEvaluation::J_stderr) is finite.
+std::string with_stderr(double value, double se);
 // The report's "better" column for a metric: "higher", "lower" or "-" (no sense given).
 const char* better_direction(const std::optional<Sense>& sense);
 

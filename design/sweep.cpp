@@ -292,10 +292,12 @@ SweepSummary run_sweep(const Problem& problem, const model::Model<float>& model,
     io::write_mesh(s.dir / "final_design.stl", design_mesh(*fin_surface, problem, problem.output.mesh_resolution));
     if (problem.output.verify_sph) {
       const SphEvaluation a = sph_objective(problem, b.theta0), c = sph_objective(problem, b.run.theta_final);
-      s.sph = {true, a.J, c.J, {}, a.status, c.status, 0.0};
-      j["sph_verification_best_start"] = {{"J_initial", num(a.J)}, {"J_final", num(c.J)}, {"status_initial", a.status},
-                                          {"status_final", c.status}};
-      md += fmt::format("\nBest start {} under the SPH ground truth: J initial {:.6g}, final {:.6g}.\n", s.best_start, a.J, c.J);
+      s.sph = {true, a.J, c.J, a.J_stderr, c.J_stderr, {}, a.status, c.status, 0.0};
+      j["sph_verification_best_start"] = {{"J_initial", num(a.J)}, {"J_final", num(c.J)},
+                                          {"J_initial_stderr", num(a.J_stderr)}, {"J_final_stderr", num(c.J_stderr)},
+                                          {"status_initial", a.status}, {"status_final", c.status}};
+      md += fmt::format("\nBest start {} under the SPH ground truth: J initial {}, final {}.\n", s.best_start,
+                        with_stderr(a.J, a.J_stderr), with_stderr(c.J, c.J_stderr));
       // The [[output.metrics]] of the same SPH runs, judged where the metric states its sense.
       if (!problem.output.metrics.empty())
         md += "\n| metric | better | initial (SPH) | final (SPH) | final better under SPH |\n|---|---|---|---|---|\n";

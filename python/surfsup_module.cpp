@@ -157,6 +157,8 @@ py::dict summary_dict(const design::RunSummary& s) {
     py::dict sph;
     sph["J_initial"] = s.sph.J_initial;
     sph["J_final"] = s.sph.J_final;
+    sph["J_initial_stderr"] = s.sph.J_initial_stderr;  // NaN with one copy
+    sph["J_final_stderr"] = s.sph.J_final_stderr;
     sph["status_initial"] = s.sph.status_initial;
     sph["status_final"] = s.sph.status_final;
     d["sph"] = sph;

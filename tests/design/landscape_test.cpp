@@ -181,6 +181,46 @@ TEST(Landscape, SphColumnsAndInfeasiblePoints) {
   fs::remove_all(d);
 }
 
+// With an ensemble every SPH value has its standard error (CSV column, record, resume), and the
+// model's best point has a resolved rank: 1 + the points better by more than twice the standard
+// error of the difference, never above the plain rank.
+TEST(Landscape, AnEnsemblesSphValuesHaveStandardErrorsAndAResolvedRank) {
+  std::string t = test::run_problem("unused");
+  t = test::edit(t, "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]", "min = [0.42, 0.42, 0.5]\nmax = [0.58, 0.58, 0.6]");
+  t = test::edit(t, "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = 2\n");
+  const Problem p = load_problem_text(t, "ls.toml");
+  const fs::path d = test::temp_dir("ls_se");
+  static const model::Model<float> m = test::tiny_model<float>();
+  LandscapeOptions o;
+  o.dir = d;
+  o.sph = true;
+  o.verbose = std::getenv("VERBOSE") != nullptr;
+  const std::vector<GridAxis> grid = parse_grid_spec("r1=0.12:0.2:3,r2=0.04:0.08:2", p);
+  const LandscapeSummary s = run_landscape(p, m, grid, o);
+  ASSERT_EQ(s.points.size(), 6u);
+  for (const LandscapePoint& q : s.points) {
+    EXPECT_TRUE(std::isfinite(q.sph_J_stderr)) << q.theta.transpose();
+    EXPECT_GE(q.sph_J_stderr, 0.0);
+  }
+  ASSERT_GE(s.model_best, 0);
+  const LandscapePoint& b = s.points[static_cast<std::size_t>(s.model_best)];
+  int resolved = 1;
+  for (const LandscapePoint& q : s.points)
+    resolved += q.sph_J > b.sph_J && q.sph_J - b.sph_J > 2 * std::hypot(q.sph_J_stderr, b.sph_J_stderr);
+  EXPECT_EQ(s.sph_resolved_rank_of_model_best, resolved);
+  EXPECT_LE(s.sph_resolved_rank_of_model_best, s.sph_rank_of_model_best);
+  std::ifstream csv(d / "landscape.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_NE(header.find(",sph_J,sph_J_stderr,"), std::string::npos) << header;
+  // Resumed from the record, the standard errors come back bit for bit.
+  o.resume = true;
+  const LandscapeSummary r = run_landscape(p, m, grid, o);
+  EXPECT_EQ(r.resumed, 6);
+  for (std::size_t i = 0; i < r.points.size(); ++i) EXPECT_EQ(r.points[i].sph_J_stderr, s.points[i].sph_J_stderr);
+  fs::remove_all(d);
+}
+
 void expect_section_error(const std::string& spec, const Problem& p, const Eigen::VectorXd& through, const std::string& part) {
   expect_spec_error(spec, part, [&](const std::string& g) { return parse_section_spec(g, p, through); });
 }

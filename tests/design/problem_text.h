@@ -72,8 +72,8 @@ inline std::string run_problem(const std::filesystem::path& dir, const std::stri
   std::string t = test::base_problem(optimizer);
   t = test::edit(t, "steps = 10", "steps = 4");
   t = test::edit(t, "min = [0.4, 0.4, 0.7]\nmax = [0.6, 0.6, 0.8]", "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]\nvelocity = [0.0, 0.0, -1.0]");
-  // The water starts inside the funnel's opening, where F depends on r1 and r2 (above the funnel
-  // the CSG bound is the flat top's distance, which does not).
+  // The water starts inside the funnel's opening, where F depends on r1 and r2 (above the flat
+  // top, away from the rim, it does not).
   t = test::edit(t, "frames = [-1]", "frames = [2, -1]\nground = 0.3\nband = 0.05\nsoftness = 0.02");
   t = test::edit(t, "particle_radius = 0.025\n", "particle_radius = 0.025\n[scene.sph]\nmap_spacing = 0.05\n");
   t += "\n[output]\ndir = \"" + dir.string() + "\"\npng_frames = 2\nmesh_resolution = 24\n"

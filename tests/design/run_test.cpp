@@ -190,6 +190,24 @@ TEST(RolloutEvaluator, ObjectiveGradientInOptimiserUnitsMatchesFiniteDifferences
   }
 }
 
+// The SPH verification of an ensemble: J is the mean of the copies and J_stderr the standard
+// error of that mean. With two copies it is |J_0 - J_1| / 2 = |J_0 - mean| (sample sd over
+// sqrt(K)), and copy 0 alone is the problem without the ensemble; one copy has none.
+TEST(DesignRun, TheSphVerificationOfAnEnsembleHasItsStandardError) {
+  const std::string one = run_problem("unused");
+  const std::string two = test::edit(one, "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = 2\n");
+  const Eigen::Vector2d theta(0.2, 0.08);
+  const SphEvaluation a = sph_objective(load_problem_text(one, "run.toml"), theta);
+  const SphEvaluation b = sph_objective(load_problem_text(two, "run.toml"), theta);
+  ASSERT_EQ(a.status, "ok");
+  ASSERT_EQ(b.status, "ok");
+  EXPECT_TRUE(std::isnan(a.J_stderr));
+  EXPECT_GT(std::abs(a.J - b.J), 1e-9);  // the jittered copy differs
+  EXPECT_NEAR(b.J_stderr, std::abs(a.J - b.J), 1e-12);
+  EXPECT_EQ(with_stderr(0.5, b.J_stderr), fmt::format("0.5 +- {:.2g}", b.J_stderr));
+  EXPECT_EQ(with_stderr(0.5, a.J_stderr), "0.5");
+}
+
 TEST(DesignRun, WritesEveryOutputFile) {
   const fs::path dir = temp_dir("run");
   const Problem p = load_problem_text(
