@@ -144,18 +144,27 @@ TEST(Landscape, FilesWorkersAndResume) {
   for (const auto& d : {d1, d2, d3}) fs::remove_all(d);
 }
 
-TEST(Landscape, SphColumnsAndInfeasiblePoints) {
-  // Water above the funnel (the SPH solver refuses water within its standoff of a solid), a grid
-  // crossing r1 - r2 >= 0.02.
-  std::string t = test::run_problem("unused");
-  t = test::edit(t, "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]", "min = [0.42, 0.42, 0.5]\nmax = [0.58, 0.58, 0.6]");
-  const Problem p = load_problem_text(t, "ls.toml");
-  const fs::path d = test::temp_dir("ls_sph");
-  static const model::Model<float> m = test::tiny_model<float>();
+// The run problem with its water above the funnel (the SPH solver refuses water within its
+// standoff of a solid).
+std::string water_above_the_funnel() {
+  return test::edit(test::run_problem("unused"), "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]",
+                    "min = [0.42, 0.42, 0.5]\nmax = [0.58, 0.58, 0.6]");
+}
+
+LandscapeOptions sph_options(const fs::path& dir) {
   LandscapeOptions o;
-  o.dir = d;
+  o.dir = dir;
   o.sph = true;
   o.verbose = std::getenv("VERBOSE") != nullptr;
+  return o;
+}
+
+TEST(Landscape, SphColumnsAndInfeasiblePoints) {
+  // A grid crossing r1 - r2 >= 0.02.
+  const Problem p = load_problem_text(water_above_the_funnel(), "ls.toml");
+  const fs::path d = test::temp_dir("ls_sph");
+  static const model::Model<float> m = test::tiny_model<float>();
+  const LandscapeOptions o = sph_options(d);
   const LandscapeSummary s = run_landscape(p, m, parse_grid_spec("r1=0.08:0.12:3,r2=0.04:0.1:3", p), o);
   ASSERT_EQ(s.points.size(), 9u);
   int infeasible = 0;
@@ -185,16 +194,11 @@ TEST(Landscape, SphColumnsAndInfeasiblePoints) {
 // model's best point has a resolved rank: 1 + the points better by more than twice the standard
 // error of the difference, never above the plain rank.
 TEST(Landscape, AnEnsemblesSphValuesHaveStandardErrorsAndAResolvedRank) {
-  std::string t = test::run_problem("unused");
-  t = test::edit(t, "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]", "min = [0.42, 0.42, 0.5]\nmax = [0.58, 0.58, 0.6]");
-  t = test::edit(t, "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = 2\n");
-  const Problem p = load_problem_text(t, "ls.toml");
+  const Problem p = load_problem_text(
+      test::edit(water_above_the_funnel(), "particle_radius = 0.025\n", "particle_radius = 0.025\nensemble = 2\n"), "ls.toml");
   const fs::path d = test::temp_dir("ls_se");
   static const model::Model<float> m = test::tiny_model<float>();
-  LandscapeOptions o;
-  o.dir = d;
-  o.sph = true;
-  o.verbose = std::getenv("VERBOSE") != nullptr;
+  LandscapeOptions o = sph_options(d);
   const std::vector<GridAxis> grid = parse_grid_spec("r1=0.12:0.2:3,r2=0.04:0.08:2", p);
   const LandscapeSummary s = run_landscape(p, m, grid, o);
   ASSERT_EQ(s.points.size(), 6u);
