@@ -798,7 +798,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
   if (s.model_best >= 0)
     md += fmt::format("The model's best point: {} (model J {}).\n", theta_text(s.model_best),
                       g6(s.points[static_cast<std::size_t>(s.model_best)].model_J));
-  // ", k counting only the points better by more than twice the standard error of the difference"
+  // The resolved rank's clause for the report; empty where it is unknown (one copy).
   const auto resolved = [](int rank) {
     return rank > 0 ? fmt::format(" ({} counting only the points better by more than twice the standard error of the "
                                   "difference, from the ensemble's copies)", rank)

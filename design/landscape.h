@@ -21,7 +21,7 @@
 // and the metrics (means over the scene's ensemble, design/problem.h); optionally central
 // differences of the model's J at +-fd_step * (upper - lower) per axis (is the adjoint's sign
 // the one a design-scale step sees?); with `sph`, J and the metrics on the SPH trajectories
-// (design::sph_objective).
+// (design::sph_objective), with J's standard error over an ensemble's copies.
 //
 // Outputs in `dir`:
 //   landscape.h5, landscape.csv  every point (theta, statuses, values, gradients), rewritten
@@ -33,7 +33,9 @@
 //   metric_<name>.png            the same for each metric (no arrows)
 //   landscape.md, summary.json   rank correlations model vs SPH (J and each metric), SPH's value
 //                                at the model's best point against the SPH grid's best (and its
-//                                rank), the gradient-sign agreement, the table of points
+//                                rank; with an ensemble also the resolved rank, counting only
+//                                the points better by more than twice the standard error of the
+//                                difference), the gradient-sign agreement, the table of points
 // Resume: the points recorded in landscape.h5 for the same problem text and grid are not
 // recomputed (a model-only record is completed with SPH when `sph` is asked later).
 // Work: `workers` threads take points from a queue, each with its own evaluator and one OpenMP
