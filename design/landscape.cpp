@@ -845,7 +845,7 @@ LandscapeSummary run_landscape(const Problem& problem, const model::Model<float>
     for (Eigen::Index a = 0; a < A; ++a) md += fmt::format(" {} |", g6(q.model_grad[a]));
     if (options.fd_step > 0)
       for (Eigen::Index a = 0; a < A; ++a) md += fmt::format(" {} |", g6(q.model_fd[a]));
-    md += fmt::format(" {} |", std::isfinite(q.sph_J) ? with_stderr(q.sph_J, q.sph_J_stderr) : g6(q.sph_J));
+    md += fmt::format(" {} |", sph_text(static_cast<int>(p)));
     for (std::size_t k = 0; k < s.metric_names.size(); ++k) md += fmt::format(" {} | {} |", g6(q.model_metrics[k]), g6(q.sph_metrics[k]));
     std::string status = q.model_status;
     if (q.sph_done && q.sph_status != "ok") status += "; SPH: " + q.sph_status;

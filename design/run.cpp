@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 #include <cstdio>
 #include <limits>
 #include <mutex>
@@ -234,7 +235,6 @@ SphEvaluation sph_objective(const Problem& problem, const Eigen::VectorXd& theta
   const TrajectoryObjective J(problem.objective.terms, problem.scene.steps);
   const std::vector<TrajectoryObjective> metrics = metric_objectives(problem);
   SphEvaluation out;
-  out.J = 0.0;
   out.metrics.assign(metrics.size(), 0.0);
   out.status = "ok";
   const int copies = problem.scene.ensemble;
@@ -244,7 +244,7 @@ SphEvaluation sph_objective(const Problem& problem, const Eigen::VectorXd& theta
     out.metrics.assign(metrics.size(), kNaN);
     return out;
   };
-  std::vector<double> per_copy;
+  std::vector<double> per_copy;  // each copy's J, without the prior term
   for (int k = 0; k < copies; ++k) {
     const std::string tag = copies > 1 ? fmt::format("ensemble copy {}: ", k) : std::string();
     Positions x0, v0;
@@ -265,14 +265,14 @@ SphEvaluation sph_objective(const Problem& problem, const Eigen::VectorXd& theta
       frames.push_back(solver.positions());
     }
     per_copy.push_back(J.eval(frames, nullptr));
-    out.J += per_copy.back();
     for (std::size_t j = 0; j < metrics.size(); ++j) out.metrics[j] += metrics[j].eval(frames, nullptr);
     if (k == 0) out.frames = std::move(frames);
   }
-  const double mean = out.J / copies;
+  // Summed in copy order (as J always was), so one copy's J and every earlier mean are unchanged.
+  const double mean = std::accumulate(per_copy.begin(), per_copy.end(), 0.0) / copies;
   if (copies > 1) {
-    double ss = 0.0;
-    for (const double v : per_copy) ss += (v - mean) * (v - mean);
+    const double ss = std::accumulate(per_copy.begin(), per_copy.end(), 0.0,
+                                      [mean](double acc, double v) { return acc + (v - mean) * (v - mean); });
     out.J_stderr = std::sqrt(ss / (copies - 1) / copies);
   }
   out.J = mean + problem.objective.prior_term(theta, nullptr);

@@ -160,7 +160,7 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
   const bool damped = options.damping != 1.0;
   std::vector<Positions> carried(damped ? static_cast<std::size_t>(K) + 1 : 0);
   std::vector<double> gap_weight(carried.size());
-  for (int i = 0; i <= K && damped; ++i) gap_weight[static_cast<std::size_t>(i)] = std::pow(options.damping, K + 1 - i);
+  for (std::size_t i = 0; i < gap_weight.size(); ++i) gap_weight[i] = std::pow(options.damping, K + 1 - static_cast<int>(i));
   const std::size_t carried_bytes = carried.size() * static_cast<std::size_t>(n) * 3 * sizeof(double);
   const int k = options.checkpoint_every;
   std::vector<Positions> segment(static_cast<std::size_t>(K + k));  // frames s - K .. e - 1
@@ -184,9 +184,8 @@ AdjointResult adjoint_rollout(const Model<T>& model, const sdf::Sdf* surface, co
         for (Positions& c : carried) c.setZero(n, 3);
         sim.step_vjp(h, lambda[static_cast<std::size_t>(K) + 1], carried, dJ_dtheta, which,
                      dJ_dweights ? &*dJ_dweights : nullptr);
-        for (int i = 0; i <= K && options.damping > 0.0; ++i) {
-          lambda[static_cast<std::size_t>(i)] += gap_weight[static_cast<std::size_t>(i)] * carried[static_cast<std::size_t>(i)];
-        }
+        if (options.damping > 0.0)  // (at 0 every gap weight is 0: nothing is carried back)
+          for (std::size_t i = 0; i < carried.size(); ++i) lambda[i] += gap_weight[i] * carried[i];
       } else {
         sim.step_vjp(h, lambda[static_cast<std::size_t>(K) + 1],
                      std::span<Positions>(lambda.data(), static_cast<std::size_t>(K) + 1), dJ_dtheta, which,

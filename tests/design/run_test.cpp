@@ -190,6 +190,13 @@ TEST(RolloutEvaluator, ObjectiveGradientInOptimiserUnitsMatchesFiniteDifferences
   }
 }
 
+// Run options for the tests: progress only with VERBOSE set.
+RunOptions quiet_run() {
+  RunOptions o;
+  o.verbose = std::getenv("VERBOSE") != nullptr;
+  return o;
+}
+
 // The SPH verification of an ensemble: J is the mean of the copies and J_stderr the standard
 // error of that mean. With two copies it is |J_0 - J_1| / 2 = |J_0 - mean| (sample sd over
 // sqrt(K)), and copy 0 alone is the problem without the ensemble; one copy has none.
@@ -216,8 +223,7 @@ TEST(DesignRun, WritesEveryOutputFile) {
       "run.toml");
   ASSERT_EQ(p.output.metrics.size(), 1u);
   const model::Model<float> m = test::tiny_model<float>();
-  RunOptions o;
-  o.verbose = std::getenv("VERBOSE") != nullptr;
+  RunOptions o = quiet_run();
   const RunSummary s = run_design(p, m, o);
   EXPECT_EQ(s.status, OptimizeStatus::kStopped) << s.message;
   EXPECT_EQ(s.evaluations, 3);
@@ -266,8 +272,7 @@ TEST(DesignRun, TheGradientCheckChecksTheExactAdjointUnderAHorizon) {
                        "adjoint_horizon = 1\n"),
       "run.toml");
   ASSERT_DOUBLE_EQ(p.optimizer.adjoint_horizon, 1.0);
-  RunOptions o;
-  o.verbose = std::getenv("VERBOSE") != nullptr;
+  RunOptions o = quiet_run();
   run_design(p, test::tiny_model<float>(), o);
   std::ifstream gin(dir / "gradient_check.json");
   const nlohmann::json g = nlohmann::json::parse(gin);
@@ -297,8 +302,7 @@ TEST(DesignRun, AFlatStartIsReportedAsSuch) {
   text = test::edit(text, "min = [0.42, 0.42, 0.3]\nmax = [0.58, 0.58, 0.45]\nvelocity = [0.0, 0.0, -1.0]",
                     "min = [0.42, 0.42, 0.85]\nmax = [0.58, 0.58, 0.95]");
   const Problem p = load_problem_text(text, "run.toml");
-  RunOptions o;
-  o.verbose = std::getenv("VERBOSE") != nullptr;
+  RunOptions o = quiet_run();
   const RunSummary s = run_design(p, test::tiny_model<float>(), o);
   std::ifstream gin(dir / "gradient_check.json");
   const nlohmann::json g = nlohmann::json::parse(gin);
@@ -324,8 +328,7 @@ TEST(DesignRun, TheDifferencesGradientIsWhatTheOptimiserSees) {
   text = test::edit(text, "name = \"held\"\n", "name = \"held\"\nsense = \"maximize\"\n");
   const Problem p = load_problem_text(text, "run.toml");
   const model::Model<float> m = test::tiny_model<float>();
-  RunOptions o;
-  o.verbose = std::getenv("VERBOSE") != nullptr;
+  RunOptions o = quiet_run();
   const RunSummary s = run_design(p, m, o);
   const History h = read_history(dir / "history.h5");
   ASSERT_GE(h.records.size(), 1u);
