@@ -52,10 +52,11 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
          a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&
          a.surface_particles == b.surface_particles;
 }
-// A resumed run must also keep its nearness onset, contact step and restitution; a fine-tune may
+// A resumed run must also keep its nearness onset, SDF gradient stencil, contact step and restitution; a fine-tune may
 // change them (the weights' shapes do not depend on them).
 bool same_run(const model::ModelConfig& a, const model::ModelConfig& b) {
   return same_structure(a, b) && a.features.nearness_onset == b.features.nearness_onset &&
+         a.features.sdf_gradient_stencil == b.features.sdf_gradient_stencil &&
          a.gnn.contact_step == b.gnn.contact_step && a.gnn.contact_restitution == b.gnn.contact_restitution;
 }
 
@@ -133,10 +134,11 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
     if (!same_structure(init.model.config(), net.config()))
       fail("{}: initial_weights {} hold a model that differs from what the recipe and dataset {} give",
            recipe_path.string(), r.initial_weights.string(), index.dir.string());
-    // Its config and weights, with the recipe's nearness onset, contact step and restitution (the
-    // settings a fine-tune may change).
+    // Its config and weights, with the recipe's nearness onset, SDF gradient stencil, contact step
+    // and restitution (the settings a fine-tune may change).
     model::ModelConfig tuned = init.model.config();
     tuned.features.nearness_onset = config.features.nearness_onset;
+    tuned.features.sdf_gradient_stencil = config.features.sdf_gradient_stencil;
     tuned.gnn.contact_step = config.gnn.contact_step;
     tuned.gnn.contact_restitution = config.gnn.contact_restitution;
     const model::ModelConfig& was = init.model.config();
@@ -144,6 +146,7 @@ void run_train(const fs::path& recipe_path, bool resume, std::int64_t steps_over
       if (now != before) fmt::print("fine-tuning with {} {} (initial_weights were trained with {})\n", key, now, before);
     };
     announce("nearness_onset", tuned.features.nearness_onset, was.features.nearness_onset);
+    announce("sdf_gradient_stencil", tuned.features.sdf_gradient_stencil, was.features.sdf_gradient_stencil);
     announce("contact_step", model::to_string(tuned.gnn.contact_step), model::to_string(was.gnn.contact_step));
     announce("contact_restitution", tuned.gnn.contact_restitution, was.gnn.contact_restitution);
     net = model::Model<float>(tuned);

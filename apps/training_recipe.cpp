@@ -24,7 +24,7 @@ Recipe parse_recipe(const fs::path& path) {
   m.allow_only({"kind", "latent", "message_passing", "mlp_hidden_layers", "radius", "num_velocities", "wall_features",
                 "sdf_gradient_taper", "smooth_clip", "history_accelerations", "relative_velocities", "edge_envelope", "pairwise_forces",
                 "nearness_onset", "contact_normals", "contact_head", "contact_step", "contact_restitution",
-                "surface_particles"});
+                "sdf_gradient_stencil", "surface_particles"});
   try {
     r.mode = model::parse_feature_mode(m.string("kind"));
   } catch (const Error& e) {
@@ -67,6 +67,13 @@ Recipe parse_recipe(const fs::path& path) {
   }
   if (r.features.sdf_gradient_taper && r.mode != model::FeatureMode::kSurfsup)
     m.fail_at("sdf_gradient_taper", "only the surfsup kind has SDF features");
+  if (m.has("sdf_gradient_stencil")) {
+    if (r.mode != model::FeatureMode::kSurfsup) m.fail_at("sdf_gradient_stencil", "only the surfsup kind has SDF features");
+    r.features.sdf_gradient_stencil = m.number("sdf_gradient_stencil");
+    if (!(r.features.sdf_gradient_stencil >= 0 && r.features.sdf_gradient_stencil < r.features.radius))
+      m.fail_at("sdf_gradient_stencil", fmt::format("{} m must lie in [0, radius = {} m)", r.features.sdf_gradient_stencil,
+                                                    r.features.radius));
+  }
   const model::FeatureBuilder probe(r.features);
   r.gnn = model::GnnConfig::small(probe.node_dim());
   r.gnn.edge_in = probe.edge_dim();

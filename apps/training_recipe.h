@@ -31,6 +31,8 @@
 //                                      #   of the approach (an experiment that sinks; model/gnn.h)
 //   contact_restitution = 1.0          # passive: the largest share of an approach a contact sends back
 //   nearness_onset = 0.0               # the nearness is 1 up to this fraction of R (model/features.h)
+//   sdf_gradient_stencil = 0.0         # surfsup: grad F as F's central difference at +- this (m;
+//                                      #   model/sdf_features.h); 0 = the exact gradient
 //   surface_particles = 2000           # gns_baseline: particles sampled on the surface mesh
 //   [training]
 //   steps = 60000                      # optimiser steps in all (a resumed run continues to it)

@@ -13,6 +13,7 @@ surfsup_add_module(model
     radius_graph.cpp
     baseline_graph.cpp
     simulator.cpp
+    sdf_features.cpp
     rollout.cpp
     adjoint_rollout.cpp
   PUBLIC_DEPS surfsup::ad surfsup::sdf surfsup::io surfsup::core)

@@ -50,6 +50,7 @@ void write_config(io::Group& g, const ModelConfig& c) {
   if (c.features.nearness_onset != 0) g.set_attr("nearness_onset", c.features.nearness_onset);  // written when set
   if (c.features.contact_normals) g.set_attr("contact_normals", 1);                            // written when on
   if (c.features.contact_head) g.set_attr("contact_head", 1);                                  // written when on
+  if (c.features.sdf_gradient_stencil != 0) g.set_attr("sdf_gradient_stencil", c.features.sdf_gradient_stencil);  // when set
   if (c.gnn.contact_step != ContactStep::kFree) g.set_attr("contact_step", std::string(to_string(c.gnn.contact_step)));  // when not free
   if (c.gnn.contact_restitution != 1.0) g.set_attr("contact_restitution", c.gnn.contact_restitution);  // when not 1
 }
@@ -95,6 +96,8 @@ ModelConfig read_config(const io::Group& g, const std::string& file) {
   if (g.has_attr("nearness_onset")) c.features.nearness_onset = g.get_attr<double>("nearness_onset");
   c.features.contact_normals = g.has_attr("contact_normals") && g.get_attr<int>("contact_normals") != 0;  // absent: before session 20
   c.features.contact_head = g.has_attr("contact_head") && g.get_attr<int>("contact_head") != 0;  // absent: before session 21
+  // absent: the exact gradient (every model before session 32)
+  if (g.has_attr("sdf_gradient_stencil")) c.features.sdf_gradient_stencil = g.get_attr<double>("sdf_gradient_stencil");
   // absent: the free head, and every file before session 22 (session 21's inelastic runs, which
   // wrote an int "inelastic_contacts", were not kept)
   if (g.has_attr("contact_step")) c.gnn.contact_step = parse_contact_step(g.get_attr<std::string>("contact_step"));

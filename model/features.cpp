@@ -147,6 +147,10 @@ void FeatureConfig::validate() const {
   if (!(radius > 0) || !std::isfinite(radius)) fail("FeatureConfig: radius {} must be positive and finite", radius);
   if (!(nearness_onset >= 0 && nearness_onset < 1))
     fail("FeatureConfig: nearness_onset {} must lie in [0, 1)", nearness_onset);
+  if (!(sdf_gradient_stencil >= 0 && sdf_gradient_stencil < radius))
+    fail("FeatureConfig: sdf_gradient_stencil {} m must lie in [0, radius = {})", sdf_gradient_stencil, radius);
+  if (sdf_gradient_stencil != 0 && mode != FeatureMode::kSurfsup)
+    fail("FeatureConfig: sdf_gradient_stencil is a SURFSUP setting (the {} mode has no SDF features)", to_string(mode));
   if (num_velocities < 1) fail("FeatureConfig: num_velocities {} must be at least 1", num_velocities);
   if (history_accelerations && num_velocities < 2)
     fail("FeatureConfig: history_accelerations needs num_velocities >= 2 (got {})", num_velocities);

@@ -96,6 +96,11 @@ struct FeatureConfig {
   // models trained before it (tenth session): their grad F reaches every particle, and a far
   // obstacle's direction changes their free flight (results/models/README.md).
   bool sdf_gradient_taper = false;
+  // SURFSUP: grad F read as the central difference of F at +- h along each axis (h in metres;
+  // model/sdf_features.h), not the exact gradient, which jumps on the medial set of the solid (the
+  // axis of every hole) and whose derivative grows like 1 / distance to it. 0 (the exact gradient)
+  // reproduces the models trained before it (thirty-second session). 0 <= h < radius.
+  double sdf_gradient_stencil = 0.0;
   // The clipped features (F / R and the six wall distances / R) reach 1 at R with zero slope
   // (x + x^2 - x^3 on [0, 1] instead of the clip's corner), so a step is C1 where a particle is R
   // from a solid or a wall. Off reproduces the models trained before it (fourteenth session).

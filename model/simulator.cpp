@@ -22,7 +22,8 @@ Simulator<T>::Simulator(const Model<T>& model, const sdf::Sdf* surface, const Po
       surface_(surface),
       surface_particles_(surface_particles),
       options_(options),
-      baseline_(model.config().features.mode == FeatureMode::kGnsBaseline) {
+      baseline_(model.config().features.mode == FeatureMode::kGnsBaseline),
+      sdf_sampler_(model.config().features.sdf_gradient_stencil) {
   if (!(options_.projection_skin >= 0) || !std::isfinite(options_.projection_skin)) {
     fail("Simulator: projection_skin = {} must be >= 0 and finite", options_.projection_skin);
   }
@@ -66,7 +67,7 @@ void Simulator<T>::evaluate(std::span<const Positions> history, ForwardMode mode
     in.types = types_;
   } else {
     if (surface_) {
-      surface_->values_and_gradients(x, sdf_values_, sdf_gradients_);
+      sdf_sampler_.sample(*surface_, x, sdf_values_, sdf_gradients_);
     } else {
       sdf_values_.setConstant(n, kNoSurfaceDistance);
       sdf_gradients_.setZero(n, 3);
@@ -244,7 +245,7 @@ void Simulator<T>::step_vjp(std::span<const Positions> history, const Positions&
     // The surface particles are constants: only the fluid rows flow back.
     for (std::size_t k = 0; k < history.size(); ++k) dL_dhistory[k] += dL_dnode_history_[k].topRows(n);
   } else if (surface_) {
-    surface_->vjp(history.back(), dL_dF_, dL_dgrad_, &dL_dhistory[last], dL_dtheta, which);
+    sdf_sampler_.vjp(*surface_, history.back(), dL_dF_, dL_dgrad_, &dL_dhistory[last], dL_dtheta, which);
   }
 }
 
@@ -259,6 +260,7 @@ std::size_t Simulator<T>::workspace_bytes() const {
   b += mat(pre_projection_) + mat(projected_) + mat(proj_points_) + mat(proj_dL_dgrad_) + mat(proj_dL_dp_) + mat(g_);
   b += mat(proj_values_) + mat(proj_dL_dF_) + mat(proj_gradients_);
   b += mat(dL_dout_) + mat(dL_dnode_) + dL_dedge_.capacity_bytes() + mat(dL_dF_) + mat(dL_dgrad_);
+  b += sdf_sampler_.workspace_bytes();
   return b;
 }
 

@@ -5,7 +5,8 @@
 // State: the last num_velocities + 1 positions of the fluid particles (history[0] the oldest,
 // history.back() the current frame x_t; N x 3, double, metres). One step:
 //   SURFSUP:  F, grad F = surface at x_t           (no surface: F = kNoSurfaceDistance, grad F = 0,
-//                                                  i.e. the clipped feature reads "far away")
+//                                                  i.e. the clipped feature reads "far away"; grad F
+//                                                  is the model's stencil gradient, model/sdf_features.h)
 //   baseline: nodes = fluid particles, then the kinematic surface particles within R of one
 //             (model/baseline_graph.h; constant history: zero velocities; never integrated; only
 //             fluid rows are returned)
@@ -46,6 +47,7 @@
 #include "model/gnn.h"
 #include "model/model.h"
 #include "model/radius_graph.h"
+#include "model/sdf_features.h"
 #include "sdf/sdf.h"
 
 namespace surfsup::model {
@@ -124,6 +126,7 @@ class Simulator {
   bool baseline_;
   StepCounts counts_;
 
+  SdfFeatureSampler sdf_sampler_;        // SURFSUP: F and grad F at x_t
   RadiusGraphBuilder graph_builder_;     // SURFSUP
   BaselineGraphBuilder baseline_graph_;  // baseline
   Graph graph_;

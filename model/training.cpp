@@ -15,6 +15,7 @@
 #include "model/free_flight.h"
 #include "model/inward_loss.h"
 #include "model/radius_graph.h"
+#include "model/sdf_features.h"
 
 namespace surfsup::model {
 namespace {
@@ -81,6 +82,7 @@ struct Trainer::Worker {
   GnnWorkspace<float> ws;
   std::vector<Positions> history;       // the fluid's
   std::vector<Positions> node_history;  // baseline: fluid, then the active surface particles
+  SdfFeatureSampler sdf;  // the model's F and grad F (model/sdf_features.h)
   Eigen::VectorXd F;
   Positions grad_F;
   std::vector<ParticleType> types;
@@ -119,7 +121,10 @@ Trainer::Trainer(Model<float>& model, std::vector<std::shared_ptr<const Training
     }
   }
   const int threads = std::max(1, omp_get_max_threads());
-  for (int i = 0; i < threads; ++i) workers_.push_back(std::make_unique<Worker>());
+  for (int i = 0; i < threads; ++i) {
+    workers_.push_back(std::make_unique<Worker>());
+    workers_.back()->sdf = SdfFeatureSampler(model_.config().features.sdf_gradient_stencil);
+  }
   if (settings_.ema_decay > 0) ema_ = model_.params().values();
   sample_grads_.assign(static_cast<std::size_t>(settings_.batch_size), model_.params().zeros_like());
   if (!valid_.empty()) {
@@ -168,7 +173,7 @@ double Trainer::sample_loss(const TrainingScene& scene, const Sample& sample, ad
 
   fill_history(scene, sample, w);
   const Positions& current = w.history.back();
-  scene.surface->values_and_gradients(current, w.F, w.grad_F);
+  w.sdf.sample(*scene.surface, current, w.F, w.grad_F);
   if (baseline) {
     // Nodes: the fluid, then the surface particles within R of it (model/baseline_graph.h).
     w.baseline_builder.build(w.history, scene.surface_particles, cfg.features.radius, w.graph, w.node_history,
@@ -278,7 +283,7 @@ double Trainer::rollout_loss(const TrainingScene& scene, const Sample& sample, i
   Worker& w = worker(worker_index);
   fill_history(scene, sample, w);
   // The weights read F (and, for free_lambda, the graph) at the current noisy frame.
-  scene.surface->values_and_gradients(w.history.back(), w.F, w.grad_F);
+  w.sdf.sample(*scene.surface, w.history.back(), w.F, w.grad_F);
   if (settings_.free_lambda != 1.0) {
     if (baseline) {
       w.baseline_builder.build(w.history, scene.surface_particles, cfg.features.radius, w.graph, w.node_history,

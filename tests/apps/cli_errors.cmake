@@ -61,3 +61,7 @@ endforeach()
 foreach(bad "relative_velocities = true\nnearness_onset = 1.0|nearness_onset: value 1 is outside" "nearness_onset = 0.5|nearness_onset: the nearness is used only with relative_velocities or pairwise_forces" "contact_normals = true|contact_normals: contact_normals needs pairwise_forces = true" "contact_head = true|contact_head: contact_head needs pairwise_forces = true" "pairwise_forces = true\ncontact_head = true\ncontact_normals = true|contact_head: contact_head and contact_normals both" "pairwise_forces = true\ncontact_step = \"passive\"|contact_step: contact_step = \"passive\" needs contact_head = true" "pairwise_forces = true\ncontact_head = true\ncontact_step = \"bouncy\"|contact_step: contact step 'bouncy' is not one of free, inelastic, passive" "pairwise_forces = true\ncontact_head = true\ncontact_restitution = 0.5|contact_restitution: contact_restitution bounds contact_step = \"passive\" only" "pairwise_forces = true\ncontact_head = true\ncontact_step = \"passive\"\ncontact_restitution = 1.5|contact_restitution: value 1.5 is outside")
   expect_bad_recipe("${bad}" model)
 endforeach()
+# The SDF gradient stencil out of [0, R).
+foreach(bad "sdf_gradient_stencil = -0.001|sdf_gradient_stencil: -0.001 m must lie in .0, radius = 0.09 m." "sdf_gradient_stencil = 0.09|sdf_gradient_stencil: 0.09 m must lie in .0, radius = 0.09 m.")
+  expect_bad_recipe("${bad}" model)
+endforeach()

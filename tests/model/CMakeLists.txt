@@ -11,6 +11,7 @@ surfsup_add_test(surfsup_model_tests
     free_fall_response_test.cpp
     particle_track_test.cpp
     inward_loss_test.cpp
+    sdf_features_test.cpp
   DEPS surfsup::model)
 
 surfsup_add_test(surfsup_model_slow_tests

@@ -182,14 +182,15 @@ TEST(Simulator, BaselineStepEqualsTheNetworkOverAllSurfaceParticles) {
 void expect_step_vjp_matches_fd(FeatureMode mode, bool project, double container_hi_x = 1.0, bool taper = false,
                                 bool envelope = false, bool relative = false, double theta_step = 1e-5,
                                 bool pairwise = false, bool contact = false, bool head = false,
-                                ContactStep step = ContactStep::kFree) {
+                                ContactStep step = ContactStep::kFree, double stencil = 0.0) {
   SCOPED_TRACE(fmt::format("{}, projection {}, container x <= {}, taper {}, envelope {}, relative velocities {}, pairwise {}, "
-                           "contact normals {}, contact head {}, contact step {}",
+                           "contact normals {}, contact head {}, contact step {}, stencil {}",
                            to_string(mode), project, container_hi_x, taper, envelope, relative, pairwise, contact, head,
-                           to_string(step)));
+                           to_string(step), stencil));
   ModelConfig config = small_config(mode);
   config.features.container_hi.x() = container_hi_x;
   config.features.sdf_gradient_taper = taper;
+  config.features.sdf_gradient_stencil = stencil;
   config.features.relative_velocities = relative;
   config.features.nearness_feature = pairwise;
   config.features.contact_normals = contact;
@@ -282,6 +283,13 @@ TEST(Simulator, StepVjpWithProjectionOntoTheContainerMatchesFiniteDifferences) {
 }
 TEST(Simulator, StepVjpWithTheGradientTaperMatchesFiniteDifferences) {
   expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 1.0, true);
+}
+
+// grad F as the central difference of F (model/sdf_features.h): positions and theta reach the step
+// through F at the 7 stencil points of each particle.
+TEST(Simulator, StepVjpWithTheGradientStencilMatchesFiniteDifferences) {
+  expect_step_vjp_matches_fd(FeatureMode::kSurfsup, true, 1.0, true, true, false, 1e-5, false, false, false,
+                             ContactStep::kFree, 0.005);
 }
 
 TEST(Simulator, StepVjpWithTheEnvelopeMatchesFiniteDifferences) {

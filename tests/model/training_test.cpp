@@ -554,6 +554,7 @@ TEST(Checkpoint, LaterFlagsRoundTripAndDefaultToOffInOlderFiles) {
   ModelConfig config = tiny_config();
   config.features.sdf_gradient_taper = true;
   config.features.smooth_clip = true;
+  config.features.sdf_gradient_stencil = 0.004;
   config.gnn.edge_envelope = true;
   Model<float> m(config);
   m.init(9);
@@ -562,6 +563,7 @@ TEST(Checkpoint, LaterFlagsRoundTripAndDefaultToOffInOlderFiles) {
   const ModelConfig loaded = load_model(file).config();
   EXPECT_TRUE(loaded.features.sdf_gradient_taper);
   EXPECT_TRUE(loaded.features.smooth_clip);
+  EXPECT_EQ(loaded.features.sdf_gradient_stencil, 0.004);
   EXPECT_TRUE(loaded.gnn.edge_envelope);
   const fs::path older = fs::temp_directory_path() / "surfsup_checkpoint_no_flags.h5";
   write_bad_checkpoint(older, m, "", 0);  // copies every attribute but the later flags
@@ -571,12 +573,14 @@ TEST(Checkpoint, LaterFlagsRoundTripAndDefaultToOffInOlderFiles) {
     EXPECT_FALSE(h.group("config").has_attr("edge_envelope"));
     EXPECT_FALSE(h.group("config").has_attr("smooth_clip"));
     EXPECT_FALSE(h.group("config").has_attr("history_accelerations"));
+    EXPECT_FALSE(h.group("config").has_attr("sdf_gradient_stencil"));
   }
   const ModelConfig old = load_model(older).config();
   EXPECT_FALSE(old.features.sdf_gradient_taper);
   EXPECT_FALSE(old.features.smooth_clip);
   EXPECT_FALSE(old.gnn.edge_envelope);
   EXPECT_FALSE(old.features.history_accelerations);
+  EXPECT_EQ(old.features.sdf_gradient_stencil, 0.0);  // the exact gradient
   fs::remove(file);
   fs::remove(older);
 }
