@@ -52,8 +52,8 @@ bool same_structure(const model::ModelConfig& a, const model::ModelConfig& b) {
          a.gnn.node_in == b.gnn.node_in && a.dt == b.dt && a.particle_radius == b.particle_radius &&
          a.surface_particles == b.surface_particles;
 }
-// A resumed run must also keep its nearness onset, SDF gradient stencil, contact step and restitution; a fine-tune may
-// change them (the weights' shapes do not depend on them).
+// A resumed run must also keep its nearness onset, SDF gradient stencil, contact step and
+// restitution; a fine-tune may change them (the weights' shapes do not depend on them).
 bool same_run(const model::ModelConfig& a, const model::ModelConfig& b) {
   return same_structure(a, b) && a.features.nearness_onset == b.features.nearness_onset &&
          a.features.sdf_gradient_stencil == b.features.sdf_gradient_stencil &&
