@@ -5,7 +5,7 @@
 // and | |g| - |grad F| | at the median, 90th and 99th percentiles, and the share of points where
 // the angle exceeds 10 degrees.
 // Build (after scripts/setup) and run from the repository root:
-//   g++ -O3 -march=native -DNDEBUG -std=c++20 -fopenmp -I. -Ibuild/core/generated -I/usr/include/eigen3 -I/usr/include/hdf5/serial scripts/analysis/stencil_error.cpp -o /tmp/stencil_error build/design/libsurfsup_design.a build/model/libsurfsup_model.a build/sph/libsurfsup_sph.a build/sdf/libsurfsup_sdf.a build/io/libsurfsup_io.a build/ad/libsurfsup_ad.a build/core/libsurfsup_core.a -L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5 -lfmt -lpng -lz -ltomlplusplus -lglog -lceres -lmpi -lnlopt -lipopt
+//   g++ -O3 -march=native -DNDEBUG -std=c++20 -fopenmp -I. -Ibuild/core/generated -I/usr/include/eigen3 -I/usr/include/hdf5/serial scripts/analysis/stencil_error.cpp -o /tmp/stencil_error build/design/libsurfsup_design.a build/design/libsurfsup_design_nlopt.a build/design/libsurfsup_design_ipopt.a build/design/libsurfsup_design_ceres.a build/design/libsurfsup_design_core.a build/model/libsurfsup_model.a build/sph/libsurfsup_sph.a build/sdf/libsurfsup_sdf.a build/io/libsurfsup_io.a build/ad/libsurfsup_ad.a build/core/libsurfsup_core.a -L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5 -lfmt -lpng -lz -ltomlplusplus -lglog -lceres -lmpi -lnlopt -lipopt
 //   /tmp/stencil_error problems/funnel.toml 20000 0.005,0.0125
 #include <algorithm>
 #include <cmath>
@@ -51,20 +51,16 @@ int main(int argc, char** argv) {
   const Eigen::Vector3d lo = box.lo.array() - R, hi = box.hi.array() + R;
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  model::Positions pts(0, 3);
-  std::vector<double> keep;
-  while (static_cast<long>(pts.rows()) < want) {
+  model::Positions pts(want, 3);
+  Eigen::Index kept = 0;
+  while (kept < want) {
     model::Positions cand(4096, 3);
     for (Eigen::Index i = 0; i < cand.rows(); ++i)
       for (int d = 0; d < 3; ++d) cand(i, d) = lo[d] + (hi[d] - lo[d]) * u(rng);
     Eigen::VectorXd F;
     surface->values(cand, F);
-    for (Eigen::Index i = 0; i < cand.rows() && static_cast<long>(pts.rows()) < want; ++i) {
-      if (F[i] > 0 && F[i] < R) {
-        pts.conservativeResize(pts.rows() + 1, 3);
-        pts.row(pts.rows() - 1) = cand.row(i);
-      }
-    }
+    for (Eigen::Index i = 0; i < cand.rows() && kept < want; ++i)
+      if (F[i] > 0 && F[i] < R) pts.row(kept++) = cand.row(i);
   }
   Eigen::VectorXd F0;
   model::Positions g0;
