@@ -91,6 +91,7 @@ void DeepSdfShape::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Poin
   constexpr Eigen::Index kBlock = 256;
   const Eigen::Index blocks = (n + kBlock - 1) / kBlock;
   const int L = net.depth();
+  const bool tangent = !is_zero(dL_dgrad);  // without dL_dgrad, F's reverse pass alone
   std::vector<Eigen::VectorXd> partial(static_cast<std::size_t>(blocks));
 #pragma omp parallel for schedule(dynamic)
   for (Eigen::Index blk = 0; blk < blocks; ++blk) {
@@ -113,10 +114,11 @@ void DeepSdfShape::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Poin
       const double omega = l == 0 ? net.first_omega : net.hidden_omega;
       const Eigen::VectorXd& b = l == 0 ? b0 : net.b[ul];
       const Eigen::MatrixXd A = (net.W[ul] * h).colwise() + b;
-      Ad[ul] = net.W[ul] * hd;
       H[ul] = (omega * A).array().sin().matrix();
       C[ul] = (omega * A).array().cos().matrix();
       h = H[ul];
+      if (!tangent) continue;
+      Ad[ul] = net.W[ul] * hd;
       hd = (omega * C[ul].array() * Ad[ul].array()).matrix();
     }
     const Eigen::VectorXd wo = net.W.back().row(0).transpose();
@@ -127,6 +129,11 @@ void DeepSdfShape::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Poin
       const auto ul = static_cast<std::size_t>(l);
       const double omega = l == 0 ? net.first_omega : net.hidden_omega;
       // h = sin(omega a), h' = omega cos(omega a) a'
+      if (!tangent) {
+        GA = (omega * GH.array() * C[ul].array()).matrix();
+        if (l > 0) GH = net.W[ul].transpose() * GA;
+        continue;
+      }
       GA = (omega * GH.array() * C[ul].array() - omega * omega * GHd.array() * H[ul].array() * Ad[ul].array()).matrix();
       const Eigen::MatrixXd GAd = (omega * GHd.array() * C[ul].array()).matrix();
       if (l > 0) {

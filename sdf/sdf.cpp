@@ -207,20 +207,33 @@ void Sdf::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points& dL_dg
       fail("Sdf::vjp: dL_dtheta has size {}, expected {}", dL_dtheta->size(), cols.size());
     per_point.resize(n, static_cast<Eigen::Index>(cols.size()));
   }
-#pragma omp parallel for schedule(static) if (n > 128)
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double w = dL_dF(i);
+  if (is_zero(dL_dgrad)) {  // first order only: grad F by Jet3, dF/dtheta
     if (dL_dp) {
-      Jet13 r = eval(seed_point(p, i, dL_dgrad.row(i).data()), -1);
-      for (int k = 0; k < 3; ++k) (*dL_dp)(i, k) += w * r.v[k].a + r.v[k].v[0];
+      Eigen::VectorXd F;
+      Points g;
+      values_and_gradients(p, F, g);
+      dL_dp->array() += g.array().colwise() * dL_dF.array();
     }
     if (dL_dtheta) {
-      Vec3<Jet13> q = seed_point(p, i, nullptr);
-      for (std::size_t c = 0; c < cols.size(); ++c) {
-        Jet13 r = eval(q, cols[c]);
-        double g = w * r.a.v[0];
-        for (int k = 0; k < 3; ++k) g += dL_dgrad(i, k) * r.v[k].v[0];
-        per_point(i, static_cast<Eigen::Index>(c)) = g;
+      param_jacobian(p, per_point, cols);
+      per_point.array().colwise() *= dL_dF.array();
+    }
+  } else {
+#pragma omp parallel for schedule(static) if (n > 128)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double w = dL_dF(i);
+      if (dL_dp) {
+        Jet13 r = eval(seed_point(p, i, dL_dgrad.row(i).data()), -1);
+        for (int k = 0; k < 3; ++k) (*dL_dp)(i, k) += w * r.v[k].a + r.v[k].v[0];
+      }
+      if (dL_dtheta) {
+        Vec3<Jet13> q = seed_point(p, i, nullptr);
+        for (std::size_t c = 0; c < cols.size(); ++c) {
+          Jet13 r = eval(q, cols[c]);
+          double g = w * r.a.v[0];
+          for (int k = 0; k < 3; ++k) g += dL_dgrad(i, k) * r.v[k].v[0];
+          per_point(i, static_cast<Eigen::Index>(c)) = g;
+        }
       }
     }
   }

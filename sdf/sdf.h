@@ -51,6 +51,9 @@ const char* to_string(Exactness e);
 class Sdf;
 using SdfPtr = std::shared_ptr<Sdf>;
 
+// Whether every entry of m is exactly 0 (vjp's first-order fast path).
+inline bool is_zero(const Points& m) { return (m.array() == 0.0).all(); }
+
 class Sdf {
  public:
   virtual ~Sdf() = default;
@@ -101,6 +104,9 @@ class Sdf {
   //   dL_dp(i)     += dL_dF(i) grad F(p_i) + H(p_i) dL_dgrad(i)            (N x 3, may be null)
   //   dL_dtheta(k) += sum_i dL_dF(i) dF_i/dtheta_k + dL_dgrad(i) . dgradF_i/dtheta_k
   //                   (size K = which.size() or P, may be null).
+  // Where dL_dgrad is exactly 0 everywhere (a caller that reads F alone, e.g. the gradient
+  // stencil of model/sdf_features.h), implementations skip the second-order part: no Hessian
+  // products, no forward tangents (is_zero below).
   virtual void vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points& dL_dgrad, Points* dL_dp,
                    Eigen::VectorXd* dL_dtheta, const std::vector<int>& which = {}) const;
 

@@ -132,8 +132,9 @@ void Transform::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points&
   Eigen::VectorXd F;
   Points g, Hv;
   values_and_gradients(p, F, g);
-  hessian_times(p, dL_dgrad, Hv);
   dL_dp->array() += g.array().colwise() * dL_dF.array();
+  if (is_zero(dL_dgrad)) return;
+  hessian_times(p, dL_dgrad, Hv);
   *dL_dp += Hv;
 }
 

@@ -112,6 +112,13 @@ TEST(DeepSdfShape, CodeVjpMatchesJetsAndCentralDifferences) {
   s->vjp(p, dL_dF, dL_dgrad, nullptr, &two, {3, 1});
   EXPECT_NEAR(two[0], 1.0 + dz[3], 1e-12);
   EXPECT_NEAR(two[1], 1.0 + dz[1], 1e-12);
+  // dL_dgrad = 0: F's reverse pass alone (no tangent), J^T dL_dF; dL_dp = dL_dF grad F.
+  Eigen::VectorXd dz0 = Eigen::VectorXd::Zero(4);
+  Points dp0 = Points::Zero(60, 3);
+  s->vjp(p, dL_dF, Points::Zero(60, 3), &dp0, &dz0);
+  const Eigen::VectorXd first = J.transpose() * dL_dF;
+  EXPECT_LT((dz0 - first).cwiseAbs().maxCoeff(), 1e-10 * (1 + first.cwiseAbs().maxCoeff())) << dz0.transpose() << "\n" << first.transpose();
+  EXPECT_LT((dp0 - (G.array().colwise() * dL_dF.array()).matrix()).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 // Placed by a Transform (as a design problem places the chair), the code's VJP goes through the

@@ -186,6 +186,17 @@ TEST(NeuralSdf, InsideATransformItRunsBatchedWithTheSameValues) {
   t.vjp(p, w, u, &dp, nullptr);
   t.Sdf::vjp(p, w, u, &dpj, nullptr);
   EXPECT_LT((dp - dpj).cwiseAbs().maxCoeff(), 1e-8 * (1 + dpj.cwiseAbs().maxCoeff()));
+  // dL_dgrad = 0 (the first-order path, no Hessian products): dL_dF grad F, added, through the
+  // transform and in the network itself, against a Jet per point.
+  const Points zero = Points::Zero(300, 3);
+  Points dp0 = Points::Ones(300, 3), dn0 = Points::Ones(300, 3);
+  t.vjp(p, w, zero, &dp0, nullptr);
+  n->vjp(p, w, zero, &dn0, nullptr);
+  Eigen::VectorXd Fn;
+  Points Gn;
+  n->Sdf::values_and_gradients(p, Fn, Gn);
+  EXPECT_LT((dp0.array() - 1 - Gj.array().colwise() * w.array()).abs().maxCoeff(), 1e-10);
+  EXPECT_LT((dn0.array() - 1 - Gn.array().colwise() * w.array()).abs().maxCoeff(), 1e-10);
   testing::expect_derivatives_match_fd(t, testing::random_points(30, {0.2, 0.2, 0.3}, {0.8, 0.8, 0.9}, 16));
 }
 
