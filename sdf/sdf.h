@@ -106,7 +106,7 @@ class Sdf {
   //                   (size K = which.size() or P, may be null).
   // Where dL_dgrad is exactly 0 everywhere (a caller that reads F alone, e.g. the gradient
   // stencil of model/sdf_features.h), implementations skip the second-order part: no Hessian
-  // products, no forward tangents (is_zero below).
+  // products, no forward tangents (is_zero above).
   virtual void vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points& dL_dgrad, Points* dL_dp,
                    Eigen::VectorXd* dL_dtheta, const std::vector<int>& which = {}) const;
 
