@@ -282,8 +282,9 @@ void NeuralSdf::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points&
   if (dL_dp->rows() != p.rows()) fail("neural SDF vjp: dL_dp has {} rows, expected {}", dL_dp->rows(), p.rows());
   Eigen::VectorXd F;
   Points grad, Hv;
-  const bool second_order = !is_zero(dL_dgrad);  // else F's gradient alone, no Hessian product
-  batched(p, second_order ? &dL_dgrad : nullptr, F, &grad, second_order ? &Hv : nullptr);  // H is symmetric: H dL_dgrad
+  // H is symmetric: H dL_dgrad; without dL_dgrad, F's gradient alone (no Hessian product).
+  const bool second_order = !is_zero(dL_dgrad);
+  batched(p, second_order ? &dL_dgrad : nullptr, F, &grad, second_order ? &Hv : nullptr);
   dL_dp->array() += grad.array().colwise() * dL_dF.array();
   if (second_order) *dL_dp += Hv;
 }

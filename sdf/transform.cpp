@@ -130,10 +130,11 @@ void Transform::vjp(const Points& p, const Eigen::VectorXd& dL_dF, const Points&
     fail("Transform::vjp: {} points, {} dL_dF, {} dL_dgrad and {} dL_dp rows", p.rows(), dL_dF.size(), dL_dgrad.rows(),
          dL_dp->rows());
   Eigen::VectorXd F;
-  Points g, Hv;
+  Points g;
   values_and_gradients(p, F, g);
   dL_dp->array() += g.array().colwise() * dL_dF.array();
   if (is_zero(dL_dgrad)) return;
+  Points Hv;
   hessian_times(p, dL_dgrad, Hv);
   *dL_dp += Hv;
 }
